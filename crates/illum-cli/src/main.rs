@@ -1,1 +1,211 @@
-fn main() {}
+//! `illum`: the command-line renderer. Thin: it parses arguments, shows progress, prints errors
+//! and calls the `illum` library.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use illum::film::{encode_png, write_atomically, Compression};
+use illum::{render_with, RenderOptions, Scene};
+use illum_shading::Model;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// Exit code for a failed render (I/O, encoding).
+const EXIT_FAILED: u8 = 1;
+/// Exit code for bad input (arguments, scene files).
+const EXIT_BAD_INPUT: u8 = 2;
+
+#[derive(Parser)]
+#[command(name = "illum", version, about = "A renderer of the classic local illumination models", long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+    /// Worker threads (default: all cores).
+    #[arg(long, global = true, value_name = "N")]
+    threads: Option<usize>,
+    /// No progress bar, no summary.
+    #[arg(long, short, global = true)]
+    quiet: bool,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene file (or, with none, the lecture's Phong figure) to a PNG.
+    Render(RenderArgs),
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// The scene file (TOML). Without one: the built-in Phong grid.
+    scene: Option<PathBuf>,
+    /// Where to write the PNG.
+    #[arg(short, long, default_value = "illum.png", value_name = "FILE")]
+    output: PathBuf,
+    /// Image width in pixels (overrides the scene).
+    #[arg(long, value_name = "W", value_parser = clap::value_parser!(u32).range(1..=32768))]
+    width: Option<u32>,
+    /// Image height in pixels (overrides the scene).
+    #[arg(long, value_name = "H", value_parser = clap::value_parser!(u32).range(1..=32768))]
+    height: Option<u32>,
+    /// Shading model (overrides the scene).
+    #[arg(long, value_enum, value_name = "M")]
+    model: Option<ModelArg>,
+    /// PNG compression: fast (default), default (zlib's level), best (smallest).
+    #[arg(long, value_enum, default_value_t = CompressionArg::Fast)]
+    compression: CompressionArg,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ModelArg {
+    Ambient,
+    Lambert,
+    Phong,
+    BlinnPhong,
+    Gl,
+}
+
+impl From<ModelArg> for Model {
+    fn from(m: ModelArg) -> Model {
+        match m {
+            ModelArg::Ambient => Model::Ambient,
+            ModelArg::Lambert => Model::Lambert,
+            ModelArg::Phong => Model::Phong,
+            ModelArg::BlinnPhong => Model::BlinnPhong,
+            ModelArg::Gl => Model::Gl,
+        }
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum CompressionArg {
+    Fast,
+    Default,
+    Best,
+}
+
+/// A failure and the exit code it maps to.
+struct Failure {
+    code: u8,
+    report: miette::Report,
+}
+
+impl Failure {
+    fn bad_input(e: impl Into<miette::Report>) -> Failure {
+        Failure {
+            code: EXIT_BAD_INPUT,
+            report: e.into(),
+        }
+    }
+    fn failed(e: impl Into<miette::Report>) -> Failure {
+        Failure {
+            code: EXIT_FAILED,
+            report: e.into(),
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { EXIT_BAD_INPUT } else { 0 });
+        }
+    };
+    if let Some(n) = cli.threads {
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+        {
+            eprintln!("illum: cannot start {n} threads: {e}");
+            return ExitCode::from(EXIT_FAILED);
+        }
+    }
+    let result = match &cli.command {
+        Command::Render(args) => render_command(args, cli.quiet),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("{:?}", f.report);
+            ExitCode::from(f.code)
+        }
+    }
+}
+
+fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
+    let mut scene = match &args.scene {
+        Some(path) => Scene::load(path).map_err(Failure::bad_input)?,
+        None => Scene::phong_grid(),
+    };
+    if let Some(w) = args.width {
+        scene.image.width = w;
+    }
+    if let Some(h) = args.height {
+        scene.image.height = h;
+    }
+    if let Some(m) = args.model {
+        scene.shading.settings.model = m.into();
+    }
+    let start = Instant::now();
+    let film = with_progress(scene.image.height, quiet, |options| {
+        render_with(&scene, options)
+    })
+    .map_err(Failure::failed)?;
+    let rendered = start.elapsed();
+    let compression = match args.compression {
+        CompressionArg::Fast => Compression::Fast,
+        CompressionArg::Default => Compression::Default,
+        CompressionArg::Best => Compression::Best,
+    };
+    let bytes = encode_png(&film, scene.image.encoding, compression).map_err(Failure::failed)?;
+    write_atomically(&args.output, &bytes).map_err(|e| {
+        Failure::failed(miette::miette!(
+            "{}: cannot write: {e}",
+            args.output.display()
+        ))
+    })?;
+    if !quiet {
+        eprintln!(
+            "illum: wrote {} ({}×{}, rendered in {:.0} ms)",
+            args.output.display(),
+            film.width,
+            film.height,
+            rendered.as_secs_f64() * 1e3
+        );
+    }
+    Ok(())
+}
+
+/// Run a render with a progress bar on stderr that appears only if the render takes longer than
+/// a moment (and never with `--quiet` or when stderr is not a terminal).
+fn with_progress<T>(rows: u32, quiet: bool, run: impl FnOnce(&RenderOptions) -> T) -> T {
+    let bar = ProgressBar::with_draw_target(Some(u64::from(rows)), ProgressDrawTarget::hidden());
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} rendering [{bar:40}] {percent:>3}% {eta} left")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    let start = Instant::now();
+    let shown = AtomicBool::new(false);
+    let progress = |done: u32| {
+        if quiet {
+            return;
+        }
+        if !shown.load(Ordering::Relaxed)
+            && start.elapsed() > Duration::from_millis(300)
+            && !shown.swap(true, Ordering::Relaxed)
+        {
+            bar.set_draw_target(ProgressDrawTarget::stderr());
+        }
+        bar.set_position(u64::from(done));
+    };
+    let options = RenderOptions {
+        progress: Some(&progress),
+        cancel: None,
+    };
+    let out = run(&options);
+    bar.finish_and_clear();
+    out
+}

@@ -1,0 +1,59 @@
+//! PNG encoding.
+
+use super::Film;
+use crate::scene::Encoding;
+
+/// How hard the PNG encoder compresses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Compression {
+    /// Fast deflate (the default): about a tenth of the time of zlib's default level for files
+    /// somewhat larger.
+    #[default]
+    Fast,
+    /// zlib's default level.
+    Default,
+    /// The smallest files, slowest.
+    Best,
+}
+
+/// PNG encoding failed.
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
+#[error("PNG encoding failed: {0}")]
+pub struct PngError(#[from] ::png::EncodingError);
+
+/// Encode the film as an 8-bit RGB PNG. `Linear` writes no colour-space chunk (the bytes are
+/// the clamped linear values); `Srgb` applies the sRGB transfer function and writes an sRGB chunk.
+///
+/// # Errors
+/// Only if the encoder fails, which for in-memory output means a bug.
+pub fn encode_png(
+    film: &Film,
+    encoding: Encoding,
+    compression: Compression,
+) -> Result<Vec<u8>, PngError> {
+    let data = film.to_rgb8(encoding);
+    let mut out = Vec::with_capacity(data.len() / 2 + 1024);
+    {
+        let mut enc = ::png::Encoder::new(&mut out, film.width, film.height);
+        enc.set_color(::png::ColorType::Rgb);
+        enc.set_depth(::png::BitDepth::Eight);
+        match compression {
+            Compression::Fast => {
+                enc.set_compression(::png::Compression::Fast);
+                enc.set_filter(::png::FilterType::Up);
+            }
+            Compression::Default => enc.set_compression(::png::Compression::Default),
+            Compression::Best => {
+                enc.set_compression(::png::Compression::Best);
+                enc.set_adaptive_filter(::png::AdaptiveFilterType::Adaptive);
+            }
+        }
+        if encoding == Encoding::Srgb {
+            enc.set_source_srgb(::png::SrgbRenderingIntent::Perceptual);
+        }
+        let mut w = enc.write_header()?;
+        w.write_image_data(&data)?;
+        w.finish()?;
+    }
+    Ok(out)
+}

@@ -1,0 +1,128 @@
+//! Errors in scene input, each pointing at the file, line and column it is about.
+
+use miette::{Diagnostic, NamedSource, SourceSpan};
+use std::ops::Range;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// Where in a text a problem is: file name, 1-based line and column, and the byte range.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Location {
+    /// The file's name as the user gave it.
+    pub file: String,
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column, in characters.
+    pub column: usize,
+    /// The byte range in the file.
+    pub span: Range<usize>,
+}
+
+impl Location {
+    /// The location of byte range `span` in `text`.
+    #[must_use]
+    pub fn in_text(file: &str, text: &str, span: Range<usize>) -> Location {
+        let start = span.start.min(text.len());
+        let before = &text[..floor_char_boundary(text, start)];
+        let line = before.matches('\n').count() + 1;
+        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+        let column = before[line_start..].chars().count() + 1;
+        Location {
+            file: file.to_owned(),
+            line,
+            column,
+            span,
+        }
+    }
+}
+
+fn floor_char_boundary(text: &str, mut i: usize) -> usize {
+    while i > 0 && !text.is_char_boundary(i) {
+        i -= 1;
+    }
+    i
+}
+
+impl std::fmt::Display for Location {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}:{}:{}", self.file, self.line, self.column)
+    }
+}
+
+/// Why a scene could not be read.
+#[derive(Debug, thiserror::Error, Diagnostic)]
+pub enum SceneError {
+    /// The file could not be read.
+    #[error("{}: cannot read: {source}", path.display())]
+    #[diagnostic(code(illum::io))]
+    Io {
+        /// The path as given.
+        path: PathBuf,
+        /// What the operating system said.
+        source: std::io::Error,
+    },
+    /// The file was read but is not a valid scene: bad syntax, an unknown key, a wrong type or
+    /// an out-of-range value.
+    #[error("{location}: {message}")]
+    #[diagnostic(code(illum::scene))]
+    Invalid {
+        /// Where.
+        location: Location,
+        /// What is wrong and what was expected.
+        message: String,
+        /// The text, for the pointer into it.
+        #[source_code]
+        source_code: NamedSource<Arc<str>>,
+        /// The byte range pointed at.
+        #[label("{label}")]
+        at: SourceSpan,
+        /// A short text under the pointer.
+        label: String,
+    },
+}
+
+impl SceneError {
+    /// An error about the byte range `span` of `text`, read from `file`.
+    #[must_use]
+    pub fn at(
+        file: &str,
+        text: &Arc<str>,
+        span: Range<usize>,
+        message: impl Into<String>,
+    ) -> SceneError {
+        let message = message.into();
+        let span = clamp_span(span, text.len());
+        let label = short_label(&message);
+        SceneError::Invalid {
+            location: Location::in_text(file, text, span.clone()),
+            message,
+            source_code: NamedSource::new(file, Arc::clone(text)),
+            at: (span.start, span.end - span.start).into(),
+            label,
+        }
+    }
+
+    /// The location, for errors that have one.
+    #[must_use]
+    pub fn location(&self) -> Option<&Location> {
+        match self {
+            SceneError::Invalid { location, .. } => Some(location),
+            SceneError::Io { .. } => None,
+        }
+    }
+}
+
+fn clamp_span(span: Range<usize>, len: usize) -> Range<usize> {
+    let start = span.start.min(len);
+    let end = span.end.clamp(start, len);
+    start..end
+}
+
+fn short_label(message: &str) -> String {
+    let first = message.split(['\n', ';']).next().unwrap_or(message);
+    if first.chars().count() > 60 {
+        "here".to_owned()
+    } else {
+        first.to_owned()
+    }
+}

@@ -1,0 +1,189 @@
+//! Scenes: the file format of `SCENE.md`, read in three steps — parse (TOML into
+//! [`raw`] types with spans), validate (every value checked, errors with file, line and column),
+//! and the checked [`Scene`] that renderers use.
+
+mod builtin;
+mod error;
+pub(crate) mod raw;
+mod validate;
+
+pub use error::{Location, SceneError};
+
+use crate::camera::Camera;
+use crate::geometry::Shape;
+use illum_shading::{DepthCue, Fog, Light, Material, Settings, Vec3A};
+use std::path::Path;
+use std::sync::Arc;
+
+/// How linear colour becomes an 8-bit value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Encoding {
+    /// `byte = round(255 · clamp(I, 0, 1))`, no colour-space chunk: the classic pipeline.
+    #[default]
+    Linear,
+    /// The sRGB transfer function first, and an sRGB chunk in the PNG.
+    Srgb,
+}
+
+/// The picture's size and what fills it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImageSettings {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Colour of rays that hit nothing.
+    pub background: Vec3A,
+    /// 8-bit encoding.
+    pub encoding: Encoding,
+    /// N×N regular sub-pixel samples per pixel (box filter); 1 = the pixel centre.
+    pub samples: u32,
+}
+
+/// Which visibility strategy finds what each pixel sees.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Backend {
+    /// One ray per sample, closest hit.
+    #[default]
+    Raytrace,
+    /// A z-buffer rasterizer.
+    Raster,
+}
+
+/// Where `V` comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ViewerMode {
+    /// Back along the ray that reached the point.
+    #[default]
+    Local,
+    /// The constant `eye − look_at`, normalised, everywhere.
+    Infinite,
+}
+
+/// How a mesh's shading is spread over its faces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Interpolation {
+    /// One evaluation per face, at its centroid with the face normal.
+    Flat,
+    /// Evaluations at the vertices, colours interpolated.
+    Gouraud,
+    /// Normals interpolated, one evaluation per sample.
+    #[default]
+    Phong,
+}
+
+/// How the depth cue measures distance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DepthDistance {
+    /// `(P − eye)·view_dir`, the depth along the view direction (as OpenGL).
+    #[default]
+    EyePlane,
+    /// `|P − eye|`.
+    Radial,
+}
+
+/// The `[shading]` table, checked.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadingSettings {
+    /// The model, the global ambient and the specular weight.
+    pub settings: Settings,
+    /// Where `V` comes from.
+    pub viewer: ViewerMode,
+    /// Meshes: flat, Gouraud or Phong.
+    pub interpolation: Interpolation,
+    /// Ray-traced hard shadows.
+    pub shadows: bool,
+    /// Reflection / refraction recursion limit.
+    pub max_depth: u32,
+}
+
+/// What distance fades a point, and towards what.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Atmosphere {
+    /// The lecture's depth cue.
+    DepthCue(DepthCue, DepthDistance),
+    /// OpenGL fog on the eye-plane distance.
+    Fog(Fog),
+}
+
+/// A named material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedMaterial {
+    /// The name in the file (`[material.NAME]`).
+    pub name: String,
+    /// The material.
+    pub material: Material,
+}
+
+/// A shape with a material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Object {
+    /// The geometry.
+    pub shape: Shape,
+    /// Index into [`Scene::materials`].
+    pub material: usize,
+}
+
+/// A checked scene, ready to render.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// `[image]`.
+    pub image: ImageSettings,
+    /// `[camera]`.
+    pub camera: Camera,
+    /// `[render]`.
+    pub backend: Backend,
+    /// `[shading]`.
+    pub shading: ShadingSettings,
+    /// `[depth_cue]` or `[fog]`, if any.
+    pub atmosphere: Option<Atmosphere>,
+    /// `[[light]]`.
+    pub lights: Vec<Light>,
+    /// `[material.*]`, in name order, plus the default material last if an object uses it.
+    pub materials: Vec<NamedMaterial>,
+    /// `[[object]]`.
+    pub objects: Vec<Object>,
+}
+
+impl Scene {
+    /// Read and check a scene file.
+    ///
+    /// # Errors
+    /// [`SceneError::Io`] if it cannot be read, [`SceneError::Invalid`] with the location of the
+    /// first problem otherwise.
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Scene::from_toml(&path.display().to_string(), &text)
+    }
+
+    /// Parse and check a scene from TOML text; `file` names it in errors.
+    ///
+    /// ```
+    /// let scene = illum::Scene::from_toml("inline.toml", "[image]\nwidth = 64\nheight = 32\n").unwrap();
+    /// assert_eq!((scene.image.width, scene.image.height), (64, 32));
+    /// let err = illum::Scene::from_toml("inline.toml", "[image]\nwidht = 64\n").unwrap_err();
+    /// assert!(err.to_string().starts_with("inline.toml:2:1: unknown key `widht`"));
+    /// ```
+    ///
+    /// # Errors
+    /// [`SceneError::Invalid`] with the location of the first problem.
+    pub fn from_toml(file: &str, text: &str) -> Result<Scene, SceneError> {
+        let text: Arc<str> = Arc::from(text);
+        validate::validate(file, &text)
+    }
+
+    /// The built-in scene: the lecture's Phong figure (SCENE.md, "The built-in scene").
+    #[must_use]
+    pub fn phong_grid() -> Scene {
+        builtin::phong_grid()
+    }
+
+    /// The material of object `i`.
+    #[must_use]
+    pub fn material_of(&self, object: &Object) -> &Material {
+        &self.materials[object.material].material
+    }
+}

@@ -1,0 +1,793 @@
+//! Raw scene → checked [`Scene`]: every value checked, defaults filled in, errors located.
+
+use super::raw::{Color, RawAttenuation, RawLight, RawMaterial, RawObject, RawScene, S};
+use super::*;
+use crate::camera::{Camera, Projection};
+use crate::geometry::{Plane, Shape, Sphere};
+use illum_shading::{Attenuation, FogMode, LightKind, Model, SpecularWeight, Spot};
+use std::collections::BTreeMap;
+use std::ops::Range;
+
+type Result<T> = std::result::Result<T, SceneError>;
+
+/// Largest image side accepted from a scene file.
+pub const MAX_IMAGE_SIDE: i64 = 32_768;
+/// Largest `samples` (N×N per pixel).
+pub const MAX_SAMPLES: i64 = 16;
+/// Largest `max_depth`.
+pub const MAX_DEPTH: i64 = 64;
+
+struct Cx<'a> {
+    file: &'a str,
+    text: &'a Arc<str>,
+}
+
+impl Cx<'_> {
+    fn err(&self, span: Range<usize>, message: impl Into<String>) -> SceneError {
+        SceneError::at(self.file, self.text, span, message)
+    }
+
+    fn finite(&self, v: &S<f32>, key: &str) -> Result<f32> {
+        let x = *v.get_ref();
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self.err(
+                v.span(),
+                format!("`{key}` is {x}: expected a finite number"),
+            ))
+        }
+    }
+
+    fn at_least(&self, v: &S<f32>, key: &str, min: f32) -> Result<f32> {
+        let x = self.finite(v, key)?;
+        if x >= min {
+            Ok(x)
+        } else {
+            Err(self.err(
+                v.span(),
+                format!("`{key}` is {x}: expected a number ≥ {min}"),
+            ))
+        }
+    }
+
+    fn positive(&self, v: &S<f32>, key: &str) -> Result<f32> {
+        let x = self.finite(v, key)?;
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.err(v.span(), format!("`{key}` is {x}: expected a number > 0")))
+        }
+    }
+
+    fn int(&self, v: &S<i64>, key: &str, lo: i64, hi: i64) -> Result<u32> {
+        let x = *v.get_ref();
+        if (lo..=hi).contains(&x) {
+            Ok(x as u32)
+        } else {
+            Err(self.err(
+                v.span(),
+                format!("`{key}` is {x}: expected an integer in {lo}..={hi}"),
+            ))
+        }
+    }
+
+    fn vec3(&self, v: &S<[f32; 3]>, key: &str) -> Result<Vec3A> {
+        let a = *v.get_ref();
+        if a.iter().all(|x| x.is_finite()) {
+            Ok(Vec3A::from_array(a))
+        } else {
+            Err(self.err(
+                v.span(),
+                format!("`{key}` is {a:?}: expected three finite numbers"),
+            ))
+        }
+    }
+
+    fn direction(&self, v: &S<[f32; 3]>, key: &str) -> Result<Vec3A> {
+        let d = self.vec3(v, key)?;
+        d.try_normalize().ok_or_else(|| {
+            self.err(
+                v.span(),
+                format!("`{key}` is {d}: expected a non-zero vector"),
+            )
+        })
+    }
+
+    /// A colour with non-negative channels.
+    fn color(&self, v: &S<Color>, key: &str) -> Result<Vec3A> {
+        let Color(a) = *v.get_ref();
+        if a.iter().all(|x| x.is_finite() && *x >= 0.0) {
+            Ok(Vec3A::from_array(a))
+        } else {
+            Err(self.err(
+                v.span(),
+                format!(
+                    "`{key}` is {a:?}: expected finite non-negative values (a number or [r, g, b])"
+                ),
+            ))
+        }
+    }
+
+    fn choice<T: Copy>(&self, v: &S<String>, key: &str, options: &[(&str, T)]) -> Result<T> {
+        let name = v.get_ref().as_str();
+        options
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, t)| *t)
+            .ok_or_else(|| {
+                let list: Vec<String> = options.iter().map(|(n, _)| format!("\"{n}\"")).collect();
+                self.err(
+                    v.span(),
+                    format!("`{key}` is \"{name}\": expected one of {}", list.join(", ")),
+                )
+            })
+    }
+
+    fn need<'v, T>(
+        &self,
+        v: &'v Option<S<T>>,
+        span: &Range<usize>,
+        what: &str,
+        key: &str,
+    ) -> Result<&'v S<T>> {
+        v.as_ref()
+            .ok_or_else(|| self.err(span.clone(), format!("{what} needs `{key}`")))
+    }
+
+    fn not_for<T>(&self, v: &Option<S<T>>, key: &str, what: &str) -> Result<()> {
+        match v {
+            Some(v) => Err(self.err(v.span(), format!("`{key}` does not apply to {what}"))),
+            None => Ok(()),
+        }
+    }
+}
+
+pub(super) fn validate(file: &str, text: &Arc<str>) -> Result<Scene> {
+    let cx = Cx { file, text };
+    let raw: RawScene = toml::from_str(text).map_err(|e| {
+        let span = e.span().unwrap_or(0..0);
+        cx.err(span, friendly_toml_message(e.message()))
+    })?;
+
+    let image = image(&cx, &raw)?;
+    let camera = camera(&cx, &raw)?;
+    let backend = match &raw.render {
+        Some(r) => match &r.get_ref().backend {
+            Some(b) => cx.choice(
+                b,
+                "render.backend",
+                &[("raytrace", Backend::Raytrace), ("raster", Backend::Raster)],
+            )?,
+            None => Backend::Raytrace,
+        },
+        None => Backend::Raytrace,
+    };
+    if backend == Backend::Raster {
+        let b = raw
+            .render
+            .as_ref()
+            .and_then(|r| r.get_ref().backend.as_ref());
+        return Err(cx.err(
+            b.map_or(0..0, |b| b.span()),
+            "`render.backend` \"raster\" is not available yet: use \"raytrace\"",
+        ));
+    }
+    let shading = shading(&cx, &raw)?;
+    let atmosphere = atmosphere(&cx, &raw)?;
+    let lights = raw
+        .light
+        .iter()
+        .enumerate()
+        .map(|(i, l)| light(&cx, i, l))
+        .collect::<Result<Vec<_>>>()?;
+    let (mut materials, index) = materials(&cx, &raw.material, shading.settings.model)?;
+    let mut default_material = None;
+    let mut objects = Vec::with_capacity(raw.object.len());
+    for (i, o) in raw.object.iter().enumerate() {
+        let shape = object_shape(&cx, i, o)?;
+        let material = match &o.get_ref().material {
+            Some(name) => *index.get(name.get_ref()).ok_or_else(|| {
+                let known: Vec<&str> = index.keys().map(String::as_str).collect();
+                cx.err(
+                    name.span(),
+                    format!(
+                        "`object[{i}].material` is \"{}\", which no [material.*] table defines{}",
+                        name.get_ref(),
+                        if known.is_empty() {
+                            String::new()
+                        } else {
+                            format!(" (defined: {})", known.join(", "))
+                        }
+                    ),
+                )
+            })?,
+            None => *default_material.get_or_insert_with(|| {
+                materials.push(NamedMaterial {
+                    name: "default".to_owned(),
+                    material: Material::default(),
+                });
+                materials.len() - 1
+            }),
+        };
+        objects.push(Object { shape, material });
+    }
+
+    Ok(Scene {
+        image,
+        camera,
+        backend,
+        shading,
+        atmosphere,
+        lights,
+        materials,
+        objects,
+    })
+}
+
+/// toml's and serde's messages, in the words of this format.
+fn friendly_toml_message(message: &str) -> String {
+    let m = message.trim().replace("unknown field", "unknown key");
+    let m = m.replace("invalid type: ", "wrong type: found ");
+    let m = m
+        .replace("expected i64", "expected an integer")
+        .replace("expected f32", "expected a number")
+        .replace("expected a sequence", "expected an array")
+        .replace("expected a boolean", "expected true or false");
+    match m.find(", expected one of") {
+        // serde lists the valid keys; keep the list, it is the most useful part.
+        Some(_) => m,
+        None => m,
+    }
+}
+
+fn image(cx: &Cx, raw: &RawScene) -> Result<ImageSettings> {
+    let mut out = ImageSettings {
+        width: 512,
+        height: 512,
+        background: Vec3A::ZERO,
+        encoding: Encoding::Linear,
+        samples: 1,
+    };
+    if let Some(t) = &raw.image {
+        let t = t.get_ref();
+        if let Some(w) = &t.width {
+            out.width = cx.int(w, "image.width", 1, MAX_IMAGE_SIDE)?;
+        }
+        if let Some(h) = &t.height {
+            out.height = cx.int(h, "image.height", 1, MAX_IMAGE_SIDE)?;
+        }
+        if let Some(b) = &t.background {
+            out.background = cx.color(b, "image.background")?;
+        }
+        if let Some(e) = &t.encoding {
+            out.encoding = cx.choice(
+                e,
+                "image.encoding",
+                &[("linear", Encoding::Linear), ("srgb", Encoding::Srgb)],
+            )?;
+        }
+        if let Some(s) = &t.samples {
+            out.samples = cx.int(s, "image.samples", 1, MAX_SAMPLES)?;
+        }
+    }
+    Ok(out)
+}
+
+fn camera(cx: &Cx, raw: &RawScene) -> Result<Camera> {
+    let mut cam = Camera::default();
+    let Some(t) = &raw.camera else {
+        return Ok(cam);
+    };
+    let span = t.span();
+    let t = t.get_ref();
+    let ortho = match &t.projection {
+        Some(p) => cx.choice(
+            p,
+            "camera.projection",
+            &[("perspective", false), ("orthographic", true)],
+        )?,
+        None => false,
+    };
+    if ortho {
+        cx.not_for(
+            &t.fov_y,
+            "camera.fov_y",
+            "an orthographic camera (use `height`)",
+        )?;
+        let height = match &t.height {
+            Some(h) => cx.positive(h, "camera.height")?,
+            None => 2.0,
+        };
+        cam.projection = Projection::Orthographic { height };
+    } else {
+        cx.not_for(
+            &t.height,
+            "camera.height",
+            "a perspective camera (use `fov_y`)",
+        )?;
+        let fov_y = match &t.fov_y {
+            Some(f) => {
+                let x = cx.finite(f, "camera.fov_y")?;
+                if !(x > 0.0 && x < 180.0) {
+                    return Err(cx.err(
+                        f.span(),
+                        format!("`camera.fov_y` is {x}: expected degrees in (0, 180)"),
+                    ));
+                }
+                x
+            }
+            None => 45.0,
+        };
+        cam.projection = Projection::Perspective { fov_y };
+    }
+    if let Some(e) = &t.eye {
+        cam.eye = cx.vec3(e, "camera.eye")?;
+    }
+    if let Some(l) = &t.look_at {
+        cam.look_at = cx.vec3(l, "camera.look_at")?;
+    }
+    if let Some(u) = &t.up {
+        cam.up = cx.direction(u, "camera.up")?;
+    }
+    let forward = cam.look_at - cam.eye;
+    if forward.length_squared() == 0.0 || !forward.is_finite() {
+        let s = t.look_at.as_ref().map_or(span.clone(), |l| l.span());
+        return Err(cx.err(
+            s,
+            "`camera.look_at` equals `camera.eye`: the camera looks nowhere",
+        ));
+    }
+    if forward.normalize().cross(cam.up).length_squared() < 1e-12 {
+        let s = t.up.as_ref().map_or(span, |u| u.span());
+        return Err(cx.err(
+            s,
+            "`camera.up` is parallel to the view direction: expected a vector not along look_at − eye",
+        ));
+    }
+    Ok(cam)
+}
+
+fn shading(cx: &Cx, raw: &RawScene) -> Result<ShadingSettings> {
+    let mut out = ShadingSettings {
+        settings: illum_shading::Settings::new(Model::Phong, Vec3A::ONE),
+        viewer: ViewerMode::Local,
+        interpolation: Interpolation::Phong,
+        shadows: false,
+        max_depth: 5,
+    };
+    let Some(t) = &raw.shading else {
+        return Ok(out);
+    };
+    let t = t.get_ref();
+    if let Some(m) = &t.model {
+        let options: Vec<(&str, Model)> = Model::ALL.iter().map(|m| (m.name(), *m)).collect();
+        out.settings.model = cx.choice(m, "shading.model", &options)?;
+    }
+    if let Some(w) = &t.specular_weight {
+        out.settings.specular_weight = cx.choice(
+            w,
+            "shading.specular_weight",
+            &[
+                ("constant", SpecularWeight::Constant),
+                ("fresnel", SpecularWeight::Fresnel),
+            ],
+        )?;
+    }
+    if let Some(v) = &t.viewer {
+        out.viewer = cx.choice(
+            v,
+            "shading.viewer",
+            &[
+                ("local", ViewerMode::Local),
+                ("infinite", ViewerMode::Infinite),
+            ],
+        )?;
+    }
+    if let Some(i) = &t.interpolation {
+        out.interpolation = cx.choice(
+            i,
+            "shading.interpolation",
+            &[
+                ("flat", Interpolation::Flat),
+                ("gouraud", Interpolation::Gouraud),
+                ("phong", Interpolation::Phong),
+            ],
+        )?;
+    }
+    if let Some(a) = &t.ambient {
+        out.settings.ambient = cx.color(a, "shading.ambient")?;
+    }
+    if let Some(s) = &t.shadows {
+        out.shadows = *s.get_ref();
+    }
+    if let Some(d) = &t.max_depth {
+        out.max_depth = cx.int(d, "shading.max_depth", 0, MAX_DEPTH)?;
+    }
+    Ok(out)
+}
+
+fn atmosphere(cx: &Cx, raw: &RawScene) -> Result<Option<Atmosphere>> {
+    match (&raw.depth_cue, &raw.fog) {
+        (Some(_), Some(f)) => Err(cx.err(
+            f.span(),
+            "a scene has either [depth_cue] or [fog], not both",
+        )),
+        (Some(d), None) => {
+            let span = d.span();
+            let d = d.get_ref();
+            let front = d
+                .front
+                .as_ref()
+                .ok_or_else(|| cx.err(span.clone(), "[depth_cue] needs `front` (z_f)"))?;
+            let back = d
+                .back
+                .as_ref()
+                .ok_or_else(|| cx.err(span.clone(), "[depth_cue] needs `back` (z_b)"))?;
+            let z_front = cx.finite(front, "depth_cue.front")?;
+            let z_back = cx.finite(back, "depth_cue.back")?;
+            if z_front >= z_back {
+                return Err(cx.err(
+                    back.span(),
+                    format!("`depth_cue.back` is {z_back}: expected a distance beyond `front` ({z_front})"),
+                ));
+            }
+            let cue = illum_shading::DepthCue {
+                z_front,
+                z_back,
+                s_front: match &d.s_front {
+                    Some(s) => cx.finite(s, "depth_cue.s_front")?,
+                    None => 1.0,
+                },
+                s_back: match &d.s_back {
+                    Some(s) => cx.finite(s, "depth_cue.s_back")?,
+                    None => 0.0,
+                },
+                color: match &d.color {
+                    Some(c) => cx.color(c, "depth_cue.color")?,
+                    None => Vec3A::ZERO,
+                },
+            };
+            let distance = match &d.distance {
+                Some(s) => cx.choice(
+                    s,
+                    "depth_cue.distance",
+                    &[
+                        ("eye-plane", DepthDistance::EyePlane),
+                        ("radial", DepthDistance::Radial),
+                    ],
+                )?,
+                None => DepthDistance::EyePlane,
+            };
+            Ok(Some(Atmosphere::DepthCue(cue, distance)))
+        }
+        (None, Some(f)) => {
+            let span = f.span();
+            let f = f.get_ref();
+            let mode = f.mode.as_ref().ok_or_else(|| {
+                cx.err(span, "[fog] needs `mode`: \"linear\", \"exp\" or \"exp2\"")
+            })?;
+            let kind = cx.choice(mode, "fog.mode", &[("linear", 0), ("exp", 1), ("exp2", 2)])?;
+            let start = match &f.start {
+                Some(s) => cx.finite(s, "fog.start")?,
+                None => 0.0,
+            };
+            let end = match &f.end {
+                Some(s) => cx.finite(s, "fog.end")?,
+                None => 1.0,
+            };
+            let density = match &f.density {
+                Some(s) => cx.at_least(s, "fog.density", 0.0)?,
+                None => 1.0,
+            };
+            let mode = match kind {
+                0 => {
+                    if start == end {
+                        let s = f.end.as_ref().map_or(mode.span(), |e| e.span());
+                        return Err(cx.err(
+                            s,
+                            "`fog.end` equals `fog.start`: linear fog needs end ≠ start",
+                        ));
+                    }
+                    FogMode::Linear { start, end }
+                }
+                1 => FogMode::Exp { density },
+                _ => FogMode::Exp2 { density },
+            };
+            let color = match &f.color {
+                Some(c) => cx.color(c, "fog.color")?,
+                None => Vec3A::ZERO,
+            };
+            Ok(Some(Atmosphere::Fog(illum_shading::Fog { mode, color })))
+        }
+        (None, None) => Ok(None),
+    }
+}
+
+fn light(cx: &Cx, i: usize, l: &S<RawLight>) -> Result<Light> {
+    let span = l.span();
+    let t = l.get_ref();
+    let key = |k: &str| format!("light[{i}].{k}");
+    let kind = t.kind.as_ref().ok_or_else(|| {
+        cx.err(
+            span.clone(),
+            format!("`light[{i}]` needs `kind`: \"point\", \"directional\" or \"spot\""),
+        )
+    })?;
+    let k = cx.choice(
+        kind,
+        &key("kind"),
+        &[("point", 0), ("directional", 1), ("spot", 2)],
+    )?;
+    let owner = format!("`light[{i}]` of kind \"{}\"", kind.get_ref());
+    let need = |v, name| cx.need(v, &span, &owner, name);
+    let what = format!("a {} light", kind.get_ref());
+    let lk = match k {
+        0 => {
+            cx.not_for(&t.direction, &key("direction"), &what)?;
+            cx.not_for(&t.cutoff, &key("cutoff"), &what)?;
+            cx.not_for(&t.exponent, &key("exponent"), &what)?;
+            LightKind::Point {
+                position: cx.vec3(need(&t.position, "position")?, &key("position"))?,
+            }
+        }
+        1 => {
+            cx.not_for(&t.position, &key("position"), &what)?;
+            cx.not_for(&t.cutoff, &key("cutoff"), &what)?;
+            cx.not_for(&t.exponent, &key("exponent"), &what)?;
+            cx.not_for(
+                &t.attenuation,
+                &key("attenuation"),
+                "a directional light (it is never attenuated)",
+            )?;
+            LightKind::Directional {
+                direction: cx.direction(need(&t.direction, "direction")?, &key("direction"))?,
+            }
+        }
+        _ => {
+            let cutoff = match &t.cutoff {
+                Some(c) => {
+                    let x = cx.finite(c, &key("cutoff"))?;
+                    if !((0.0..=90.0).contains(&x) || x == 180.0) {
+                        return Err(cx.err(
+                            c.span(),
+                            format!(
+                                "`{}` is {x}: expected degrees in [0, 90], or 180 for no cone",
+                                key("cutoff")
+                            ),
+                        ));
+                    }
+                    x
+                }
+                None => 180.0,
+            };
+            let exponent = match &t.exponent {
+                Some(e) => cx.at_least(e, &key("exponent"), 0.0)?,
+                None => 0.0,
+            };
+            LightKind::Spot {
+                position: cx.vec3(need(&t.position, "position")?, &key("position"))?,
+                spot: Spot::new(
+                    cx.direction(need(&t.direction, "direction")?, &key("direction"))?,
+                    cutoff,
+                    exponent,
+                ),
+            }
+        }
+    };
+    let intensity = match &t.intensity {
+        Some(c) => cx.color(c, &key("intensity"))?,
+        None => Vec3A::ONE,
+    };
+    let diffuse = match &t.diffuse {
+        Some(c) => cx.color(c, &key("diffuse"))?,
+        None => intensity,
+    };
+    let specular = match &t.specular {
+        Some(c) => cx.color(c, &key("specular"))?,
+        None => intensity,
+    };
+    let ambient = match &t.ambient {
+        Some(c) => cx.color(c, &key("ambient"))?,
+        None => Vec3A::ZERO,
+    };
+    let attenuation = match &t.attenuation {
+        Some(a) => attenuation(cx, a, &key("attenuation"))?,
+        None => Attenuation::None,
+    };
+    Ok(Light {
+        kind: lk,
+        diffuse,
+        specular,
+        ambient,
+        attenuation,
+    })
+}
+
+fn attenuation(cx: &Cx, a: &S<RawAttenuation>, key: &str) -> Result<Attenuation> {
+    let span = a.span();
+    let bad = |msg: String| cx.err(span.clone(), msg);
+    let coeff = |v: Option<f32>, name: &str| -> Result<f32> {
+        let x = v.unwrap_or(0.0);
+        if x.is_finite() && x >= 0.0 {
+            Ok(x)
+        } else {
+            Err(bad(format!(
+                "`{key}.{name}` is {x}: expected a finite number ≥ 0"
+            )))
+        }
+    };
+    match a.get_ref() {
+        RawAttenuation::Name(n) if n == "none" => Ok(Attenuation::None),
+        RawAttenuation::Name(n) => Err(bad(format!(
+            "`{key}` is \"{n}\": expected \"none\", {{ d0 = … }} or {{ kc = …, kl = …, kq = … }}"
+        ))),
+        RawAttenuation::Table(t) => {
+            let any_k = t.kc.is_some() || t.kl.is_some() || t.kq.is_some();
+            match (t.d0, any_k) {
+                (Some(_), true) => Err(bad(format!(
+                    "`{key}` mixes `d0` with `kc`/`kl`/`kq`: give one form"
+                ))),
+                (Some(d0), false) => {
+                    if t.clamp.is_some() {
+                        return Err(bad(format!("`{key}.clamp` applies to the {{ kc, kl, kq }} form only")));
+                    }
+                    Ok(Attenuation::Elementary { d0: coeff(Some(d0), "d0")? })
+                }
+                (None, true) => {
+                    let kc = coeff(t.kc, "kc")?;
+                    let kl = coeff(t.kl, "kl")?;
+                    let kq = coeff(t.kq, "kq")?;
+                    if kc == 0.0 && kl == 0.0 && kq == 0.0 {
+                        return Err(bad(format!("`{key}` has kc = kl = kq = 0: the factor would be infinite")));
+                    }
+                    Ok(if t.clamp.unwrap_or(true) {
+                        Attenuation::Clamped { kc, kl, kq }
+                    } else {
+                        Attenuation::OpenGl { kc, kl, kq }
+                    })
+                }
+                (None, false) => Err(bad(format!(
+                    "`{key}` is an empty table: expected {{ d0 = … }} or {{ kc = …, kl = …, kq = … }}"
+                ))),
+            }
+        }
+    }
+}
+
+fn materials(
+    cx: &Cx,
+    raw: &BTreeMap<String, S<RawMaterial>>,
+    model: Model,
+) -> Result<(Vec<NamedMaterial>, BTreeMap<String, usize>)> {
+    let mut out = Vec::with_capacity(raw.len() + 1);
+    let mut index = BTreeMap::new();
+    for (name, m) in raw {
+        let material = material(cx, name, m, model)?;
+        index.insert(name.clone(), out.len());
+        out.push(NamedMaterial {
+            name: name.clone(),
+            material,
+        });
+    }
+    Ok((out, index))
+}
+
+fn material(cx: &Cx, name: &str, m: &S<RawMaterial>, model: Model) -> Result<Material> {
+    let t = m.get_ref();
+    let key = |k: &str| format!("material.{name}.{k}");
+    let lecture_keys = [&t.ka, &t.kd, &t.ks, &t.color, &t.specular_color];
+    let color_keys = [&t.ka_color, &t.kd_color, &t.ks_color];
+    let first_lecture = lecture_keys.iter().find_map(|k| k.as_ref());
+    let first_color = color_keys.iter().find_map(|k| k.as_ref());
+    if let (Some(_), Some(c)) = (first_lecture, first_color) {
+        return Err(cx.err(
+            c.span(),
+            format!("`material.{name}` mixes the coefficient form (ka, kd, ks, color, specular_color) with the colour form (Ka, Kd, Ks): use one"),
+        ));
+    }
+    if let (Some(n), Some(ns)) = (&t.n, &t.ns) {
+        let _ = n;
+        return Err(cx.err(
+            ns.span(),
+            format!("`material.{name}` gives both `n` and `Ns`: use one"),
+        ));
+    }
+    let col = |v: &Option<S<Color>>, k: &str, default: Vec3A| -> Result<Vec3A> {
+        match v {
+            Some(c) => cx.color(c, &key(k)),
+            None => Ok(default),
+        }
+    };
+    let mut mat = if first_color.is_some() {
+        let d = Material::default();
+        Material::colors(
+            col(&t.ka_color, "Ka", d.k_a * d.o_d)?,
+            col(&t.kd_color, "Kd", d.k_d * d.o_d)?,
+            col(&t.ks_color, "Ks", d.k_s * d.o_s)?,
+            0.0,
+        )
+    } else {
+        let d = Material::default();
+        Material {
+            k_a: col(&t.ka, "ka", d.k_a)?,
+            k_d: col(&t.kd, "kd", d.k_d)?,
+            k_s: col(&t.ks, "ks", d.k_s)?,
+            o_d: col(&t.color, "color", d.o_d)?,
+            o_s: col(&t.specular_color, "specular_color", d.o_s)?,
+            ..d
+        }
+    };
+    let exponent =
+        t.n.as_ref()
+            .map(|n| (n, "n"))
+            .or(t.ns.as_ref().map(|n| (n, "Ns")));
+    if let Some((n, k)) = exponent {
+        let x = cx.at_least(n, &key(k), 0.0)?;
+        if model == Model::Gl && x > 128.0 {
+            return Err(cx.err(
+                n.span(),
+                format!(
+                    "`{}` is {x}: the gl model takes shininess in [0, 128]",
+                    key(k)
+                ),
+            ));
+        }
+        mat.n = x;
+    }
+    mat.emission = col(&t.emission, "emission", Vec3A::ZERO)?;
+    mat.k_r = col(&t.kr, "kr", Vec3A::ZERO)?;
+    mat.k_t = col(&t.kt, "kt", Vec3A::ZERO)?;
+    if let Some(ior) = &t.ior {
+        mat.ior = cx.positive(ior, &key("ior"))?;
+    }
+    Ok(mat)
+}
+
+fn object_shape(cx: &Cx, i: usize, o: &S<RawObject>) -> Result<Shape> {
+    let span = o.span();
+    let t = o.get_ref();
+    let key = |k: &str| format!("object[{i}].{k}");
+    let kind = t.kind.as_ref().ok_or_else(|| {
+        cx.err(
+            span.clone(),
+            format!("`object[{i}]` needs `kind`: \"sphere\", \"plane\" or \"mesh\""),
+        )
+    })?;
+    let k = cx.choice(
+        kind,
+        &key("kind"),
+        &[("sphere", 0), ("plane", 1), ("mesh", 2)],
+    )?;
+    let owner = format!("`object[{i}]` of kind \"{}\"", kind.get_ref());
+    let need = |v, name| cx.need(v, &span, &owner, name);
+    match k {
+        0 => {
+            let what = "a sphere";
+            cx.not_for(&t.point, &key("point"), what)?;
+            cx.not_for(&t.normal, &key("normal"), what)?;
+            cx.not_for(&t.path, &key("path"), what)?;
+            cx.not_for(&t.transform, &key("transform"), what)?;
+            let center = cx.vec3(need(&t.center, "center")?, &key("center"))?;
+            let radius = cx.need(&t.radius, &span, &owner, "radius")?;
+            let radius = cx.positive(radius, &key("radius"))?;
+            Ok(Shape::Sphere(Sphere { center, radius }))
+        }
+        1 => {
+            let what = "a plane";
+            cx.not_for(&t.center, &key("center"), what)?;
+            cx.not_for(&t.radius, &key("radius"), what)?;
+            cx.not_for(&t.path, &key("path"), what)?;
+            cx.not_for(&t.transform, &key("transform"), what)?;
+            let point = cx.vec3(need(&t.point, "point")?, &key("point"))?;
+            let normal = cx.direction(need(&t.normal, "normal")?, &key("normal"))?;
+            Ok(Shape::Plane(Plane { point, normal }))
+        }
+        _ => Err(cx.err(
+            kind.span(),
+            format!(
+                "`object[{i}].kind` \"mesh\" is not supported yet: use \"sphere\" or \"plane\""
+            ),
+        )),
+    }
+}

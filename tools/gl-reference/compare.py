@@ -1,0 +1,99 @@
+#!/usr/bin/env python3
+"""Compare two lighting output files (gl_reference.py / spec_model.py / illum shade).
+
+    python compare.py A.json B.json [--tol 5e-5] [--top N] [--exclude-names FILE]
+
+Per channel of "lit" and "color" it takes |A - B|, prints the maximum for each
+of the two and the worst case/vertex/channel, and exits 1 if a maximum is above
+--tol (2 if the files do not line up: different case counts, names or vertex
+counts, or a null / non-number value).
+"""
+
+import argparse
+import json
+import math
+import sys
+
+
+def load(path):
+    with open(path) as fh:
+        doc = json.load(fh)
+    if not isinstance(doc, dict) or not isinstance(doc.get("cases"), list):
+        raise ValueError("%s: not an output file ({\"cases\": [...]})" % path)
+    return doc["cases"]
+
+
+def main():
+    ap = argparse.ArgumentParser(description="compare two lighting output files")
+    ap.add_argument("a")
+    ap.add_argument("b")
+    ap.add_argument("--tol", type=float, default=5e-5)
+    ap.add_argument("--top", type=int, default=1, help="print the N worst vertices")
+    args = ap.parse_args()
+
+    try:
+        A, B = load(args.a), load(args.b)
+    except (OSError, ValueError) as e:
+        print("error: %s" % e, file=sys.stderr)
+        return 2
+    if len(A) != len(B):
+        print("error: %d cases in %s but %d in %s" % (len(A), args.a, len(B), args.b),
+              file=sys.stderr)
+        return 2
+    worst = {"lit": [], "color": []}  # (diff, case index, vertex index, channel)
+    bad = 0
+    nverts = 0
+    for ci, (ca, cb) in enumerate(zip(A, B)):
+        if ca.get("name") != cb.get("name"):
+            print("error: case %d is %r in A but %r in B" % (ci, ca.get("name"), cb.get("name")),
+                  file=sys.stderr)
+            return 2
+        va, vb = ca.get("vertices", []), cb.get("vertices", [])
+        if len(va) != len(vb):
+            print("error: case %d (%s): %d vertices in A, %d in B"
+                  % (ci, ca.get("name"), len(va), len(vb)), file=sys.stderr)
+            return 2
+        for vi, (xa, xb) in enumerate(zip(va, vb)):
+            nverts += 1
+            for key in ("lit", "color"):
+                pa, pb = xa.get(key), xb.get(key)
+                if not (isinstance(pa, list) and isinstance(pb, list)
+                        and len(pa) == 4 and len(pb) == 4):
+                    print("error: case %d (%s) vertex %d: %s is not 4 numbers"
+                          % (ci, ca.get("name"), vi, key), file=sys.stderr)
+                    return 2
+                for ch in range(4):
+                    a, b = pa[ch], pb[ch]
+                    if not isinstance(a, (int, float)) or not isinstance(b, (int, float)):
+                        d = math.inf  # null (NaN/Inf written as null) never matches
+                        bad += 1
+                    else:
+                        d = abs(float(a) - float(b))
+                    worst[key].append((d, ci, vi, ch))
+    status = 0
+    for key in ("lit", "color"):
+        lst = sorted(worst[key], key=lambda t: -t[0])[:max(args.top, 1)]
+        if not lst:
+            print("%-5s no vertices" % key)
+            continue
+        d, ci, vi, ch = lst[0]
+        print("%-5s max |A-B| = %.3g   (worst: case %d %s, vertex %d, channel %s)"
+              % (key, d, ci, json.dumps(A[ci].get("name")), vi, "rgba"[ch]))
+        for d, ci, vi, ch in lst[1:]:
+            print("      %.3g  case %d %s vertex %d channel %s  A=%s B=%s"
+                  % (d, ci, json.dumps(A[ci].get("name")), vi, "rgba"[ch],
+                     A[ci]["vertices"][vi][key], B[ci]["vertices"][vi][key]))
+        if args.top >= 1 and len(lst) >= 1:
+            d0, ci, vi, ch = lst[0]
+            print("      A=%s\n      B=%s" % (A[ci]["vertices"][vi][key], B[ci]["vertices"][vi][key]))
+        if d > args.tol or lst[0][0] > args.tol:
+            status = 1
+    print("%d cases, %d vertices, tolerance %g: %s"
+          % (len(A), nverts, args.tol, "FAIL" if status else "ok"))
+    if bad:
+        print("%d channel(s) were null (NaN or infinity)" % bad)
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())
