@@ -1,12 +1,17 @@
 #!/usr/bin/env python3
 """Compare two lighting output files (gl_reference.py / spec_model.py / illum shade).
 
-    python compare.py A.json B.json [--tol 5e-5] [--top N] [--exclude-names FILE]
+    python compare.py A.json B.json [--tol 5e-5] [--top N]
+                      [--cases cases.json --skip-deviations]
 
 Per channel of "lit" and "color" it takes |A - B|, prints the maximum for each
 of the two and the worst case/vertex/channel, and exits 1 if a maximum is above
 --tol (2 if the files do not line up: different case counts, names or vertex
 counts, or a null / non-number value).
+
+With --cases and --skip-deviations, vertices that sit on a documented Mesa
+deviation (mesa_deviations.py, DEVIATIONS.md) are left out and counted; use it
+to compare Mesa with spec_model.py on raw (gen_cases.py --raw) cases.
 """
 
 import argparse
@@ -29,7 +34,22 @@ def main():
     ap.add_argument("b")
     ap.add_argument("--tol", type=float, default=5e-5)
     ap.add_argument("--top", type=int, default=1, help="print the N worst vertices")
+    ap.add_argument("--cases", help="the cases file both outputs were made from")
+    ap.add_argument("--skip-deviations", action="store_true",
+                    help="with --cases: leave out vertices on documented Mesa deviations")
     args = ap.parse_args()
+    skip = None
+    if args.skip_deviations:
+        if not args.cases:
+            ap.error("--skip-deviations needs --cases")
+        import caseio
+        import mesa_deviations
+        skip = {}
+        for ci, case in enumerate(caseio.load_cases(args.cases)):
+            for vi, v in enumerate(case["vertices"]):
+                h = mesa_deviations.hits(case, v)
+                if h:
+                    skip[(ci, vi)] = h
 
     try:
         A, B = load(args.a), load(args.b)
@@ -54,6 +74,8 @@ def main():
                   % (ci, ca.get("name"), len(va), len(vb)), file=sys.stderr)
             return 2
         for vi, (xa, xb) in enumerate(zip(va, vb)):
+            if skip is not None and (ci, vi) in skip:
+                continue
             nverts += 1
             for key in ("lit", "color"):
                 pa, pb = xa.get(key), xb.get(key)
@@ -90,6 +112,11 @@ def main():
             status = 1
     print("%d cases, %d vertices, tolerance %g: %s"
           % (len(A), nverts, args.tol, "FAIL" if status else "ok"))
+    if skip:
+        from collections import Counter
+        cnt = Counter(i for h in skip.values() for i in h)
+        print("skipped %d vertices on documented deviations: %s"
+              % (len(skip), ", ".join("%s %d" % kv for kv in sorted(cnt.items()))))
     if bad:
         print("%d channel(s) were null (NaN or infinity)" % bad)
     return status

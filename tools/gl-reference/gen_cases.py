@@ -28,7 +28,8 @@ import math
 import random
 import sys
 
-import spec_model
+import caseio
+import mesa_deviations
 
 SIG = 7
 
@@ -56,6 +57,8 @@ class Gen:
         return a + min(int(self.rng.random() * (b - a + 1)), b - a)
 
     def color(self, lo=0.0, hi=1.0, alpha=None):
+        if self.chance(0.04):
+            lo, hi = -0.5, 1.5  # GL takes any colour; the lit colour is clamped later
         c = [r7(self.u(lo, hi)) for _ in range(3)]
         c.append(r7(self.u()) if alpha is None else alpha)
         return c
@@ -228,21 +231,10 @@ class Gen:
 
 
 def deviation_hits(case, vertex):
-    """Names of the documented Mesa deviations (DEVIATIONS.md) that this vertex sits on.
-    Filled in from the experiments; an empty list means the vertex is safe to compare."""
-    import caseio
+    """Ids of the documented Mesa deviations (mesa_deviations.py, DEVIATIONS.md)
+    that this vertex sits on; an empty list means it is safe to compare."""
     norm = caseio.normalize_case(dict(case, vertices=[vertex]), 0)
-    hits = []
-    _mat, _n, terms = spec_model.light_terms(norm, norm["vertices"][0])
-    for t in terms:
-        for name, pred in DEVIATION_PREDICATES:
-            if pred(norm, t) and name not in hits:
-                hits.append(name)
-    return hits
-
-
-# (name, predicate(case, light_terms)) -- see DEVIATIONS.md.
-DEVIATION_PREDICATES = []
+    return mesa_deviations.hits(norm, norm["vertices"][0])
 
 
 def generate(seed, ncases, nverts, raw=False):

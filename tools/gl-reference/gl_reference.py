@@ -183,7 +183,6 @@ class Mesa:
         a = (x + 1.0, y, z)
         b = (x, y + 1.0, z)
         others = (a, b) if v["side"] == "front" else (b, a)  # CCW front, CW back
-        GL.glPassThrough(float(i))
         GL.glBegin(GL.GL_TRIANGLES)
         GL.glNormal3d(*v["normal"])
         GL.glVertex3d(*others[0])
@@ -199,18 +198,20 @@ class Mesa:
         self._ensure(COLS + 3, rows + 3)
         self._set_state(case)
 
-        # 1. Feedback pass: lit primary colour per vertex.
-        size = n * (2 + 2 + 3 * FEEDBACK_FLOATS_PER_VERTEX) + 16
+        # 1. Feedback pass: lit primary colour per vertex.  Mesa's feedback path is slow
+        # per draw call, so all triangles go in one glBegin/glEnd under one projection
+        # (lighting does not depend on the projection); polygon k of the feedback is
+        # vertex k's triangle.
+        size = n * (2 + 3 * FEEDBACK_FLOATS_PER_VERTEX) + 16
         fb = (ctypes.c_float * size)()
         rawgl.glFeedbackBuffer(size, GL.GL_3D_COLOR, fb)
         rawgl.glRenderMode(GL.GL_FEEDBACK)
-        for i, v in enumerate(verts):
-            self._draw_vertex(i, v)
+        expected = self._draw_feedback(verts)
         count = rawgl.glRenderMode(GL.GL_RENDER)
         _check("feedback")
         if count < 0:
             raise GLFailure("feedback buffer overflow")
-        lit = self._parse_feedback(list(fb[:count]), n)
+        lit = self._parse_feedback(list(fb[:count]), expected)
 
         # 2. Render pass: fragment colour from the float framebuffer.
         GL.glScissor(0, 0, self.w, self.h)
@@ -229,34 +230,50 @@ class Mesa:
             out.append((lit[i], [float(c) for c in col]))
         return out
 
-    def _parse_feedback(self, data, n):
-        lit = [None] * n
+    def _draw_feedback(self, verts):
+        """All triangles in one draw; returns each provoking vertex's window (x, y)."""
+        ext = max(max(abs(v["position"][0]), abs(v["position"][1])) for v in verts) + 2.0
+        sc = 1.0 / ext  # keeps every triangle vertex strictly inside the clip volume
+        GL.glMatrixMode(GL.GL_PROJECTION)
+        GL.glLoadMatrixd([sc, 0, 0, 0, 0, sc, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1])
+        expected = []
+        GL.glBegin(GL.GL_TRIANGLES)
+        for v in verts:
+            x, y, z = v["position"]
+            a = (x + 1.0, y, z)
+            b = (x, y + 1.0, z)
+            others = (a, b) if v["side"] == "front" else (b, a)  # CCW front, CW back
+            GL.glNormal3d(*v["normal"])
+            GL.glVertex3d(*others[0])
+            GL.glVertex3d(*others[1])
+            GL.glVertex3d(x, y, z)  # provoking vertex
+            expected.append(((sc * x + 1.0) * self.w / 2.0, (sc * y + 1.0) * self.h / 2.0))
+        GL.glEnd()
+        return expected
+
+    def _parse_feedback(self, data, expected):
+        lit = []
         k = 0
-        current = None
         while k < len(data):
             token = int(data[k])
-            if token == GL.GL_PASS_THROUGH_TOKEN:
-                current = int(data[k + 1])
-                k += 2
-            elif token == GL.GL_POLYGON_TOKEN:
-                m = int(data[k + 1])
-                k += 2
-                vs = [data[k + j * 7: k + j * 7 + 7] for j in range(m)]
-                k += 7 * m
-                if current is None or m != 3:
-                    raise GLFailure("unexpected feedback polygon (%d vertices)" % m)
-                px, py = self._pixel(current)
-                # The provoking vertex is the one at the pixel corner (px, py).
-                best = min(vs, key=lambda q: (q[0] - px) ** 2 + (q[1] - py) ** 2)
-                if abs(best[0] - px) > 1e-3 or abs(best[1] - py) > 1e-3:
-                    raise GLFailure("feedback vertex %d not found" % current)
-                lit[current] = [float(c) for c in best[3:7]]
-                current = None
-            else:
+            if token != GL.GL_POLYGON_TOKEN:
                 raise GLFailure("unexpected feedback token %r" % data[k])
-        missing = [i for i in range(n) if lit[i] is None]
-        if missing:
-            raise GLFailure("no feedback for vertices %s" % missing[:10])
+            m = int(data[k + 1])
+            k += 2
+            vs = [data[k + j * 7: k + j * 7 + 7] for j in range(m)]
+            k += 7 * m
+            i = len(lit)
+            if m != 3 or i >= len(expected):
+                raise GLFailure("unexpected feedback polygon %d (%d vertices)" % (i, m))
+            ex, ey = expected[i]
+            q = vs[2]  # the provoking (last) vertex
+            if abs(q[0] - ex) > 1e-3 * self.w or abs(q[1] - ey) > 1e-3 * self.h:
+                raise GLFailure("feedback polygon %d: provoking vertex at (%g, %g), "
+                                "expected (%g, %g)" % (i, q[0], q[1], ex, ey))
+            lit.append([float(c) for c in q[3:7]])
+        if len(lit) != len(expected):
+            raise GLFailure("feedback returned %d polygons for %d vertices"
+                            % (len(lit), len(expected)))
         return lit
 
 

@@ -40,7 +40,18 @@ def cdot(a, b):
 
 
 def clamp01(x):
+    if math.isnan(x):
+        return x
     return min(max(x, 0.0), 1.0)
+
+
+def cos_deg(a):
+    """cos of an angle in degrees, exact at the angles where the exact value is a
+    float (math.cos(math.radians(90)) is 6.1e-17, not 0)."""
+    exact = {0.0: 1.0, 60.0: 0.5, 90.0: 0.0}
+    if a in exact:
+        return exact[a]
+    return math.cos(math.radians(a))
 
 
 def spec_pow(x, y):
@@ -81,7 +92,7 @@ def light_terms(case, vertex):
         else:
             sd = unit(L["spot_direction"])
             spot_dot = dot([-VP[0], -VP[1], -VP[2]], sd)  # P_pli V . s_dli
-            cos_cut = math.cos(math.radians(L["spot_cutoff"]))
+            cos_cut = cos_deg(L["spot_cutoff"])
             spot = spec_pow(spot_dot, L["spot_exponent"]) if spot_dot >= cos_cut else 0.0
         h = unit([VP[0] + VPe[0], VP[1] + VPe[1], VP[2] + VPe[2]])
         ndotl = dot(n, VP)
@@ -91,11 +102,14 @@ def light_terms(case, vertex):
         terms.append({"att": att, "spot": spot, "spot_dot": spot_dot, "dist": dist,
                       "ndotl": ndotl, "ndoth": ndoth, "f": f, "spec": spec,
                       "w": P[3], "cutoff": L["spot_cutoff"],
+                      "cos_cutoff": None if spot_dot is None else cos_cut,
                       "spot_exponent": L["spot_exponent"]})
     return mat, n, terms
 
 
-def shade_vertex(case, vertex, fog_distance="abs-z"):
+def shade_vertex(case, vertex, fog_distance="abs-z", parts=None):
+    """(lit, color) for one vertex.  If `parts` is a dict it also receives the
+    clamped primary ("primary") and secondary ("secondary") colours."""
     lm = case["light_model"]
     mat, n, terms = light_terms(case, vertex)
     acs = lm["ambient"]
@@ -118,6 +132,9 @@ def shade_vertex(case, vertex, fog_distance="abs-z"):
     # 2.14.6: the lit colours are clamped to [0, 1].
     lit = [clamp01(pri[0]), clamp01(pri[1]), clamp01(pri[2]), clamp01(alpha)]
     sec = [clamp01(s) for s in sec]
+    if parts is not None:
+        parts["primary"] = list(lit)
+        parts["secondary"] = list(sec)
     # 3.9 colour sum (always applied while lighting is on): primary + secondary RGB,
     # secondary alpha ignored; the sum is clamped to [0, 1].
     col = [clamp01(lit[c] + sec[c]) for c in range(3)] + [lit[3]]
@@ -129,7 +146,11 @@ def shade_vertex(case, vertex, fog_distance="abs-z"):
         else:
             cdist = abs(z)
         if fog["mode"] == "linear":
-            f = (fog["end"] - cdist) / (fog["end"] - fog["start"])
+            num, den = fog["end"] - cdist, fog["end"] - fog["start"]
+            if den != 0.0:
+                f = num / den
+            else:  # start == end: the spec's formula divides by zero; IEEE result
+                f = math.copysign(math.inf, num) if num != 0.0 else math.nan
         elif fog["mode"] == "exp":
             f = math.exp(-fog["density"] * cdist)
         else:

@@ -927,6 +927,9 @@ fn schlick_f0_and_grazing() {
     close(schlick(0.5, 0.04), 0.07);
     // cos θ = 0.8: 0.04 + 0.96·0.2^5 = 0.04 + 0.96·0.00032 = 0.0403072
     close(schlick(0.8, 0.04), 0.040_307_2);
+    // cos θ is clamped to [0, 1] (documented): −0.5 acts as grazing (1), 1.5 as head-on (F0)
+    close(schlick(-0.5, 0.04), 1.0);
+    close(schlick(1.5, 0.04), 0.04);
 }
 
 #[test]
@@ -987,7 +990,7 @@ fn light_behind_gives_no_diffuse_and_no_highlight() {
     for (model, vv) in [
         (Model::Phong, v),
         (Model::BlinnPhong, Vec3A::Z),
-        (Model::Gl, v),
+        (Model::Gl, Vec3A::Z),
     ] {
         let mut terms = Vec::new();
         let mut asked = 0;
@@ -1435,4 +1438,20 @@ fn gl_model_matches_the_opengl_equation() {
     let v = Viewer::Infinite { v: Vec3A::Z }.v(Vec3A::ZERO);
     let s = shade1(Model::Gl, Vec3A::splat(0.2), &m, &[light], &origin_up(v));
     close3(s.color(), grey(0.09 + 2.0 / 3.0 * 0.955_245));
+}
+
+#[test]
+fn default_material_is_opengls() {
+    // SCENE.md defaults: ka 0.2, kd 0.8, ks 0, n 0, white. Lit head-on with I_a = I_p = 1:
+    // 0.2·1 + 0.8·1 + 0·1 = 1.0 (n = 0 must not leak a highlight through k_s = 0).
+    let m = Material::default();
+    close3(m.k_a * m.o_d, grey(0.2));
+    close3(m.k_d * m.o_d, grey(0.8));
+    close3(m.k_s * m.o_s, grey(0.0));
+    assert_eq!(m.n, 0.0);
+    assert_eq!(m.ior, 1.0);
+    let light = Light::point(Vec3A::new(0.0, 0.0, 3.0), Vec3A::ONE);
+    let s = shade1(Model::Phong, Vec3A::ONE, &m, &[light], &origin_up(Vec3A::Z));
+    close3(s.color(), grey(1.0));
+    assert_eq!(s.specular, Vec3A::ZERO);
 }

@@ -168,8 +168,9 @@ impl<'a> Tracer<'a> {
         let origin = p + n * self.epsilon;
         let shadows = scene.shading.shadows;
         let mut lights = Vec::new();
+        let settings = scene.settings_of(object);
         let shade = shade_each(
-            &scene.shading.settings,
+            &settings,
             material,
             &scene.lights,
             &point,
@@ -195,7 +196,7 @@ impl<'a> Tracer<'a> {
             },
         );
         let mut lit = shade.color();
-        if scene.shading.settings.model == Model::Gl {
+        if settings.model == Model::Gl {
             lit = lit.clamp(Vec3A::ZERO, Vec3A::ONE);
         }
         let (depth, s0, color) = match &scene.atmosphere {

@@ -21,6 +21,7 @@ pub(super) fn phong_grid() -> Scene {
             materials.push(NamedMaterial {
                 name: format!("ks{row}_n{col}"),
                 material: Material::lecture(0.1, 0.45, k_s, n, Vec3A::ONE),
+                model: None,
             });
             objects.push(Object {
                 shape: Shape::Sphere(Sphere {

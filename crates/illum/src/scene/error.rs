@@ -53,18 +53,16 @@ impl std::fmt::Display for Location {
 #[derive(Debug, thiserror::Error, Diagnostic)]
 pub enum SceneError {
     /// The file could not be read.
-    #[error("{}: cannot read: {source}", path.display())]
-    #[diagnostic(code(illum::io))]
+    #[error("{}: cannot read: {cause}", path.display())]
     Io {
         /// The path as given.
         path: PathBuf,
         /// What the operating system said.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// The file was read but is not a valid scene: bad syntax, an unknown key, a wrong type or
     /// an out-of-range value.
     #[error("{location}: {message}")]
-    #[diagnostic(code(illum::scene))]
     Invalid {
         /// Where.
         location: Location,
@@ -118,11 +116,14 @@ fn clamp_span(span: Range<usize>, len: usize) -> Range<usize> {
     start..end
 }
 
+/// The text under the pointer: the part of the message after the key (`expected …`), which the
+/// headline above already introduces.
 fn short_label(message: &str) -> String {
-    let first = message.split(['\n', ';']).next().unwrap_or(message);
-    if first.chars().count() > 60 {
+    let first = message.lines().next().unwrap_or(message);
+    let tail = first.rsplit_once(": ").map_or(first, |(_, t)| t);
+    if tail.chars().count() > 70 {
         "here".to_owned()
     } else {
-        first.to_owned()
+        tail.to_owned()
     }
 }

@@ -113,6 +113,9 @@ pub struct NamedMaterial {
     pub name: String,
     /// The material.
     pub material: Material,
+    /// A shading model for this material instead of the scene's (`model` in the table), so one
+    /// picture can put Phong and Blinn-Phong side by side.
+    pub model: Option<illum_shading::Model>,
 }
 
 /// A shape with a material.
@@ -152,9 +155,9 @@ impl Scene {
     /// [`SceneError::Io`] if it cannot be read, [`SceneError::Invalid`] with the location of the
     /// first problem otherwise.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+        let text = std::fs::read_to_string(path).map_err(|cause| SceneError::Io {
             path: path.to_owned(),
-            source,
+            cause,
         })?;
         Scene::from_toml(&path.display().to_string(), &text)
     }
@@ -181,9 +184,19 @@ impl Scene {
         builtin::phong_grid()
     }
 
-    /// The material of object `i`.
+    /// The material of an object.
     #[must_use]
     pub fn material_of(&self, object: &Object) -> &Material {
         &self.materials[object.material].material
+    }
+
+    /// The shading settings for an object: the scene's, with its material's model if it has one.
+    #[must_use]
+    pub fn settings_of(&self, object: &Object) -> Settings {
+        let mut s = self.shading.settings;
+        if let Some(m) = self.materials[object.material].model {
+            s.model = m;
+        }
+        s
     }
 }

@@ -126,6 +126,7 @@ pub struct RawMaterial {
     pub kr: Option<S<Color>>,
     pub kt: Option<S<Color>>,
     pub ior: Option<S<f32>>,
+    pub model: Option<S<String>>,
 }
 
 #[derive(Debug, Default, Deserialize)]

@@ -206,6 +206,7 @@ pub(super) fn validate(file: &str, text: &Arc<str>) -> Result<Scene> {
                 materials.push(NamedMaterial {
                     name: "default".to_owned(),
                     material: Material::default(),
+                    model: None,
                 });
                 materials.len() - 1
             }),
@@ -663,11 +664,20 @@ fn materials(
     let mut out = Vec::with_capacity(raw.len() + 1);
     let mut index = BTreeMap::new();
     for (name, m) in raw {
-        let material = material(cx, name, m, model)?;
+        let own_model = match &m.get_ref().model {
+            Some(v) => {
+                let options: Vec<(&str, Model)> =
+                    Model::ALL.iter().map(|m| (m.name(), *m)).collect();
+                Some(cx.choice(v, &format!("material.{name}.model"), &options)?)
+            }
+            None => None,
+        };
+        let material = material(cx, name, m, own_model.unwrap_or(model))?;
         index.insert(name.clone(), out.len());
         out.push(NamedMaterial {
             name: name.clone(),
             material,
+            model: own_model,
         });
     }
     Ok((out, index))

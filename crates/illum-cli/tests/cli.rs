@@ -1,0 +1,187 @@
+//! The `illum` binary as a user runs it: outputs, exit codes, messages.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn illum(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_illum"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("cannot run illum")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("illum-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn png_size(path: &Path) -> (u32, u32) {
+    let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
+    let reader = decoder.read_info().unwrap();
+    let info = reader.info();
+    (info.width, info.height)
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn render_without_arguments_writes_the_phong_figure() {
+    let d = temp_dir("default");
+    let o = illum(&d, &["render", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(png_size(&d.join("illum.png")), (960, 540));
+    // No temporary file is left behind.
+    let names: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 1, "{names:?}");
+}
+
+#[test]
+fn size_and_output_options() {
+    let d = temp_dir("size");
+    let o = illum(
+        &d,
+        &[
+            "render",
+            "-q",
+            "--width",
+            "64",
+            "--height",
+            "40",
+            "-o",
+            "small.png",
+            "--model",
+            "blinn-phong",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(png_size(&d.join("small.png")), (64, 40));
+}
+
+#[test]
+fn bad_scene_exits_2_with_file_line_column() {
+    let d = temp_dir("bad");
+    std::fs::write(
+        d.join("bad.toml"),
+        "[[object]]\nkind = \"sphere\"\ncenter = [0, 0, 0]\nradius = -1\n",
+    )
+    .unwrap();
+    let o = illum(&d, &["render", "bad.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(
+        e.contains("bad.toml:4:10: `object[0].radius` is -1: expected a number > 0"),
+        "{e}"
+    );
+    assert!(!d.join("illum.png").exists());
+    for (text, needle) in [
+        ("[image\n", "bad.toml:1:"),
+        ("[image]\nwidht = 3\n", "bad.toml:2:1: unknown key `widht`"),
+        ("[image]\nwidth = 2.5\n", "bad.toml:2:9: wrong type"),
+        (
+            "[material.m]\nn = -1\n",
+            "bad.toml:2:5: `material.m.n` is -1",
+        ),
+        (
+            "[material.m]\nkd = nan\n",
+            "bad.toml:2:6: `material.m.kd` is [NaN, NaN, NaN]",
+        ),
+    ] {
+        std::fs::write(d.join("bad.toml"), text).unwrap();
+        let o = illum(&d, &["render", "bad.toml"]);
+        assert_eq!(o.status.code(), Some(2), "{text}");
+        assert!(stderr(&o).contains(needle), "{text}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    }
+}
+
+#[test]
+fn missing_scene_file_exits_2_naming_the_path() {
+    let d = temp_dir("missing");
+    let o = illum(&d, &["render", "no-such-scene.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("no-such-scene.toml: cannot read"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn unwritable_output_exits_1() {
+    let d = temp_dir("unwritable");
+    let o = illum(
+        &d,
+        &[
+            "render",
+            "-q",
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "-o",
+            "no/such/dir/out.png",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("no/such/dir/out.png: cannot write"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn bad_arguments_exit_2_and_help_version_exit_0() {
+    let d = temp_dir("args");
+    assert_eq!(
+        illum(&d, &["render", "--width", "0"]).status.code(),
+        Some(2)
+    );
+    assert_eq!(
+        illum(&d, &["render", "--model", "fong"]).status.code(),
+        Some(2)
+    );
+    assert_eq!(illum(&d, &["frobnicate"]).status.code(), Some(2));
+    let h = illum(&d, &["--help"]);
+    assert_eq!(h.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&h.stdout).contains("render"));
+    let v = illum(&d, &["--version"]);
+    assert_eq!(v.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&v.stdout).contains(env!("CARGO_PKG_VERSION")));
+}
+
+#[test]
+fn every_example_scene_renders_from_the_command_line() {
+    let d = temp_dir("scenes");
+    let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    for entry in std::fs::read_dir(&scenes).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let out = d.join(path.file_stem().unwrap()).with_extension("png");
+            let o = illum(
+                &d,
+                &[
+                    "render",
+                    "-q",
+                    path.to_str().unwrap(),
+                    "--width",
+                    "48",
+                    "--height",
+                    "27",
+                    "-o",
+                    out.to_str().unwrap(),
+                ],
+            );
+            assert!(o.status.success(), "{}: {}", path.display(), stderr(&o));
+            assert_eq!(png_size(&out), (48, 27));
+        }
+    }
+}
