@@ -12,6 +12,10 @@ pub const MIN_DENOMINATOR: f32 = 1e-6;
 /// `k_a I_a O_d`. With a light ambient of 0 (the default) the lecture's forms hold exactly.
 /// Directional lights are never attenuated.
 ///
+/// Every denominator is clamped below at [`MIN_DENOMINATOR`] (1e-6), so a point exactly at a
+/// light gets a factor of 10⁶ instead of infinity; for the inverse-square law that flattens the
+/// curve only below d ≈ 10⁻³.
+///
 /// ```
 /// use illum_shading::Attenuation;
 /// assert_eq!(Attenuation::None.factor(10.0), 1.0);

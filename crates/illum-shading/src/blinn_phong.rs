@@ -4,8 +4,9 @@ use glam::Vec3A;
 
 /// The halfway vector `H = (L + V)/|L + V|`, between the light and the viewer.
 ///
-/// When `L = −V` exactly (light straight behind the surface as seen by the viewer) the sum is
-/// zero and `H` is undefined; this returns `n`-independent zero there, which makes `N·H = 0`.
+/// When `L = −V` exactly (the light straight behind the surface as seen by the viewer) the sum
+/// is zero and `H` is undefined; this returns the zero vector there, so `N·H = 0` (and with
+/// `n = 0`, `0^0 = 1`, as for every other point the light reaches).
 ///
 /// ```
 /// use illum_shading::{halfway, Vec3A};

@@ -62,7 +62,7 @@ mod phong;
 mod viewer;
 
 pub use ambient::ambient;
-pub use attenuation::Attenuation;
+pub use attenuation::{Attenuation, MIN_DENOMINATOR};
 pub use blinn_phong::{blinn_phong, halfway};
 pub use depth_cue::DepthCue;
 pub use fog::{Fog, FogMode};

@@ -225,8 +225,8 @@ impl Light {
     }
 }
 
-/// Unit vector and distance from `p` to `position`. A point exactly at the light gets an
-/// arbitrary but finite direction (+z), so nothing downstream sees a NaN.
+/// Unit vector and distance from `p` to `position`. A point exactly at the light has no
+/// direction to it; it gets +z, arbitrary but finite, so nothing downstream sees a NaN.
 #[inline]
 fn towards(position: Vec3A, p: Vec3A) -> (Vec3A, f32) {
     let to = position - p;

@@ -308,23 +308,30 @@ fn every_example_scene_renders() {
 #[test]
 fn samples_average_a_regular_grid() {
     // samples = N: N×N sub-pixel positions (i + (a + 0.5)/N, j + (b + 0.5)/N), box filter.
-    // On the silhouette of a sphere of the Phong grid, pixel (84, 72) straddles the edge.
+    // On the silhouette of a sphere of the Phong grid, pixel (109, 54) straddles the edge (the middle sphere spans x = 96 ± 13.5 px).
     let mut s = Scene::phong_grid();
     s.image.width = 192;
     s.image.height = 108;
     s.image.samples = 2;
     let film = render(&s);
     let tracer = illum::render::Tracer::new(&s);
-    let (i, j) = (84.0f32, 72.0f32);
+    let (i, j) = (109.0f32, 54.0f32);
     let expected = (tracer.color(i + 0.25, j + 0.25)
         + tracer.color(i + 0.75, j + 0.25)
         + tracer.color(i + 0.25, j + 0.75)
         + tracer.color(i + 0.75, j + 0.75))
         / 4.0;
-    assert_eq!(film.get(84, 72), expected);
+    assert_eq!(film.get(109, 54), expected);
     // One sample through the pixel centre when samples = 1.
-    s.image.samples = 1;
-    assert_eq!(render(&s).get(84, 72), tracer.color(i + 0.5, j + 0.5));
+    let centre = tracer.color(i + 0.5, j + 0.5);
+    let mut one = s.clone();
+    one.image.samples = 1;
+    assert_eq!(render(&one).get(109, 54), centre);
+    // The pixel does straddle the silhouette: its samples are not all the same.
+    assert_ne!(
+        tracer.color(i + 0.25, j + 0.25),
+        tracer.color(i + 0.75, j + 0.75)
+    );
     // With a uniform wall, any N gives the wall's value.
     let mut w = scene(WALL);
     w.image.samples = 3;
