@@ -9,13 +9,12 @@
 //!
 //! ```
 //! use illum::{render, Scene};
-//! let mut scene = Scene::phong_grid();
-//! scene.image.width = 96;
-//! scene.image.height = 54;
-//! let film = render(&scene);
-//! // The centre pixel sees the middle sphere (k_s = 0.25, n = 10) near its centre.
-//! let c = film.get(48, 27);
-//! assert!(c.x > 0.5 && c.x < 1.0);
+//! let film = render(&Scene::phong_grid());
+//! // Pixel (480, 270) sees the middle sphere (k_s = 0.25, n = 10) at P = (0.0074, −0.0074, 0.99995):
+//! // N = P, V = (0, 0, 1), L = normalize((−20, 20, 40) − P) → N·L = 0.80322, R·V = 0.79694,
+//! // I = 0.1 + 0.45·0.80322 + 0.25·0.79694^10 = 0.48728.
+//! let c = film.get(480, 270);
+//! assert!((c.x - 0.48728).abs() < 1e-5, "{c}");
 //! ```
 #![deny(missing_docs)]
 
@@ -28,3 +27,8 @@ pub mod scene;
 pub use film::Film;
 pub use render::{render, render_with, RenderOptions};
 pub use scene::{Encoding, Scene, SceneError};
+
+/// The README's Rust examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+struct ReadmeDoctests;

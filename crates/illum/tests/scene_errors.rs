@@ -12,7 +12,7 @@ fn error(text: &str) -> String {
 
 fn location(text: &str) -> (usize, usize) {
     match Scene::from_toml("bad.toml", text) {
-        Err(SceneError::Invalid { location, .. }) => (location.line, location.column),
+        Err(SceneError::Invalid(e)) => (e.location.line, e.location.column),
         other => panic!("expected a located error, got {other:?}"),
     }
 }
@@ -232,4 +232,13 @@ fn colour_form_equals_coefficient_form() {
     assert_eq!(ma.k_d * ma.o_d, mb.k_d * mb.o_d);
     assert!((ma.k_s * ma.o_s - mb.k_s * mb.o_s).abs().max_element() < 1e-7);
     assert_eq!(ma.n, mb.n);
+}
+
+#[test]
+fn readme_scene_example_is_valid() {
+    let readme = include_str!("../../../README.md");
+    let start = readme.find("```toml\n").expect("README has a TOML example") + 8;
+    let end = start + readme[start..].find("```").unwrap();
+    let s = Scene::from_toml("README.md", &readme[start..end]).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.objects.len(), 1);
 }

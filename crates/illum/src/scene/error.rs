@@ -62,21 +62,28 @@ pub enum SceneError {
     },
     /// The file was read but is not a valid scene: bad syntax, an unknown key, a wrong type or
     /// an out-of-range value.
-    #[error("{location}: {message}")]
-    Invalid {
-        /// Where.
-        location: Location,
-        /// What is wrong and what was expected.
-        message: String,
-        /// The text, for the pointer into it.
-        #[source_code]
-        source_code: NamedSource<Arc<str>>,
-        /// The byte range pointed at.
-        #[label("{label}")]
-        at: SourceSpan,
-        /// A short text under the pointer.
-        label: String,
-    },
+    #[error(transparent)]
+    #[diagnostic(transparent)]
+    Invalid(Box<Invalid>),
+}
+
+/// A problem at a place in a text: what `file:line:col: message` says, with the text for a
+/// pointer into it.
+#[derive(Debug, thiserror::Error, Diagnostic)]
+#[error("{location}: {message}")]
+pub struct Invalid {
+    /// Where.
+    pub location: Location,
+    /// What is wrong and what was expected.
+    pub message: String,
+    /// The text, for the pointer into it.
+    #[source_code]
+    pub source_code: NamedSource<Arc<str>>,
+    /// The byte range pointed at.
+    #[label("{label}")]
+    pub at: SourceSpan,
+    /// A short text under the pointer.
+    pub label: String,
 }
 
 impl SceneError {
@@ -91,20 +98,20 @@ impl SceneError {
         let message = message.into();
         let span = clamp_span(span, text.len());
         let label = short_label(&message);
-        SceneError::Invalid {
+        SceneError::Invalid(Box::new(Invalid {
             location: Location::in_text(file, text, span.clone()),
             message,
             source_code: NamedSource::new(file, Arc::clone(text)),
             at: (span.start, span.end - span.start).into(),
             label,
-        }
+        }))
     }
 
     /// The location, for errors that have one.
     #[must_use]
     pub fn location(&self) -> Option<&Location> {
         match self {
-            SceneError::Invalid { location, .. } => Some(location),
+            SceneError::Invalid(e) => Some(&e.location),
             SceneError::Io { .. } => None,
         }
     }

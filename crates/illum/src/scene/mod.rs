@@ -7,7 +7,7 @@ mod error;
 pub(crate) mod raw;
 mod validate;
 
-pub use error::{Location, SceneError};
+pub use error::{Invalid, Location, SceneError};
 
 use crate::camera::Camera;
 use crate::geometry::Shape;

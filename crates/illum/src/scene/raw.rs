@@ -144,6 +144,7 @@ pub struct RawObject {
 
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[allow(dead_code)] // parsed so the key is known; meshes, which use it, are not built yet
 pub struct RawTransform {
     pub translate: Option<S<[f32; 3]>>,
     pub rotate: Option<S<[f32; 3]>>,
