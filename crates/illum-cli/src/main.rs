@@ -146,7 +146,9 @@ fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
         scene.image.height = h;
     }
     if let Some(m) = args.model {
-        scene.shading.settings.model = m.into();
+        scene
+            .set_model(m.into())
+            .map_err(|e| Failure::bad_input(miette::miette!("--model: {e}")))?;
     }
     let start = Instant::now();
     let film = with_progress(scene.image.height, quiet, |options| {

@@ -123,14 +123,12 @@ fn clamp_span(span: Range<usize>, len: usize) -> Range<usize> {
     start..end
 }
 
-/// The text under the pointer: the part of the message after the key (`expected …`), which the
-/// headline above already introduces.
+/// The text under the pointer: what was expected, which the headline above already explains in
+/// full; "here" when the message has no such part.
 fn short_label(message: &str) -> String {
     let first = message.lines().next().unwrap_or(message);
-    let tail = first.rsplit_once(": ").map_or(first, |(_, t)| t);
-    if tail.chars().count() > 70 {
-        "here".to_owned()
-    } else {
-        tail.to_owned()
+    match first.find("expected") {
+        Some(i) if first.len() - i <= 70 => first[i..].to_owned(),
+        _ => "here".to_owned(),
     }
 }

@@ -184,6 +184,27 @@ impl Scene {
         builtin::phong_grid()
     }
 
+    /// Shade everything with `model`, the scene's and every material's own (what `--model` does).
+    ///
+    /// # Errors
+    /// A message naming the material if `model` is `gl` and a material's exponent is beyond
+    /// OpenGL's range [0, 128].
+    pub fn set_model(&mut self, model: illum_shading::Model) -> Result<(), String> {
+        if model == illum_shading::Model::Gl {
+            if let Some(m) = self.materials.iter().find(|m| m.material.n > 128.0) {
+                return Err(format!(
+                    "material `{}` has n = {}: the gl model takes shininess in [0, 128]",
+                    m.name, m.material.n
+                ));
+            }
+        }
+        self.shading.settings.model = model;
+        for m in &mut self.materials {
+            m.model = None;
+        }
+        Ok(())
+    }
+
     /// The material of an object.
     #[must_use]
     pub fn material_of(&self, object: &Object) -> &Material {

@@ -481,6 +481,13 @@ fn atmosphere(cx: &Cx, raw: &RawScene) -> Result<Option<Atmosphere>> {
                 Some(s) => cx.at_least(s, "fog.density", 0.0)?,
                 None => 1.0,
             };
+            let what = format!("{} fog", mode.get_ref());
+            if kind == 0 {
+                cx.not_for(&f.density, "fog.density", &what)?;
+            } else {
+                cx.not_for(&f.start, "fog.start", &what)?;
+                cx.not_for(&f.end, "fog.end", &what)?;
+            }
             let mode = match kind {
                 0 => {
                     if start == end {
