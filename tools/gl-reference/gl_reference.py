@@ -65,12 +65,21 @@ def _check(what):
 
 class Mesa:
     def __init__(self, fragment_clamp="true"):
+        self.fragment_clamp = FRAGMENT_CLAMP[fragment_clamp]
+        self.ctx = None
+        self.new_context()
+
+    def new_context(self):
+        """(Re)create the context.  Mesa keeps every fixed-function shader variant
+        it compiles; each random case is a new variant, so a long run slows down and
+        grows unless the context is renewed now and then."""
+        if self.ctx is not None:
+            osmesa.OSMesaDestroyContext(self.ctx)
         self.ctx = osmesa.OSMesaCreateContextExt(osmesa.OSMESA_RGBA, 0, 0, 0, None)
         if not self.ctx:
             raise GLFailure("OSMesaCreateContextExt failed")
         self.w = self.h = 0
         self.buf = None
-        self.fragment_clamp = FRAGMENT_CLAMP[fragment_clamp]
         self._ensure(COLS + 3, 4)
 
     def _ensure(self, w, h):
@@ -285,6 +294,9 @@ def main():
                     help="glClampColor(GL_CLAMP_FRAGMENT_COLOR, ...); default true: "
                          "clamp like a GL 1.5 fixed-point framebuffer would "
                          "(see DEVIATIONS.md)")
+    ap.add_argument("--renew", type=int, default=50, metavar="N",
+                    help="renew the GL context every N cases (0: never); results do not "
+                         "depend on it, only speed and memory do")
     ap.add_argument("--version", action="store_true", help="print GL_VERSION/RENDERER and exit")
     args = ap.parse_args()
 
@@ -296,7 +308,9 @@ def main():
     cases = caseio.load_cases(args.cases)
     results = []
     try:
-        for case in cases:
+        for ci, case in enumerate(cases):
+            if ci and args.renew and ci % args.renew == 0:
+                mesa.new_context()
             results.append((case["name"], mesa.run_case(case)))
     except GLFailure as e:
         sys.stderr.write("gl failure: %s\n" % e)

@@ -1,9 +1,11 @@
 //! The ray caster: closest hits, shadow rays, and the shading of what a ray sees.
 
 use crate::camera::CameraFrame;
-use crate::geometry::Ray;
-use crate::scene::{Atmosphere, DepthDistance, Scene, ViewerMode};
-use illum_shading::{shade_each, LightTerms, Model, Shade, SurfacePoint, Vec3A};
+use crate::geometry::{Ray, Shape, ShapeHit};
+use crate::scene::{Atmosphere, DepthDistance, Interpolation, Scene, ViewerMode};
+use illum_shading::{
+    shade_each, LightTerms, Material, Model, Settings, Shade, SurfacePoint, Vec3A,
+};
 
 /// The closest intersection of a ray with the scene.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -12,6 +14,8 @@ pub struct Hit {
     pub t: f32,
     /// Index into [`Scene::objects`].
     pub object: usize,
+    /// For meshes: the triangle and the barycentrics of the hit.
+    pub shape: ShapeHit,
 }
 
 /// Everything about the shading of one camera sample, for explanations and passes.
@@ -57,10 +61,7 @@ impl<'a> Tracer<'a> {
         let extent = scene
             .objects
             .iter()
-            .map(|o| match &o.shape {
-                crate::geometry::Shape::Sphere(s) => s.center.abs().max_element() + s.radius,
-                crate::geometry::Shape::Plane(p) => p.point.abs().max_element(),
-            })
+            .map(|o| o.shape.extent())
             .fold(scene.camera.eye.abs().max_element(), f32::max);
         Tracer {
             scene,
@@ -83,9 +84,13 @@ impl<'a> Tracer<'a> {
         let mut best: Option<Hit> = None;
         let mut t_far = t_max;
         for (object, o) in self.scene.objects.iter().enumerate() {
-            if let Some(t) = o.shape.intersect(ray, t_min, t_far) {
-                t_far = t;
-                best = Some(Hit { t, object });
+            if let Some(h) = o.shape.intersect(ray, t_min, t_far) {
+                t_far = h.t;
+                best = Some(Hit {
+                    t: h.t,
+                    object,
+                    shape: h,
+                });
             }
         }
         best
@@ -98,7 +103,7 @@ impl<'a> Tracer<'a> {
         self.scene
             .objects
             .iter()
-            .any(|o| o.shape.intersect(ray, 0.0, t_max).is_some())
+            .any(|o| o.shape.occludes(ray, 0.0, t_max))
     }
 
     /// The colour of pixel (`x`, `y`): the mean of its N×N regular sub-pixel samples.
@@ -152,53 +157,74 @@ impl<'a> Tracer<'a> {
         };
         let object = &scene.objects[hit.object];
         let p = ray.at(hit.t);
-        let normal = object.shape.normal_at(p);
-        let toward_ray = -ray.dir;
-        let n = if normal.dot(toward_ray) < 0.0 {
-            -normal
-        } else {
-            normal
-        };
-        let v = match scene.shading.viewer {
-            ViewerMode::Local => toward_ray,
-            ViewerMode::Infinite => self.v_infinite,
-        };
-        let point = SurfacePoint::new(p, n, v);
-        let material = scene.material_of(object);
-        let origin = p + n * self.epsilon;
-        let shadows = scene.shading.shadows;
+        let normal = object.shape.normal_at(p, &hit.shape);
+        // Shade the side that faces the ray.
+        let facing = if normal.dot(ray.dir) > 0.0 { -1.0 } else { 1.0 };
         let mut lights = Vec::new();
-        let settings = scene.settings_of(object);
-        let shade = shade_each(
-            &settings,
-            material,
-            &scene.lights,
-            &point,
-            |_, s| {
-                if !shadows {
-                    return 1.0;
+        let (point, shade, lit) = match (&object.shape, scene.shading.interpolation) {
+            (Shape::Mesh(mesh), interpolation) => {
+                let tri = hit.shape.triangle;
+                let material_index = mesh.triangles[tri as usize].material as usize;
+                let settings = scene.settings_for(material_index);
+                let material = &scene.materials[material_index].material;
+                match interpolation {
+                    Interpolation::Phong => {
+                        let n = facing * mesh.shading_normal(tri, hit.shape.u, hit.shape.v);
+                        let point = SurfacePoint::new(p, n, self.view_at(p, ray));
+                        let (shade, lit) = self.evaluate(
+                            &settings,
+                            material,
+                            &point,
+                            record.then_some(&mut lights),
+                        );
+                        (point, shade, lit)
+                    }
+                    Interpolation::Flat => {
+                        let [a, b, c] = mesh.corners(tri);
+                        let centroid = (a + b + c) / 3.0;
+                        let n = facing * normal;
+                        let point = SurfacePoint::new(centroid, n, self.view_at(centroid, ray));
+                        let (shade, lit) = self.evaluate(
+                            &settings,
+                            material,
+                            &point,
+                            record.then_some(&mut lights),
+                        );
+                        (point, shade, lit)
+                    }
+                    Interpolation::Gouraud => {
+                        let corners = mesh.corners(tri);
+                        let normals = mesh.corner_normals(tri);
+                        let w = [1.0 - hit.shape.u - hit.shape.v, hit.shape.u, hit.shape.v];
+                        let mut shade = Shade::default();
+                        let mut lit = Vec3A::ZERO;
+                        for k in 0..3 {
+                            let vp = SurfacePoint::new(
+                                corners[k],
+                                facing * normals[k],
+                                self.view_at(corners[k], ray),
+                            );
+                            let (s, l) = self.evaluate(&settings, material, &vp, None);
+                            shade.emission += w[k] * s.emission;
+                            shade.ambient += w[k] * s.ambient;
+                            shade.diffuse += w[k] * s.diffuse;
+                            shade.specular += w[k] * s.specular;
+                            lit += w[k] * l;
+                        }
+                        let n = facing * mesh.shading_normal(tri, hit.shape.u, hit.shape.v);
+                        (SurfacePoint::new(p, n, self.view_at(p, ray)), shade, lit)
+                    }
                 }
-                let t_max = if s.distance.is_finite() {
-                    (s.distance - self.epsilon).max(0.0)
-                } else {
-                    f32::INFINITY
-                };
-                if self.occluded(&Ray::new(origin, s.l), t_max) {
-                    0.0
-                } else {
-                    1.0
-                }
-            },
-            |t| {
-                if record {
-                    lights.push(*t);
-                }
-            },
-        );
-        let mut lit = shade.color();
-        if settings.model == Model::Gl {
-            lit = lit.clamp(Vec3A::ZERO, Vec3A::ONE);
-        }
+            }
+            _ => {
+                let settings = scene.settings_of(object);
+                let material = scene.material_of(object);
+                let point = SurfacePoint::new(p, facing * normal, self.view_at(p, ray));
+                let (shade, lit) =
+                    self.evaluate(&settings, material, &point, record.then_some(&mut lights));
+                (point, shade, lit)
+            }
+        };
         let (depth, s0, color) = match &scene.atmosphere {
             None => (self.eye_plane_depth(p), 1.0, lit),
             Some(Atmosphere::DepthCue(cue, distance)) => {
@@ -227,6 +253,64 @@ impl<'a> Tracer<'a> {
             lit,
             color,
         }
+    }
+
+    /// `V` at `p`: back along the primary ray for a local viewer (towards the eye in
+    /// perspective, the constant view direction in orthographic), the constant for an infinite one.
+    #[inline]
+    fn view_at(&self, p: Vec3A, ray: &Ray) -> Vec3A {
+        match self.scene.shading.viewer {
+            ViewerMode::Infinite => self.v_infinite,
+            ViewerMode::Local if self.frame.orthographic => -ray.dir,
+            ViewerMode::Local => (self.frame.eye - p).normalize_or(-ray.dir),
+        }
+    }
+
+    /// Shade one point, with shadow rays if the scene asks; returns the terms and the lit colour
+    /// (clamped per evaluation under `gl`, as OpenGL clamps per vertex).
+    #[inline]
+    fn evaluate(
+        &self,
+        settings: &Settings,
+        material: &Material,
+        point: &SurfacePoint,
+        record: Option<&mut Vec<LightTerms>>,
+    ) -> (Shade, Vec3A) {
+        let scene = self.scene;
+        let origin = point.p + point.n * self.epsilon;
+        let shadows = scene.shading.shadows;
+        let mut record = record;
+        let shade = shade_each(
+            settings,
+            material,
+            &scene.lights,
+            point,
+            |_, s| {
+                if !shadows {
+                    return 1.0;
+                }
+                let t_max = if s.distance.is_finite() {
+                    (s.distance - self.epsilon).max(0.0)
+                } else {
+                    f32::INFINITY
+                };
+                if self.occluded(&Ray::new(origin, s.l), t_max) {
+                    0.0
+                } else {
+                    1.0
+                }
+            },
+            |t| {
+                if let Some(r) = record.as_deref_mut() {
+                    r.push(*t);
+                }
+            },
+        );
+        let mut lit = shade.color();
+        if settings.model == Model::Gl {
+            lit = lit.clamp(Vec3A::ZERO, Vec3A::ONE);
+        }
+        (shade, lit)
     }
 
     #[inline]

@@ -214,8 +214,14 @@ impl Scene {
     /// The shading settings for an object: the scene's, with its material's model if it has one.
     #[must_use]
     pub fn settings_of(&self, object: &Object) -> Settings {
+        self.settings_for(object.material)
+    }
+
+    /// The shading settings for material `index`: the scene's, with the material's own model.
+    #[must_use]
+    pub fn settings_for(&self, index: usize) -> Settings {
         let mut s = self.shading.settings;
-        if let Some(m) = self.materials[object.material].model {
+        if let Some(m) = self.materials[index].model {
             s.model = m;
         }
         s

@@ -1,0 +1,323 @@
+//! A bounding volume hierarchy: binned SAH build, flattened depth-first nodes, ordered traversal.
+
+use super::{Aabb, Ray};
+use glam::Vec3A;
+
+/// Bins per axis in the SAH sweep.
+const BINS: usize = 16;
+/// Leaves hold at most this many primitives.
+const MAX_LEAF: usize = 4;
+/// Cost of one traversal step relative to one primitive test.
+const TRAVERSAL_COST: f32 = 1.0;
+/// Deeper than this the build makes leaves (or, past a leaf's capacity, median splits, which
+/// add at most log2(65,536) = 16 levels), so the traversal stack below never overflows.
+const MAX_BUILD_DEPTH: usize = 100;
+/// Traversal stack size: one slot per level at most.
+const STACK: usize = MAX_BUILD_DEPTH + 24;
+
+/// One node, 32 bytes. Interior: the left child is the next node, the right child is at
+/// `offset`, `count` is 0 and `axis` is the split axis. Leaf: primitives `offset .. offset + count`.
+#[derive(Clone, Copy, Debug)]
+#[repr(C)]
+struct Node {
+    min: [f32; 3],
+    offset: u32,
+    max: [f32; 3],
+    count: u16,
+    axis: u16,
+}
+
+/// A BVH over primitives given by their bounds. It stores only the tree and the order of the
+/// primitives (`order[i]` is the caller's index of the i-th primitive in leaf order); the caller
+/// keeps the primitives, ideally reordered by [`Bvh::order`] so leaves are contiguous in memory.
+#[derive(Clone, Debug, Default)]
+pub struct Bvh {
+    nodes: Vec<Node>,
+    order: Vec<u32>,
+}
+
+struct Build<'a> {
+    bounds: &'a [Aabb],
+    centroids: Vec<Vec3A>,
+    nodes: Vec<Node>,
+}
+
+impl Bvh {
+    /// Build over primitives with these bounds (SAH, binned). Empty input gives an empty tree.
+    #[must_use]
+    pub fn build(bounds: &[Aabb]) -> Bvh {
+        let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
+        if bounds.is_empty() {
+            return Bvh::default();
+        }
+        let mut b = Build {
+            bounds,
+            centroids: bounds.iter().map(Aabb::center).collect(),
+            nodes: Vec::with_capacity(2 * bounds.len() / MAX_LEAF + 1),
+        };
+        b.node(&mut order, 0, 0);
+        Bvh {
+            nodes: b.nodes,
+            order,
+        }
+    }
+
+    /// The caller's primitive index for each position in leaf order.
+    #[must_use]
+    pub fn order(&self) -> &[u32] {
+        &self.order
+    }
+
+    /// Number of nodes.
+    #[must_use]
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Visit the leaves the ray may hit, nearest first, calling `test(i, t_max)` for each
+    /// primitive position `i` (in leaf order) in them; `test` returns the primitive's hit
+    /// distance if it is closer than `t_max`, which then shrinks the search.
+    #[inline]
+    pub fn closest(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        mut t_max: f32,
+        mut test: impl FnMut(u32, f32) -> Option<f32>,
+    ) -> f32 {
+        if self.nodes.is_empty() {
+            return t_max;
+        }
+        let inv = ray.dir.recip();
+        let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
+        let mut stack = [0u32; STACK];
+        let mut sp = 0usize;
+        let mut at = 0u32;
+        loop {
+            let node = &self.nodes[at as usize];
+            if node.count > 0 {
+                for i in node.offset..node.offset + u32::from(node.count) {
+                    if let Some(t) = test(i, t_max) {
+                        t_max = t;
+                    }
+                }
+            } else {
+                let left = at + 1;
+                let right = node.offset;
+                let (near, far) = if neg[node.axis as usize] {
+                    (right, left)
+                } else {
+                    (left, right)
+                };
+                let hn = self.slab(near, ray.origin, inv, t_min, t_max);
+                let hf = self.slab(far, ray.origin, inv, t_min, t_max);
+                match (hn, hf) {
+                    (true, true) => {
+                        stack[sp] = far;
+                        sp += 1;
+                        at = near;
+                        continue;
+                    }
+                    (true, false) => {
+                        at = near;
+                        continue;
+                    }
+                    (false, true) => {
+                        at = far;
+                        continue;
+                    }
+                    (false, false) => {}
+                }
+            }
+            // Pop the next node still in reach: t_max may have shrunk since it was pushed.
+            loop {
+                if sp == 0 {
+                    return t_max;
+                }
+                sp -= 1;
+                let n = stack[sp];
+                if self.slab(n, ray.origin, inv, t_min, t_max) {
+                    at = n;
+                    break;
+                }
+            }
+        }
+    }
+
+    /// Whether `test(i)` holds for any primitive in a leaf the ray reaches within (`t_min`,
+    /// `t_max`); stops at the first.
+    #[inline]
+    pub fn any(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        mut test: impl FnMut(u32) -> bool,
+    ) -> bool {
+        if self.nodes.is_empty() {
+            return false;
+        }
+        let inv = ray.dir.recip();
+        let mut stack = [0u32; STACK];
+        let mut sp = 1usize;
+        while sp > 0 {
+            sp -= 1;
+            let at = stack[sp];
+            if !self.slab(at, ray.origin, inv, t_min, t_max) {
+                continue;
+            }
+            let node = &self.nodes[at as usize];
+            if node.count > 0 {
+                if (node.offset..node.offset + u32::from(node.count)).any(&mut test) {
+                    return true;
+                }
+            } else {
+                stack[sp] = at + 1;
+                stack[sp + 1] = node.offset;
+                sp += 2;
+            }
+        }
+        false
+    }
+
+    #[inline]
+    fn slab(&self, node: u32, origin: Vec3A, inv: Vec3A, t_min: f32, t_max: f32) -> bool {
+        let n = &self.nodes[node as usize];
+        let t0 = (Vec3A::from_array(n.min) - origin) * inv;
+        let t1 = (Vec3A::from_array(n.max) - origin) * inv;
+        let near = t0.min(t1).max_element().max(t_min);
+        let far = t0.max(t1).min_element().min(t_max);
+        near <= far
+    }
+}
+
+impl Build<'_> {
+    /// Build the subtree over `prims` (a slice of the order starting at `first`); returns its index.
+    fn node(&mut self, prims: &mut [u32], first: usize, depth: usize) -> u32 {
+        let index = self.nodes.len() as u32;
+        let bounds = prims
+            .iter()
+            .fold(Aabb::EMPTY, |b, &p| b.union(self.bounds[p as usize]));
+        self.nodes.push(Node {
+            min: bounds.min.to_array(),
+            offset: first as u32,
+            max: bounds.max.to_array(),
+            count: prims.len() as u16,
+            axis: 0,
+        });
+        if prims.len() <= MAX_LEAF {
+            return index;
+        }
+        let fits_leaf = prims.len() <= u16::MAX as usize;
+        let split = if depth >= MAX_BUILD_DEPTH {
+            None
+        } else {
+            self.best_split(prims, &bounds)
+        };
+        let Some((axis, split)) = split else {
+            if fits_leaf && (prims.len() <= 4 * MAX_LEAF || depth >= MAX_BUILD_DEPTH) {
+                return index;
+            }
+            // No useful SAH split (all centroids equal, say): split in the middle by count.
+            let mid = prims.len() / 2;
+            return self.interior(index, prims, first, mid, 0, depth);
+        };
+        // Partition by bin.
+        let (lo, hi) = self.centroid_range(prims, axis);
+        let scale = BINS as f32 / (hi - lo);
+        let mut mid = 0;
+        for i in 0..prims.len() {
+            let c = self.centroids[prims[i] as usize][axis];
+            let bin = (((c - lo) * scale) as usize).min(BINS - 1);
+            if bin < split {
+                prims.swap(i, mid);
+                mid += 1;
+            }
+        }
+        if mid == 0 || mid == prims.len() {
+            mid = prims.len() / 2;
+        }
+        self.interior(index, prims, first, mid, axis, depth)
+    }
+
+    fn interior(
+        &mut self,
+        index: u32,
+        prims: &mut [u32],
+        first: usize,
+        mid: usize,
+        axis: usize,
+        depth: usize,
+    ) -> u32 {
+        let (l, r) = prims.split_at_mut(mid);
+        self.node(l, first, depth + 1);
+        let right = self.node(r, first + mid, depth + 1);
+        let n = &mut self.nodes[index as usize];
+        n.count = 0;
+        n.offset = right;
+        n.axis = axis as u16;
+        index
+    }
+
+    fn centroid_range(&self, prims: &[u32], axis: usize) -> (f32, f32) {
+        prims
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &p| {
+                let c = self.centroids[p as usize][axis];
+                (lo.min(c), hi.max(c))
+            })
+    }
+
+    /// The axis and bin boundary with the lowest SAH cost, if it beats a leaf.
+    fn best_split(&self, prims: &[u32], bounds: &Aabb) -> Option<(usize, usize)> {
+        let leaf_cost = prims.len() as f32;
+        let parent_area = bounds.half_area().max(f32::MIN_POSITIVE);
+        let mut best: Option<(f32, usize, usize)> = None;
+        for axis in 0..3 {
+            let (lo, hi) = self.centroid_range(prims, axis);
+            if hi <= lo || !(hi - lo).is_finite() {
+                continue;
+            }
+            let scale = BINS as f32 / (hi - lo);
+            let mut bin_bounds = [Aabb::EMPTY; BINS];
+            let mut bin_count = [0u32; BINS];
+            for &p in prims {
+                let c = self.centroids[p as usize][axis];
+                let b = (((c - lo) * scale) as usize).min(BINS - 1);
+                bin_bounds[b] = bin_bounds[b].union(self.bounds[p as usize]);
+                bin_count[b] += 1;
+            }
+            // Sweep from the right, then from the left.
+            let mut right_area = [0f32; BINS];
+            let mut right_count = [0u32; BINS];
+            let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
+            for b in (1..BINS).rev() {
+                acc = acc.union(bin_bounds[b]);
+                cnt += bin_count[b];
+                right_area[b] = acc.half_area();
+                right_count[b] = cnt;
+            }
+            let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
+            for split in 1..BINS {
+                acc = acc.union(bin_bounds[split - 1]);
+                cnt += bin_count[split - 1];
+                if cnt == 0 || right_count[split] == 0 {
+                    continue;
+                }
+                let cost = TRAVERSAL_COST
+                    + (acc.half_area() * cnt as f32
+                        + right_area[split] * right_count[split] as f32)
+                        / parent_area;
+                if best.is_none_or(|(c, _, _)| cost < c) {
+                    best = Some((cost, axis, split));
+                }
+            }
+        }
+        match best {
+            Some((cost, axis, split)) if cost < leaf_cost || prims.len() > u16::MAX as usize => {
+                Some((axis, split))
+            }
+            _ => None,
+        }
+    }
+}

@@ -1,0 +1,248 @@
+//! Triangle meshes with per-vertex normals and a BVH.
+
+use super::{Aabb, Bvh, Ray, RayShear};
+use glam::{Mat3A, Vec3A};
+
+/// One triangle: position indices, normal indices, and its material (an index into the scene's
+/// materials).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshTriangle {
+    /// Indices into [`Mesh::positions`].
+    pub v: [u32; 3],
+    /// Indices into [`Mesh::normals`].
+    pub n: [u32; 3],
+    /// Index into the scene's materials.
+    pub material: u32,
+}
+
+/// Where a ray meets a mesh.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshHit {
+    /// Ray parameter.
+    pub t: f32,
+    /// Index into [`Mesh::triangles`].
+    pub triangle: u32,
+    /// Barycentric weight of the triangle's second vertex.
+    pub u: f32,
+    /// Barycentric weight of its third vertex.
+    pub v: f32,
+}
+
+/// A triangle mesh ready for ray casting: world-space positions, unit normals, triangles in
+/// BVH leaf order.
+#[derive(Clone, Debug)]
+pub struct Mesh {
+    /// Vertex positions.
+    pub positions: Vec<Vec3A>,
+    /// Unit vertex normals.
+    pub normals: Vec<Vec3A>,
+    /// Triangles, in the order of the BVH's leaves.
+    pub triangles: Vec<MeshTriangle>,
+    /// Unit geometric normal of each triangle (`(b − a) × (c − a)`, counter-clockwise front),
+    /// zero for a degenerate one.
+    pub face_normals: Vec<Vec3A>,
+    /// The bounds of all positions.
+    pub bounds: Aabb,
+    /// Where the mesh came from, for messages and `--dump-scene`.
+    pub source: String,
+    bvh: Bvh,
+}
+
+impl PartialEq for Mesh {
+    fn eq(&self, other: &Mesh) -> bool {
+        self.positions == other.positions
+            && self.normals == other.normals
+            && self.triangles == other.triangles
+    }
+}
+
+/// Scale, then rotate about x, y and z in that order (degrees), then translate (SCENE.md).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transform {
+    /// Per-axis scale (all components non-zero).
+    pub scale: Vec3A,
+    /// Rotation angles about x, y, z in degrees.
+    pub rotate: Vec3A,
+    /// Translation.
+    pub translate: Vec3A,
+}
+
+impl Default for Transform {
+    fn default() -> Transform {
+        Transform {
+            scale: Vec3A::ONE,
+            rotate: Vec3A::ZERO,
+            translate: Vec3A::ZERO,
+        }
+    }
+}
+
+impl Transform {
+    /// The linear part `R·S` (rotation after scale).
+    #[must_use]
+    pub fn linear(&self) -> Mat3A {
+        let r = Mat3A::from_rotation_z(self.rotate.z.to_radians())
+            * Mat3A::from_rotation_y(self.rotate.y.to_radians())
+            * Mat3A::from_rotation_x(self.rotate.x.to_radians());
+        r * Mat3A::from_diagonal(self.scale.into())
+    }
+
+    /// Transform a point.
+    #[must_use]
+    pub fn point(&self, p: Vec3A) -> Vec3A {
+        self.linear() * p + self.translate
+    }
+}
+
+impl Mesh {
+    /// Build a mesh from positions, optional per-corner normals, and per-triangle materials,
+    /// applying `transform`. Corners without a normal (`None` for the triangle) get the
+    /// angle-weighted average of the face normals around their position: each face counts with
+    /// its interior angle at that vertex (Thürmer and Wüthrich, 1998), which does not depend on
+    /// how the surface happens to be triangulated.
+    #[must_use]
+    pub fn new(
+        positions: &[Vec3A],
+        normals: &[Vec3A],
+        triangles: &[([u32; 3], Option<[u32; 3]>, u32)],
+        transform: &Transform,
+        source: String,
+    ) -> Mesh {
+        let linear = transform.linear();
+        let normal_matrix = linear.inverse().transpose();
+        let positions: Vec<Vec3A> = positions
+            .iter()
+            .map(|&p| linear * p + transform.translate)
+            .collect();
+        let mut out_normals: Vec<Vec3A> = normals
+            .iter()
+            .map(|&n| (normal_matrix * n).normalize_or_zero())
+            .collect();
+        let face = |v: [u32; 3]| {
+            let [a, b, c] = v.map(|i| positions[i as usize]);
+            (b - a).cross(c - a).normalize_or_zero()
+        };
+        // Smooth normals for the corners that have none.
+        let smooth_base = out_normals.len() as u32;
+        let needs_smooth = triangles.iter().any(|t| t.1.is_none());
+        if needs_smooth {
+            let mut acc = vec![Vec3A::ZERO; positions.len()];
+            for (v, _, _) in triangles {
+                let n = face(*v);
+                if n == Vec3A::ZERO {
+                    continue;
+                }
+                let p = v.map(|i| positions[i as usize]);
+                for k in 0..3 {
+                    let e1 = (p[(k + 1) % 3] - p[k]).normalize_or_zero();
+                    let e2 = (p[(k + 2) % 3] - p[k]).normalize_or_zero();
+                    let angle = e1.dot(e2).clamp(-1.0, 1.0).acos();
+                    acc[v[k] as usize] += angle * n;
+                }
+            }
+            out_normals.extend(acc.into_iter().map(Vec3A::normalize_or_zero));
+        }
+        let mut tris: Vec<MeshTriangle> = triangles
+            .iter()
+            .map(|(v, n, material)| MeshTriangle {
+                v: *v,
+                n: n.unwrap_or_else(|| v.map(|i| smooth_base + i)),
+                material: *material,
+            })
+            .collect();
+        // A zero normal (a zero vn in the file, or a vertex of degenerate faces only) falls back
+        // to the face normal at shading time; see `Mesh::shading_normal`.
+        let bounds_of = |t: &MeshTriangle| {
+            t.v.iter()
+                .fold(Aabb::EMPTY, |b, &i| b.grow(positions[i as usize]))
+        };
+        let tri_bounds: Vec<Aabb> = tris.iter().map(bounds_of).collect();
+        let bvh = Bvh::build(&tri_bounds);
+        tris = bvh.order().iter().map(|&i| tris[i as usize]).collect();
+        let face_normals = tris.iter().map(|t| face(t.v)).collect();
+        let bounds = positions.iter().fold(Aabb::EMPTY, |b, &p| b.grow(p));
+        Mesh {
+            positions,
+            normals: out_normals,
+            triangles: tris,
+            face_normals,
+            bounds,
+            source,
+            bvh,
+        }
+    }
+
+    /// Number of BVH nodes.
+    #[must_use]
+    pub fn bvh_nodes(&self) -> usize {
+        self.bvh.node_count()
+    }
+
+    /// The closest hit with `t` in (`t_min`, `t_max`).
+    #[must_use]
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<MeshHit> {
+        let shear = RayShear::new(ray);
+        let mut best = None;
+        self.bvh.closest(ray, t_min, t_max, |i, t_far| {
+            let t = &self.triangles[i as usize];
+            let [a, b, c] = t.v.map(|k| self.positions[k as usize]);
+            let h = shear.intersect(a, b, c, t_min, t_far)?;
+            best = Some(MeshHit {
+                t: h.t,
+                triangle: i,
+                u: h.u,
+                v: h.v,
+            });
+            Some(h.t)
+        });
+        best
+    }
+
+    /// Whether anything of the mesh lies along the ray within (`t_min`, `t_max`).
+    #[must_use]
+    #[inline]
+    pub fn occludes(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
+        let shear = RayShear::new(ray);
+        self.bvh.any(ray, t_min, t_max, |i| {
+            let t = &self.triangles[i as usize];
+            let [a, b, c] = t.v.map(|k| self.positions[k as usize]);
+            shear.intersect(a, b, c, t_min, t_max).is_some()
+        })
+    }
+
+    /// The three corner positions of a triangle.
+    #[must_use]
+    #[inline]
+    pub fn corners(&self, triangle: u32) -> [Vec3A; 3] {
+        self.triangles[triangle as usize]
+            .v
+            .map(|k| self.positions[k as usize])
+    }
+
+    /// The three corner normals of a triangle, each falling back to the face normal if zero.
+    #[must_use]
+    #[inline]
+    pub fn corner_normals(&self, triangle: u32) -> [Vec3A; 3] {
+        let f = self.face_normals[triangle as usize];
+        self.triangles[triangle as usize].n.map(|k| {
+            let n = self.normals[k as usize];
+            if n == Vec3A::ZERO {
+                f
+            } else {
+                n
+            }
+        })
+    }
+
+    /// The interpolated unit normal at barycentrics (`u`, `v`) (Phong interpolation), or the
+    /// face normal where the interpolation cancels out.
+    #[must_use]
+    #[inline]
+    pub fn shading_normal(&self, triangle: u32, u: f32, v: f32) -> Vec3A {
+        let [na, nb, nc] = self.corner_normals(triangle);
+        let n = (1.0 - u - v) * na + u * nb + v * nc;
+        n.try_normalize()
+            .unwrap_or(self.face_normals[triangle as usize])
+    }
+}
