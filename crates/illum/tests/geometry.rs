@@ -1,7 +1,7 @@
 //! Ray–triangle, BVH and tessellation, checked against closed forms and brute force.
 
 use glam::Vec3A;
-use illum::geometry::{uv_sphere, Mesh, Ray, RayShear, Shape, Sphere, Transform};
+use illum::geometry::{uv_sphere, Face, Mesh, Ray, RayShear, Shape, Sphere, Transform};
 use proptest::prelude::*;
 
 #[test]
@@ -85,7 +85,11 @@ fn random_soup(seed: u64, n: usize) -> Vec<[Vec3A; 3]> {
 fn soup_mesh(tris: &[[Vec3A; 3]]) -> Mesh {
     let positions: Vec<Vec3A> = tris.iter().flatten().copied().collect();
     let faces: Vec<_> = (0..tris.len() as u32)
-        .map(|i| ([3 * i, 3 * i + 1, 3 * i + 2], None, 0))
+        .map(|i| Face {
+            v: [3 * i, 3 * i + 1, 3 * i + 2],
+            n: None,
+            material: 0,
+        })
         .collect();
     Mesh::new(
         &positions,
@@ -150,10 +154,26 @@ fn smooth_normals_are_angle_weighted() {
         Vec3A::new(1.0, 1.0, 0.0),
     ];
     let faces = vec![
-        ([0, 2, 4], None, 0), // z = 0 face, split in two (outward normal −z)
-        ([0, 4, 1], None, 0),
-        ([0, 1, 3], None, 0), // y = 0 face (−y)
-        ([0, 3, 2], None, 0), // x = 0 face (−x)
+        Face {
+            v: [0, 2, 4],
+            n: None,
+            material: 0,
+        }, // z = 0 face, split in two (outward normal −z)
+        Face {
+            v: [0, 4, 1],
+            n: None,
+            material: 0,
+        },
+        Face {
+            v: [0, 1, 3],
+            n: None,
+            material: 0,
+        }, // y = 0 face (−y)
+        Face {
+            v: [0, 3, 2],
+            n: None,
+            material: 0,
+        }, // x = 0 face (−x)
     ];
     let m = Mesh::new(&p, &[], &faces, &Transform::default(), "corner".into());
     let n = m.normals[m.triangles[0].n[0] as usize];

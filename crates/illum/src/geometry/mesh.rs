@@ -15,6 +15,18 @@ pub struct MeshTriangle {
     pub material: u32,
 }
 
+/// A triangle as given to [`Mesh::new`]: position indices, optional normal indices (`None`:
+/// use smooth normals computed from the faces), and a material index.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Face {
+    /// Indices into the positions.
+    pub v: [u32; 3],
+    /// Indices into the normals, if the corners have them.
+    pub n: Option<[u32; 3]>,
+    /// Index into the scene's materials.
+    pub material: u32,
+}
+
 /// Where a ray meets a mesh.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MeshHit {
@@ -104,7 +116,7 @@ impl Mesh {
     pub fn new(
         positions: &[Vec3A],
         normals: &[Vec3A],
-        triangles: &[([u32; 3], Option<[u32; 3]>, u32)],
+        triangles: &[Face],
         transform: &Transform,
         source: String,
     ) -> Mesh {
@@ -124,10 +136,11 @@ impl Mesh {
         };
         // Smooth normals for the corners that have none.
         let smooth_base = out_normals.len() as u32;
-        let needs_smooth = triangles.iter().any(|t| t.1.is_none());
+        let needs_smooth = triangles.iter().any(|t| t.n.is_none());
         if needs_smooth {
             let mut acc = vec![Vec3A::ZERO; positions.len()];
-            for (v, _, _) in triangles {
+            for f in triangles {
+                let v = &f.v;
                 let n = face(*v);
                 if n == Vec3A::ZERO {
                     continue;
@@ -144,10 +157,10 @@ impl Mesh {
         }
         let mut tris: Vec<MeshTriangle> = triangles
             .iter()
-            .map(|(v, n, material)| MeshTriangle {
-                v: *v,
-                n: n.unwrap_or_else(|| v.map(|i| smooth_base + i)),
-                material: *material,
+            .map(|f| MeshTriangle {
+                v: f.v,
+                n: f.n.unwrap_or_else(|| f.v.map(|i| smooth_base + i)),
+                material: f.material,
             })
             .collect();
         // A zero normal (a zero vn in the file, or a vertex of degenerate faces only) falls back

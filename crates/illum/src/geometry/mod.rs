@@ -11,7 +11,7 @@ mod triangle;
 
 pub use aabb::Aabb;
 pub use bvh::Bvh;
-pub use mesh::{Mesh, MeshHit, MeshTriangle, Transform};
+pub use mesh::{Face, Mesh, MeshHit, MeshTriangle, Transform};
 pub use plane::Plane;
 pub use ray::Ray;
 pub use sphere::Sphere;

@@ -1,6 +1,6 @@
 //! Shapes turned into triangle meshes.
 
-use super::{Mesh, Transform};
+use super::{Face, Mesh, Transform};
 use glam::Vec3A;
 use std::f32::consts::PI;
 
@@ -59,10 +59,18 @@ pub fn uv_sphere(center: Vec3A, radius: f32, stacks: u32, slices: u32, material:
             let (a, b) = (index(i, j), index(i, j + 1));
             let (c, d) = (index(i + 1, j), index(i + 1, j + 1));
             if i != 0 {
-                tris.push(([a, c, b], Some([a, c, b]), material));
+                tris.push(Face {
+                    v: [a, c, b],
+                    n: Some([a, c, b]),
+                    material,
+                });
             }
             if i != stacks - 1 {
-                tris.push(([b, c, d], Some([b, c, d]), material));
+                tris.push(Face {
+                    v: [b, c, d],
+                    n: Some([b, c, d]),
+                    material,
+                });
             }
         }
     }
