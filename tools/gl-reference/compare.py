@@ -6,8 +6,9 @@
 
 Per channel of "lit" and "color" it takes |A - B|, prints the maximum for each
 of the two and the worst case/vertex/channel, and exits 1 if a maximum is above
---tol (2 if the files do not line up: different case counts, names or vertex
-counts, or a null / non-number value).
+--tol, or if any value is null (NaN/Inf written as null counts as an infinite
+difference); 2 if the files do not line up (different case counts, names or
+vertex counts, or a value that is not a list of 4 numbers).
 
 With --cases and --skip-deviations, vertices that sit on a documented Mesa
 deviation (mesa_deviations.py, DEVIATIONS.md) are left out and counted; use it
@@ -96,19 +97,14 @@ def main():
     for key in ("lit", "color"):
         lst = sorted(worst[key], key=lambda t: -t[0])[:max(args.top, 1)]
         if not lst:
-            print("%-5s no vertices" % key)
+            print("%-5s no vertices compared" % key)
             continue
-        d, ci, vi, ch = lst[0]
-        print("%-5s max |A-B| = %.3g   (worst: case %d %s, vertex %d, channel %s)"
-              % (key, d, ci, json.dumps(A[ci].get("name")), vi, "rgba"[ch]))
-        for d, ci, vi, ch in lst[1:]:
-            print("      %.3g  case %d %s vertex %d channel %s  A=%s B=%s"
-                  % (d, ci, json.dumps(A[ci].get("name")), vi, "rgba"[ch],
+        for rank, (d, ci, vi, ch) in enumerate(lst):
+            head = ("%-5s max |A-B| = %.3g" % (key, d)) if rank == 0 else "      %.3g" % d
+            print("%s  at case %d %s, vertex %d, channel %s\n        A=%s\n        B=%s"
+                  % (head, ci, json.dumps(A[ci].get("name")), vi, "rgba"[ch],
                      A[ci]["vertices"][vi][key], B[ci]["vertices"][vi][key]))
-        if args.top >= 1 and len(lst) >= 1:
-            d0, ci, vi, ch = lst[0]
-            print("      A=%s\n      B=%s" % (A[ci]["vertices"][vi][key], B[ci]["vertices"][vi][key]))
-        if d > args.tol or lst[0][0] > args.tol:
+        if not lst[0][0] <= args.tol:
             status = 1
     print("%d cases, %d vertices, tolerance %g: %s"
           % (len(A), nverts, args.tol, "FAIL" if status else "ok"))

@@ -241,16 +241,19 @@ def generate(seed, ncases, nverts, raw=False):
     g = Gen(seed)
     cases = []
     for i in range(ncases):
-        c = g.case(i, nverts)
-        tries = 0
-        while len(c["vertices"]) < nverts:
-            v = g.vertex(c)
-            if not raw and deviation_hits(c, v):
-                tries += 1
-                if tries < 1000:
+        while True:
+            c = g.case(i, nverts)
+            tries = 0
+            while len(c["vertices"]) < nverts and tries < 200:
+                v = g.vertex(c)
+                if not raw and deviation_hits(c, v):
+                    tries += 1  # redraw: this vertex sits on a documented deviation
                     continue
-                raise SystemExit("case %d: cannot draw a vertex off the deviations" % i)
-            c["vertices"].append(v)
+                c["vertices"].append(v)
+            if len(c["vertices"]) == nverts:
+                break
+            # Almost every vertex of this case is on a deviation (e.g. shininess 0 with
+            # many attenuated lights): draw a new case in its place.
         cases.append(c)
     return cases
 

@@ -297,21 +297,24 @@ def main():
     ap.add_argument("--renew", type=int, default=50, metavar="N",
                     help="renew the GL context every N cases (0: never); results do not "
                          "depend on it, only speed and memory do")
+    ap.add_argument("--progress", action="store_true", help="report progress on stderr")
     ap.add_argument("--version", action="store_true", help="print GL_VERSION/RENDERER and exit")
     args = ap.parse_args()
 
+    cases = None if args.version else caseio.load_cases(args.cases)  # fail fast on bad input
     mesa = Mesa(args.fragment_clamp)
     if args.version:
         for k, v in mesa.version().items():
             print("%s: %s" % (k, v))
         return 0
-    cases = caseio.load_cases(args.cases)
     results = []
     try:
         for ci, case in enumerate(cases):
             if ci and args.renew and ci % args.renew == 0:
                 mesa.new_context()
             results.append((case["name"], mesa.run_case(case)))
+            if args.progress and (ci + 1) % 100 == 0:
+                sys.stderr.write("gl_reference: %d/%d cases\n" % (ci + 1, len(cases)))
     except GLFailure as e:
         sys.stderr.write("gl failure: %s\n" % e)
         return 3

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Regenerate the OpenGL reference fixtures in tests/fixtures/gl/ with Mesa (OSMesa).
 # Needs libosmesa6 and the packages in requirements.txt (see README.md); installs nothing.
-#   tools/gl-reference/regen.sh            # takes about 4 minutes on 2 cores
+#   tools/gl-reference/regen.sh            # takes 5-7 minutes on 2 cores (Mesa compiles a
+#                                          # shader variant for almost every case)
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 fix=$(cd "$here/../../tests/fixtures/gl" && pwd)
@@ -15,7 +16,7 @@ cd "$here"
 "$py" gl_reference.py --version | tee "$fix/mesa-version.txt"
 echo "gen_cases.py --seed $seed --cases $cases --vertices $verts" >> "$fix/mesa-version.txt"
 "$py" gen_cases.py --seed "$seed" --cases "$cases" --vertices "$verts" -o "$fix/cases.json"
-"$py" gl_reference.py "$fix/cases.json" -o "$fix/mesa.json"
+"$py" gl_reference.py --progress "$fix/cases.json" -o "$fix/mesa.json"
 "$py" gl_reference.py "$fix/deviations.json" -o "$fix/deviations-mesa.json"
 
 # Sanity check: on the (deviation-free) fixture cases Mesa must agree with the spec model.

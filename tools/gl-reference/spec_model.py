@@ -157,8 +157,10 @@ def shade_vertex(case, vertex, fog_distance="abs-z", parts=None):
             f = math.exp(-((fog["density"] * cdist) ** 2))
         f = clamp01(f)
         # 3.10: C = f C_r + (1 - f) C_f on R, G, B; alpha is not changed by fog.
+        # The fog colour's components are clamped to [0, 1] when specified (3.10).
+        cf = [clamp01(x) for x in fog["color"]]
         for c in range(3):
-            col[c] = f * col[c] + (1.0 - f) * fog["color"][c]
+            col[c] = f * col[c] + (1.0 - f) * cf[c]
     return lit, col
 
 

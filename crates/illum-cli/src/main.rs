@@ -6,7 +6,7 @@ use illum::film::{encode_png, write_atomically, Compression};
 use illum::{render_with, RenderOptions, Scene};
 use illum_shading::Model;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -37,8 +37,13 @@ enum Command {
 
 #[derive(clap::Args)]
 struct RenderArgs {
-    /// The scene file (TOML). Without one: the built-in Phong grid.
+    /// The scene file (TOML), or a Wavefront OBJ model to frame and light automatically.
+    /// Without one: the built-in Phong grid.
     scene: Option<PathBuf>,
+    /// Write the scene that was rendered (for an OBJ: the one built for it) as a scene file,
+    /// to edit and render again.
+    #[arg(long, value_name = "FILE")]
+    dump_scene: Option<PathBuf>,
     /// Where to write the PNG.
     #[arg(short, long, default_value = "illum.png", value_name = "FILE")]
     output: PathBuf,
@@ -135,10 +140,31 @@ fn main() -> ExitCode {
 }
 
 fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
+    let load_start = Instant::now();
     let mut scene = match &args.scene {
-        Some(path) => Scene::load(path).map_err(Failure::bad_input)?,
-        None => Scene::phong_grid(),
+        Some(path) if is_obj(path) => obj_scene(path, args.dump_scene.as_deref())?,
+        Some(path) => {
+            if let Some(dump) = &args.dump_scene {
+                let text = std::fs::read(path).map_err(|e| {
+                    Failure::bad_input(miette::miette!("{}: cannot read: {e}", path.display()))
+                })?;
+                write_atomically(dump, &text).map_err(|e| {
+                    Failure::failed(miette::miette!("{}: cannot write: {e}", dump.display()))
+                })?;
+            }
+            Scene::load(path).map_err(Failure::bad_input)?
+        }
+        None => {
+            if let Some(dump) = &args.dump_scene {
+                return Err(Failure::bad_input(miette::miette!(
+                    "--dump-scene {}: the built-in scene is scenes/phong-grid.toml; copy that instead",
+                    dump.display()
+                )));
+            }
+            Scene::phong_grid()
+        }
     };
+    let loaded = load_start.elapsed();
     if let Some(w) = args.width {
         scene.image.width = w;
     }
@@ -170,14 +196,56 @@ fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
     })?;
     if !quiet {
         eprintln!(
-            "illum: wrote {} ({}×{}, rendered in {:.0} ms)",
+            "illum: wrote {} ({}×{}; loaded in {:.0} ms, rendered in {:.0} ms)",
             args.output.display(),
             film.width,
             film.height,
+            loaded.as_secs_f64() * 1e3,
             rendered.as_secs_f64() * 1e3
         );
     }
     Ok(())
+}
+
+fn is_obj(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
+}
+
+/// The scene for an OBJ given alone: framed, lit, with its MTL materials or clay. With
+/// `dump`, the scene file is also written there, its model path relative to it.
+fn obj_scene(path: &Path, dump: Option<&Path>) -> Result<Scene, Failure> {
+    let model =
+        illum::mesh::obj::load_obj(path).map_err(|e| Failure::bad_input(miette::miette!("{e}")))?;
+    if model.triangles.is_empty() {
+        return Err(Failure::bad_input(miette::miette!(
+            "{}: no faces: expected a mesh with at least one triangle",
+            path.display()
+        )));
+    }
+    let bounds = model
+        .positions
+        .iter()
+        .fold(illum::geometry::Aabb::EMPTY, |b, &p| b.grow(p));
+    let clay = model.triangles.iter().all(|t| t.material.is_none());
+    let absolute = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
+    let text = illum::scene::obj_scene_toml(&absolute.to_string_lossy(), &bounds, clay);
+    if let Some(dump) = dump {
+        let dir = dump
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_owned());
+        let shown = absolute.strip_prefix(&dir).map_or_else(
+            |_| absolute.to_string_lossy().into_owned(),
+            |r| r.to_string_lossy().into_owned(),
+        );
+        let dumped = illum::scene::obj_scene_toml(&shown, &bounds, clay);
+        write_atomically(dump, dumped.as_bytes()).map_err(|e| {
+            Failure::failed(miette::miette!("{}: cannot write: {e}", dump.display()))
+        })?;
+    }
+    Scene::from_toml(&format!("(scene for {})", path.display()), &text).map_err(Failure::bad_input)
 }
 
 /// Run a render with a progress bar on stderr that appears only if the render takes longer than

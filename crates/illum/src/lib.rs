@@ -21,6 +21,7 @@
 pub mod camera;
 pub mod film;
 pub mod geometry;
+pub mod mesh;
 pub mod render;
 pub mod scene;
 

@@ -4,7 +4,8 @@ use crate::camera::CameraFrame;
 use crate::geometry::{Ray, Shape, ShapeHit};
 use crate::scene::{Atmosphere, DepthDistance, Interpolation, Scene, ViewerMode};
 use illum_shading::{
-    shade_each, LightTerms, Material, Model, Settings, Shade, SurfacePoint, Vec3A,
+    reflect_dir, refract, schlick, schlick_f0, shade_each, LightTerms, Material, Model, Settings,
+    Shade, SurfacePoint, Vec3A,
 };
 
 /// The closest intersection of a ray with the scene.
@@ -39,6 +40,10 @@ pub struct Sample {
     pub s0: f32,
     /// The colour after lighting (and the per-vertex clamp in `gl`), before the atmosphere.
     pub lit: Vec3A,
+    /// `k_r I_reflected` (weighted, before the atmosphere).
+    pub reflected: Vec3A,
+    /// `k_t I_transmitted` (weighted, before the atmosphere).
+    pub transmitted: Vec3A,
     /// The final colour of the sample.
     pub color: Vec3A,
 }
@@ -51,6 +56,8 @@ pub struct Tracer<'a> {
     v_infinite: Vec3A,
     /// Offset of secondary-ray origins along the normal, scaled to the scene.
     epsilon: f32,
+    /// Whether any material transmits light (then shadow rays pass through it, attenuated).
+    transparent: bool,
 }
 
 impl<'a> Tracer<'a> {
@@ -68,6 +75,10 @@ impl<'a> Tracer<'a> {
             frame,
             v_infinite: -frame.forward,
             epsilon: 1e-4 * extent.max(1.0),
+            transparent: scene
+                .materials
+                .iter()
+                .any(|m| m.material.k_t != Vec3A::ZERO),
         }
     }
 
@@ -140,8 +151,14 @@ impl<'a> Tracer<'a> {
     }
 
     fn trace(&self, ray: &Ray, record: bool) -> Sample {
+        self.trace_at(ray, 0, record)
+    }
+
+    /// The sample seen along `ray` at recursion `depth` (0 for camera rays).
+    fn trace_at(&self, ray: &Ray, depth: u32, record: bool) -> Sample {
         let scene = self.scene;
-        let Some(hit) = self.closest_hit(ray, 0.0, f32::INFINITY) else {
+        let t_min = if depth == 0 { 0.0 } else { self.epsilon };
+        let Some(hit) = self.closest_hit(ray, t_min, f32::INFINITY) else {
             return Sample {
                 ray: *ray,
                 hit: None,
@@ -152,94 +169,80 @@ impl<'a> Tracer<'a> {
                 depth: f32::INFINITY,
                 s0: 1.0,
                 lit: scene.image.background,
+                reflected: Vec3A::ZERO,
+                transmitted: Vec3A::ZERO,
                 color: scene.image.background,
             };
         };
+        let primary = depth == 0;
         let object = &scene.objects[hit.object];
         let p = ray.at(hit.t);
         let normal = object.shape.normal_at(p, &hit.shape);
         // Shade the side that faces the ray.
         let facing = if normal.dot(ray.dir) > 0.0 { -1.0 } else { 1.0 };
+        let material_index = self.material_index(&hit);
+        let settings = scene.settings_for(material_index);
+        let named = &scene.materials[material_index];
+        let material = &named.material;
         let mut lights = Vec::new();
+        let record_lights = record.then_some(&mut lights);
         let (point, shade, lit) = match (&object.shape, scene.shading.interpolation) {
-            (Shape::Mesh(mesh), interpolation) => {
-                let tri = hit.shape.triangle;
-                let material_index = mesh.triangles[tri as usize].material as usize;
-                let settings = scene.settings_for(material_index);
-                let material = &scene.materials[material_index].material;
-                match interpolation {
-                    Interpolation::Phong => {
-                        let n = facing * mesh.shading_normal(tri, hit.shape.u, hit.shape.v);
-                        let point = SurfacePoint::new(p, n, self.view_at(p, ray));
-                        let (shade, lit) = self.evaluate(
-                            &settings,
-                            material,
-                            &point,
-                            record.then_some(&mut lights),
-                        );
-                        (point, shade, lit)
-                    }
-                    Interpolation::Flat => {
-                        let [a, b, c] = mesh.corners(tri);
-                        let centroid = (a + b + c) / 3.0;
-                        let n = facing * normal;
-                        let point = SurfacePoint::new(centroid, n, self.view_at(centroid, ray));
-                        let (shade, lit) = self.evaluate(
-                            &settings,
-                            material,
-                            &point,
-                            record.then_some(&mut lights),
-                        );
-                        (point, shade, lit)
-                    }
-                    Interpolation::Gouraud => {
-                        let corners = mesh.corners(tri);
-                        let normals = mesh.corner_normals(tri);
-                        let w = [1.0 - hit.shape.u - hit.shape.v, hit.shape.u, hit.shape.v];
-                        let mut shade = Shade::default();
-                        let mut lit = Vec3A::ZERO;
-                        for k in 0..3 {
-                            let vp = SurfacePoint::new(
-                                corners[k],
-                                facing * normals[k],
-                                self.view_at(corners[k], ray),
-                            );
-                            let (s, l) = self.evaluate(&settings, material, &vp, None);
-                            shade.emission += w[k] * s.emission;
-                            shade.ambient += w[k] * s.ambient;
-                            shade.diffuse += w[k] * s.diffuse;
-                            shade.specular += w[k] * s.specular;
-                            lit += w[k] * l;
-                        }
-                        let n = facing * mesh.shading_normal(tri, hit.shape.u, hit.shape.v);
-                        (SurfacePoint::new(p, n, self.view_at(p, ray)), shade, lit)
-                    }
-                }
+            (Shape::Mesh(mesh), Interpolation::Flat) => {
+                let [a, b, c] = mesh.corners(hit.shape.triangle);
+                let centroid = (a + b + c) / 3.0;
+                let v = self.view_at(centroid, ray, primary);
+                let point = SurfacePoint::new(centroid, facing * normal, v);
+                let (shade, lit) = self.evaluate(&settings, material, &point, record_lights);
+                (point, shade, lit)
             }
-            _ => {
-                let settings = scene.settings_of(object);
-                let material = scene.material_of(object);
-                let point = SurfacePoint::new(p, facing * normal, self.view_at(p, ray));
-                let (shade, lit) =
-                    self.evaluate(&settings, material, &point, record.then_some(&mut lights));
+            (Shape::Mesh(mesh), Interpolation::Gouraud) => {
+                let tri = hit.shape.triangle;
+                let corners = mesh.corners(tri);
+                let normals = mesh.corner_normals(tri);
+                let w = [1.0 - hit.shape.u - hit.shape.v, hit.shape.u, hit.shape.v];
+                let mut shade = Shade::default();
+                let mut lit = Vec3A::ZERO;
+                for k in 0..3 {
+                    let v = self.view_at(corners[k], ray, primary);
+                    let vertex = SurfacePoint::new(corners[k], facing * normals[k], v);
+                    let (s, l) = self.evaluate(&settings, material, &vertex, None);
+                    shade.emission += w[k] * s.emission;
+                    shade.ambient += w[k] * s.ambient;
+                    shade.diffuse += w[k] * s.diffuse;
+                    shade.specular += w[k] * s.specular;
+                    lit += w[k] * l;
+                }
+                let n = facing * mesh.shading_normal(tri, hit.shape.u, hit.shape.v);
+                (
+                    SurfacePoint::new(p, n, self.view_at(p, ray, primary)),
+                    shade,
+                    lit,
+                )
+            }
+            (shape, _) => {
+                let n = match shape {
+                    Shape::Mesh(mesh) => {
+                        facing * mesh.shading_normal(hit.shape.triangle, hit.shape.u, hit.shape.v)
+                    }
+                    _ => facing * normal,
+                };
+                let point = SurfacePoint::new(p, n, self.view_at(p, ray, primary));
+                let (shade, lit) = self.evaluate(&settings, material, &point, record_lights);
                 (point, shade, lit)
             }
         };
-        let (depth, s0, color) = match &scene.atmosphere {
-            None => (self.eye_plane_depth(p), 1.0, lit),
-            Some(Atmosphere::DepthCue(cue, distance)) => {
-                let z0 = match distance {
-                    DepthDistance::EyePlane => self.eye_plane_depth(p),
-                    DepthDistance::Radial => (p - self.frame.eye).length(),
-                };
-                let s0 = cue.s0(z0);
-                (z0, s0, s0 * lit + (1.0 - s0) * cue.color)
-            }
-            Some(Atmosphere::Fog(fog)) => {
-                let z = self.eye_plane_depth(p);
-                let f = fog.factor(z);
-                (z, f, f * lit + (1.0 - f) * fog.color)
-            }
+        // The ray-traced terms: I = I_local + k_r I_reflected + k_t I_transmitted.
+        let geometric = facing * normal;
+        let (reflected, transmitted) = if depth < scene.shading.max_depth {
+            self.secondary(ray, p, geometric, normal, material, named.fresnel, depth)
+        } else {
+            (Vec3A::ZERO, Vec3A::ZERO)
+        };
+        let total = lit + reflected + transmitted;
+        let (z, s0, color) = if primary {
+            self.atmosphere(p, total)
+        } else {
+            (hit.t, 1.0, total)
         };
         Sample {
             ray: *ray,
@@ -248,18 +251,153 @@ impl<'a> Tracer<'a> {
             normal,
             shade,
             lights,
-            depth,
+            depth: z,
             s0,
             lit,
+            reflected,
+            transmitted,
             color,
+        }
+    }
+
+    /// The reflected and transmitted contributions `k_r I_r` and `k_t I_t` at `p`, where
+    /// `n` is the geometric normal on the side the ray came from and `outward` the shape's
+    /// outward normal. Inside/outside is the sign of `outward·d`: entering, `η = 1/ior`;
+    /// leaving, `η = ior`. Total internal reflection sends the transmitted share into the
+    /// reflected ray. With Fresnel (MTL illum 5 and 7, or `shading.fresnel`), Schlick's F
+    /// splits the energy: reflected `F (k_r + k_t)`, transmitted `(1 − F) k_t`.
+    #[allow(clippy::too_many_arguments)]
+    fn secondary(
+        &self,
+        ray: &Ray,
+        p: Vec3A,
+        n: Vec3A,
+        outward: Vec3A,
+        material: &Material,
+        fresnel: bool,
+        depth: u32,
+    ) -> (Vec3A, Vec3A) {
+        let (k_r, k_t) = (material.k_r, material.k_t);
+        if k_r == Vec3A::ZERO && k_t == Vec3A::ZERO {
+            return (Vec3A::ZERO, Vec3A::ZERO);
+        }
+        let entering = outward.dot(ray.dir) < 0.0;
+        let eta = if entering {
+            1.0 / material.ior
+        } else {
+            material.ior
+        };
+        let cos_i = (-ray.dir.dot(n)).clamp(0.0, 1.0);
+        let refracted = if k_t == Vec3A::ZERO {
+            None
+        } else {
+            refract(ray.dir, n, eta)
+        };
+        let (mut w_r, mut w_t) = (k_r, k_t);
+        if fresnel || self.scene.shading.fresnel {
+            let (eta_i, eta_t) = if entering {
+                (1.0, material.ior)
+            } else {
+                (material.ior, 1.0)
+            };
+            let f = if refracted.is_none() && k_t != Vec3A::ZERO {
+                1.0
+            } else {
+                // Schlick's form on the denser side's angle.
+                let cos = if eta_i > eta_t {
+                    refracted.map_or(0.0, |t| (-t).dot(-n).abs())
+                } else {
+                    cos_i
+                };
+                schlick(cos, schlick_f0(eta_i, eta_t))
+            };
+            w_r = f * (k_r + k_t);
+            w_t = (1.0 - f) * k_t;
+        }
+        if refracted.is_none() {
+            // Total internal reflection: the transmitted share goes into the reflection.
+            w_r += w_t;
+            w_t = Vec3A::ZERO;
+        }
+        let reflected = if w_r == Vec3A::ZERO {
+            Vec3A::ZERO
+        } else {
+            let r = Ray::new(p + n * self.epsilon, reflect_dir(ray.dir, n).normalize());
+            w_r * self.trace_at(&r, depth + 1, false).color
+        };
+        let transmitted = match refracted {
+            Some(t) if w_t != Vec3A::ZERO => {
+                let r = Ray::new(p - n * self.epsilon, t);
+                w_t * self.trace_at(&r, depth + 1, false).color
+            }
+            _ => Vec3A::ZERO,
+        };
+        (reflected, transmitted)
+    }
+
+    /// The index of the material at a hit.
+    #[inline]
+    fn material_index(&self, hit: &Hit) -> usize {
+        let object = &self.scene.objects[hit.object];
+        match &object.shape {
+            Shape::Mesh(mesh) => mesh.triangles[hit.shape.triangle as usize].material as usize,
+            _ => object.material,
+        }
+    }
+
+    /// The fraction of a light that reaches along a shadow ray: 1 if nothing is in the way, 0
+    /// if an opaque surface is, and the product of the mean `k_t` of each transparent surface
+    /// crossed otherwise — attenuated, not bent, as POV-Ray does. At most 16 surfaces are
+    /// crossed; past that the ray counts as blocked.
+    fn transmittance(&self, mut ray: Ray, mut t_max: f32) -> f32 {
+        let mut fraction = 1.0;
+        for _ in 0..16 {
+            let Some(hit) = self.closest_hit(&ray, 0.0, t_max) else {
+                return fraction;
+            };
+            let k_t = self.scene.materials[self.material_index(&hit)].material.k_t;
+            let mean = (k_t.x + k_t.y + k_t.z) / 3.0;
+            if mean <= 0.0 {
+                return 0.0;
+            }
+            fraction *= mean.min(1.0);
+            let step = hit.t + self.epsilon;
+            ray.origin += step * ray.dir;
+            t_max -= step;
+            if t_max <= 0.0 {
+                return fraction;
+            }
+        }
+        0.0
+    }
+
+    /// Depth cue or fog on a camera ray's colour: the distance used, the scale, the result.
+    fn atmosphere(&self, p: Vec3A, c: Vec3A) -> (f32, f32, Vec3A) {
+        match &self.scene.atmosphere {
+            None => (self.eye_plane_depth(p), 1.0, c),
+            Some(Atmosphere::DepthCue(cue, distance)) => {
+                let z0 = match distance {
+                    DepthDistance::EyePlane => self.eye_plane_depth(p),
+                    DepthDistance::Radial => (p - self.frame.eye).length(),
+                };
+                let s0 = cue.s0(z0);
+                (z0, s0, s0 * c + (1.0 - s0) * cue.color)
+            }
+            Some(Atmosphere::Fog(fog)) => {
+                let z = self.eye_plane_depth(p);
+                let f = fog.factor(z);
+                (z, f, f * c + (1.0 - f) * fog.color)
+            }
         }
     }
 
     /// `V` at `p`: back along the primary ray for a local viewer (towards the eye in
     /// perspective, the constant view direction in orthographic), the constant for an infinite one.
+    /// For a secondary ray it is always back along that ray.
     #[inline]
-    fn view_at(&self, p: Vec3A, ray: &Ray) -> Vec3A {
+    fn view_at(&self, p: Vec3A, ray: &Ray, primary: bool) -> Vec3A {
         match self.scene.shading.viewer {
+            _ if !primary => -ray.dir,
             ViewerMode::Infinite => self.v_infinite,
             ViewerMode::Local if self.frame.orthographic => -ray.dir,
             ViewerMode::Local => (self.frame.eye - p).normalize_or(-ray.dir),
@@ -294,7 +432,10 @@ impl<'a> Tracer<'a> {
                 } else {
                     f32::INFINITY
                 };
-                if self.occluded(&Ray::new(origin, s.l), t_max) {
+                let ray = Ray::new(origin, s.l);
+                if self.transparent {
+                    self.transmittance(ray, t_max)
+                } else if self.occluded(&ray, t_max) {
                     0.0
                 } else {
                     1.0

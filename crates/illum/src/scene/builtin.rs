@@ -22,6 +22,7 @@ pub(super) fn phong_grid() -> Scene {
                 name: format!("ks{row}_n{col}"),
                 material: Material::lecture(0.1, 0.45, k_s, n, Vec3A::ONE),
                 model: None,
+                fresnel: false,
             });
             objects.push(Object {
                 shape: Shape::Sphere(Sphere {
@@ -53,6 +54,7 @@ pub(super) fn phong_grid() -> Scene {
             interpolation: Interpolation::Phong,
             shadows: false,
             max_depth: 5,
+            fresnel: false,
         },
         atmosphere: None,
         lights: vec![Light::point(Vec3A::new(-20.0, 20.0, 40.0), Vec3A::ONE)],

@@ -2,11 +2,13 @@
 //! [`raw`] types with spans), validate (every value checked, errors with file, line and column),
 //! and the checked [`Scene`] that renderers use.
 
+mod auto;
 mod builtin;
 mod error;
 pub(crate) mod raw;
 mod validate;
 
+pub use auto::obj_scene_toml;
 pub use error::{Invalid, Location, SceneError};
 
 use crate::camera::Camera;
@@ -95,6 +97,9 @@ pub struct ShadingSettings {
     pub shadows: bool,
     /// Reflection / refraction recursion limit.
     pub max_depth: u32,
+    /// Weight the ray-traced terms by Schlick's Fresnel for every material (off: `k_r` and
+    /// `k_t` mean what the scene says).
+    pub fresnel: bool,
 }
 
 /// What distance fades a point, and towards what.
@@ -116,6 +121,8 @@ pub struct NamedMaterial {
     /// A shading model for this material instead of the scene's (`model` in the table), so one
     /// picture can put Phong and Blinn-Phong side by side.
     pub model: Option<illum_shading::Model>,
+    /// Whether the ray-traced terms are weighted by Fresnel (MTL `illum` 5 and 7).
+    pub fresnel: bool,
 }
 
 /// A shape with a material.
@@ -159,7 +166,8 @@ impl Scene {
             path: path.to_owned(),
             cause,
         })?;
-        Scene::from_toml(&path.display().to_string(), &text)
+        let base = path.parent().unwrap_or(Path::new("."));
+        Scene::from_toml_in(&path.display().to_string(), &text, base)
     }
 
     /// Parse and check a scene from TOML text; `file` names it in errors.
@@ -174,8 +182,16 @@ impl Scene {
     /// # Errors
     /// [`SceneError::Invalid`] with the location of the first problem.
     pub fn from_toml(file: &str, text: &str) -> Result<Scene, SceneError> {
+        Scene::from_toml_in(file, text, Path::new("."))
+    }
+
+    /// [`Scene::from_toml`] with mesh paths relative to `base` (the scene file's folder).
+    ///
+    /// # Errors
+    /// [`SceneError::Invalid`] with the location of the first problem.
+    pub fn from_toml_in(file: &str, text: &str, base: &Path) -> Result<Scene, SceneError> {
         let text: Arc<str> = Arc::from(text);
-        validate::validate(file, &text)
+        validate::validate(file, &text, base)
     }
 
     /// The built-in scene: the lecture's Phong figure (SCENE.md, "The built-in scene").

@@ -67,6 +67,7 @@ pub struct RawShading {
     pub ambient: Option<S<Color>>,
     pub shadows: Option<S<bool>>,
     pub max_depth: Option<S<i64>>,
+    pub fresnel: Option<S<bool>>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -144,7 +145,6 @@ pub struct RawObject {
 
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
-#[allow(dead_code)] // parsed so the key is known; meshes, which use it, are not built yet
 pub struct RawTransform {
     pub translate: Option<S<[f32; 3]>>,
     pub rotate: Option<S<[f32; 3]>>,

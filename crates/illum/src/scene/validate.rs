@@ -1,9 +1,11 @@
 //! Raw scene → checked [`Scene`]: every value checked, defaults filled in, errors located.
 
-use super::raw::{Color, RawAttenuation, RawLight, RawMaterial, RawObject, RawScene, S};
+use super::raw::{
+    Color, RawAttenuation, RawLight, RawMaterial, RawObject, RawScene, RawTransform, S,
+};
 use super::*;
 use crate::camera::{Camera, Projection};
-use crate::geometry::{Plane, Shape, Sphere};
+use crate::geometry::{Face, Mesh, Plane, Shape, Sphere, Transform};
 use illum_shading::{Attenuation, FogMode, LightKind, Model, SpecularWeight, Spot};
 use std::collections::BTreeMap;
 use std::ops::Range;
@@ -143,7 +145,7 @@ impl Cx<'_> {
     }
 }
 
-pub(super) fn validate(file: &str, text: &Arc<str>) -> Result<Scene> {
+pub(super) fn validate(file: &str, text: &Arc<str>, base: &std::path::Path) -> Result<Scene> {
     let cx = Cx { file, text };
     let raw: RawScene = toml::from_str(text).map_err(|e| {
         let span = e.span().unwrap_or(0..0);
@@ -207,9 +209,20 @@ pub(super) fn validate(file: &str, text: &Arc<str>) -> Result<Scene> {
                     name: "default".to_owned(),
                     material: Material::default(),
                     model: None,
+                    fresnel: false,
                 });
                 materials.len() - 1
             }),
+        };
+        let shape = match shape {
+            Some(shape) => shape,
+            // A mesh: its triangles use the object's material if it names one, else their MTL
+            // materials (added to the scene's), else the default material.
+            None => {
+                let overrides = o.get_ref().material.is_some();
+                let mesh = mesh_object(&cx, i, o, base, material, overrides, &mut materials)?;
+                Shape::Mesh(Arc::new(mesh))
+            }
         };
         objects.push(Object { shape, material });
     }
@@ -356,6 +369,7 @@ fn shading(cx: &Cx, raw: &RawScene) -> Result<ShadingSettings> {
         interpolation: Interpolation::Phong,
         shadows: false,
         max_depth: 5,
+        fresnel: false,
     };
     let Some(t) = &raw.shading else {
         return Ok(out);
@@ -401,6 +415,9 @@ fn shading(cx: &Cx, raw: &RawScene) -> Result<ShadingSettings> {
     }
     if let Some(s) = &t.shadows {
         out.shadows = *s.get_ref();
+    }
+    if let Some(f) = &t.fresnel {
+        out.fresnel = *f.get_ref();
     }
     if let Some(d) = &t.max_depth {
         out.max_depth = cx.int(d, "shading.max_depth", 0, MAX_DEPTH)?;
@@ -685,6 +702,7 @@ fn materials(
             name: name.clone(),
             material,
             model: own_model,
+            fresnel: false,
         });
     }
     Ok((out, index))
@@ -761,7 +779,8 @@ fn material(cx: &Cx, name: &str, m: &S<RawMaterial>, model: Model) -> Result<Mat
     Ok(mat)
 }
 
-fn object_shape(cx: &Cx, i: usize, o: &S<RawObject>) -> Result<Shape> {
+/// The shape of a sphere or plane; `None` for a mesh, which [`mesh_object`] builds.
+fn object_shape(cx: &Cx, i: usize, o: &S<RawObject>) -> Result<Option<Shape>> {
     let span = o.span();
     let t = o.get_ref();
     let key = |k: &str| format!("object[{i}].{k}");
@@ -788,7 +807,7 @@ fn object_shape(cx: &Cx, i: usize, o: &S<RawObject>) -> Result<Shape> {
             let center = cx.vec3(need(&t.center, "center")?, &key("center"))?;
             let radius = cx.need(&t.radius, &span, &owner, "radius")?;
             let radius = cx.positive(radius, &key("radius"))?;
-            Ok(Shape::Sphere(Sphere { center, radius }))
+            Ok(Some(Shape::Sphere(Sphere { center, radius })))
         }
         1 => {
             let what = "a plane";
@@ -798,13 +817,111 @@ fn object_shape(cx: &Cx, i: usize, o: &S<RawObject>) -> Result<Shape> {
             cx.not_for(&t.transform, &key("transform"), what)?;
             let point = cx.vec3(need(&t.point, "point")?, &key("point"))?;
             let normal = cx.direction(need(&t.normal, "normal")?, &key("normal"))?;
-            Ok(Shape::Plane(Plane { point, normal }))
+            Ok(Some(Shape::Plane(Plane { point, normal })))
         }
-        _ => Err(cx.err(
-            kind.span(),
-            format!(
-                "`object[{i}].kind` \"mesh\" is not supported yet: use \"sphere\" or \"plane\""
-            ),
-        )),
+        _ => {
+            let what = "a mesh";
+            cx.not_for(&t.center, &key("center"), what)?;
+            cx.not_for(&t.radius, &key("radius"), what)?;
+            cx.not_for(&t.point, &key("point"), what)?;
+            cx.not_for(&t.normal, &key("normal"), what)?;
+            cx.need(&t.path, &span, &owner, "path")?;
+            Ok(None)
+        }
     }
+}
+
+fn transform(cx: &Cx, i: usize, t: &S<RawTransform>) -> Result<Transform> {
+    let key = |k: &str| format!("object[{i}].transform.{k}");
+    let t = t.get_ref();
+    let mut out = Transform::default();
+    if let Some(v) = &t.translate {
+        out.translate = cx.vec3(v, &key("translate"))?;
+    }
+    if let Some(v) = &t.rotate {
+        out.rotate = cx.vec3(v, &key("rotate"))?;
+    }
+    if let Some(v) = &t.scale {
+        let Color(a) = *v.get_ref();
+        if !a.iter().all(|x| x.is_finite() && *x != 0.0) {
+            return Err(cx.err(
+                v.span(),
+                format!(
+                    "`{}` is {a:?}: expected finite, non-zero scale factors",
+                    key("scale")
+                ),
+            ));
+        }
+        out.scale = Vec3A::from_array(a);
+    }
+    Ok(out)
+}
+
+/// Load an OBJ mesh object. Its triangles take `material` (the object's, or the default) when
+/// the object names one (`overrides`) or the triangle has no MTL material; otherwise their MTL
+/// material, which is added to `materials`.
+fn mesh_object(
+    cx: &Cx,
+    i: usize,
+    o: &S<RawObject>,
+    base: &std::path::Path,
+    material: usize,
+    overrides: bool,
+    materials: &mut Vec<NamedMaterial>,
+) -> Result<Mesh> {
+    let t = o.get_ref();
+    let span = o.span();
+    let path = cx.need(
+        &t.path,
+        &span,
+        &format!("`object[{i}]` of kind \"mesh\""),
+        "path",
+    )?;
+    let transform = match &t.transform {
+        Some(tr) => transform(cx, i, tr)?,
+        None => Transform::default(),
+    };
+    let full = base.join(path.get_ref());
+    let model = crate::mesh::obj::load_obj(&full)
+        .map_err(|e| cx.err(path.span(), format!("cannot load the mesh: {e}")))?;
+    if model.triangles.is_empty() {
+        return Err(cx.err(
+            path.span(),
+            format!(
+                "{} has no faces: expected a mesh with at least one triangle",
+                full.display()
+            ),
+        ));
+    }
+    let first_mtl = materials.len();
+    if !overrides {
+        for m in &model.materials {
+            let s = crate::mesh::mtl_material(m);
+            materials.push(NamedMaterial {
+                name: format!("{}#{}", path.get_ref(), m.name),
+                material: s.material,
+                model: s.model,
+                fresnel: s.fresnel,
+            });
+        }
+    }
+    let faces: Vec<Face> = model
+        .triangles
+        .iter()
+        .map(|tri| Face {
+            v: tri.v,
+            n: tri.n,
+            material: match (overrides, tri.material) {
+                (false, Some(m)) => (first_mtl + m as usize) as u32,
+                _ => material as u32,
+            },
+        })
+        .collect();
+    Ok(Mesh::new(
+        &model.positions,
+        &model.normals,
+        &faces,
+        &transform,
+        full.display().to_string(),
+    ))
 }

@@ -1,0 +1,1024 @@
+//! Reader of Wavefront OBJ files: positions, normals and polygonal faces (fan-triangulated),
+//! with their materials from the `mtllib` files and their smoothing groups.
+//!
+//! Every error names the file, line and column and says what was found and what was expected;
+//! whatever is valid OBJ but not used here (texture coordinates, lines, points, free-form
+//! geometry, unknown statements) is skipped, the unused ones with a warning. The reader runs in
+//! time linear in the size of its input and never panics.
+
+use std::collections::hash_map::Entry;
+use std::collections::HashMap;
+use std::path::Path;
+
+use glam::Vec3A;
+
+use super::error::{parse_f32, shown, Line, MeshError, Source, Token, Tokens, Warnings};
+use super::mtl::{parse_mtl_with_warnings, MtlMaterial};
+
+/// The geometry and materials of an OBJ file.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ObjModel {
+    /// Vertex positions (`v`), in file order; a `w` component and vertex colours are dropped.
+    pub positions: Vec<Vec3A>,
+    /// Vertex normals (`vn`) as in the file, not normalised.
+    pub normals: Vec<Vec3A>,
+    /// The faces, each polygon fan-triangulated from its first vertex, in file order.
+    pub triangles: Vec<ObjTriangle>,
+    /// The materials of all `mtllib` files, in the order they were read.
+    pub materials: Vec<MtlMaterial>,
+    /// `file:line: message` for each thing skipped: an unknown or unsupported statement, a
+    /// material library that is missing, line (`l`) and point (`p`) primitives, a `usemtl` name
+    /// no library defines. At most 1000 are kept; a last one then counts the rest.
+    pub warnings: Vec<String>,
+}
+
+/// One triangle of an [`ObjModel`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ObjTriangle {
+    /// Indices into [`ObjModel::positions`] (0-based).
+    pub v: [u32; 3],
+    /// Indices into [`ObjModel::normals`] (0-based), when every corner of the face had one.
+    pub n: Option<[u32; 3]>,
+    /// Index into [`ObjModel::materials`], or `None` before any `usemtl` or when its name is
+    /// not defined by any library. `usemtl` may come before the `mtllib` that defines the
+    /// name; when several libraries define a name, the first definition is used (a warning).
+    pub material: Option<u32>,
+    /// The smoothing group (`s N`); 0 means off (`s off`, `s 0`, or no `s` yet).
+    pub smoothing_group: u32,
+}
+
+/// Reads the OBJ file at `path` and the `mtllib` files it names, relative to its folder.
+///
+/// A material library that is missing or cannot be read is a warning, not an error; one that
+/// can be read must be valid MTL. Errors name the file as `path` names it (and a library as
+/// the OBJ's folder joined with its name). Text that is not valid UTF-8 is read with the
+/// invalid bytes replaced by U+FFFD. See [`parse_obj`] for the syntax accepted.
+pub fn load_obj(path: &Path) -> Result<ObjModel, MeshError> {
+    let text = read_text(path)?;
+    let folder = path.parent().unwrap_or(Path::new("")).to_path_buf();
+    let mut loader = |name: &str| {
+        let file = folder.join(name);
+        // Only regular files: a FIFO or a device named by `mtllib` must not block or flood us.
+        if !std::fs::metadata(&file).is_ok_and(|m| m.is_file()) {
+            return None;
+        }
+        let text = read_text(&file).ok()?;
+        Some((file.display().to_string(), text))
+    };
+    parse_obj(&path.display().to_string(), &text, &mut loader)
+}
+
+fn read_text(path: &Path) -> Result<String, MeshError> {
+    let bytes = std::fs::read(path).map_err(|cause| MeshError::Io {
+        path: path.to_path_buf(),
+        cause,
+    })?;
+    Ok(match String::from_utf8(bytes) {
+        Ok(text) => text,
+        Err(e) => String::from_utf8_lossy(e.as_bytes()).into_owned(),
+    })
+}
+
+/// Parses OBJ text; `file` names it in errors and warnings.
+///
+/// `mtl_loader(name)` returns a material library's display name (for its errors) and text, or
+/// `None` when it is missing (a warning). It is called once for each distinct name, and for an
+/// `mtllib` line of several words first with the whole rest of the line (see below).
+///
+/// Accepted:
+/// * `v x y z`, `v x y z w`, `v x y z r g b` (`w` and colours are dropped); `vn x y z`;
+///   `vt u [v [w]]` (checked, then dropped).
+/// * `f` with 3 or more corners, each `v`, `v/vt`, `v//vn` or `v/vt/vn`; the forms may be
+///   mixed within a face. Indices are 1-based; negative ones count back from the last element
+///   defined so far (`-1` is the last). 0, and indices past what is defined, are errors. A
+///   face's normals are used only when all its corners have one. Degenerate faces (a vertex
+///   repeated) are kept.
+/// * `o`, `g` (names unused); `s off`, `s 0`, `s N`; `usemtl name`; `mtllib` with one or more
+///   names. A library name may contain spaces: the whole rest of the line is tried as one name
+///   first, and only if that is not found is each space-separated word tried as a name.
+/// * `l` and `p` (skipped with a warning), any other statement (skipped with a warning, never
+///   an error).
+/// * Comments (`#` at the start of a line or after whitespace), blank lines, leading
+///   whitespace, CRLF line ends, a UTF-8 byte order mark, a backslash at the end of a line to
+///   continue it on the next.
+/// * Numbers as `.5`, `1.`, `+1`, `1e-5`, `1E+03`, `-0`; values below the smallest `f32`
+///   round to zero. NaN, infinity and values that overflow `f32` (`1e39`) are errors.
+///
+/// ```
+/// use illum::mesh::obj::parse_obj;
+///
+/// let text = "mtllib box.mtl\n\
+///             v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n\
+///             usemtl red\n\
+///             f 1 2 3 4\n";
+/// let mut libraries = |name: &str| {
+///     (name == "box.mtl").then(|| (name.to_string(), "newmtl red\nKd 1 0 0\n".to_string()))
+/// };
+/// let model = parse_obj("box.obj", text, &mut libraries)?;
+/// assert_eq!(model.positions.len(), 4);
+/// assert_eq!(model.triangles.len(), 2); // the quad, fan-triangulated
+/// assert_eq!(model.triangles[1].v, [0, 2, 3]);
+/// assert_eq!(model.materials[model.triangles[0].material.unwrap() as usize].kd, Some([1.0, 0.0, 0.0]));
+///
+/// let err = parse_obj("bad.obj", "v 0 0 0\nf 1 1 9\n", &mut |_| None).unwrap_err();
+/// assert_eq!(
+///     err.to_string(),
+///     "bad.obj:2:7: `f` refers to vertex 9, but only 1 vertex is defined so far \
+///      (indices are 1-based; negative indices count back from the last vertex)"
+/// );
+/// # Ok::<(), illum::mesh::MeshError>(())
+/// ```
+pub fn parse_obj(
+    file: &str,
+    text: &str,
+    mtl_loader: &mut dyn FnMut(&str) -> Option<(String, String)>,
+) -> Result<ObjModel, MeshError> {
+    let mut parser = Parser {
+        positions: Vec::new(),
+        normals: Vec::new(),
+        texcoords: 0,
+        triangles: Vec::new(),
+        materials: Vec::new(),
+        warnings: Warnings::default(),
+        usemtl_names: Vec::new(),
+        usemtl_ids: HashMap::new(),
+        current_material: None,
+        smoothing_group: 0,
+        libraries: HashMap::new(),
+        corners: Vec::new(),
+        loader: mtl_loader,
+    };
+    let mut source = Source::new(file, text);
+    while let Some(line) = source.next_line() {
+        parser.statement(&line)?;
+    }
+    Ok(parser.finish())
+}
+
+/// What an index of a face corner refers to, for messages.
+#[derive(Clone, Copy)]
+enum Kind {
+    Vertex,
+    TexCoord,
+    Normal,
+}
+
+impl Kind {
+    fn one(self) -> &'static str {
+        match self {
+            Kind::Vertex => "vertex",
+            Kind::TexCoord => "texture coordinate",
+            Kind::Normal => "normal",
+        }
+    }
+
+    fn many(self) -> &'static str {
+        match self {
+            Kind::Vertex => "vertices",
+            Kind::TexCoord => "texture coordinates",
+            Kind::Normal => "normals",
+        }
+    }
+}
+
+/// A `usemtl` name, and the line of its first use (for the warning if no library defines it).
+struct UsemtlName {
+    name: String,
+    first_use: String,
+}
+
+struct Parser<'l> {
+    positions: Vec<Vec3A>,
+    normals: Vec<Vec3A>,
+    texcoords: usize,
+    /// While parsing, `material` holds an index into `usemtl_names`; `finish` resolves it.
+    triangles: Vec<ObjTriangle>,
+    materials: Vec<MtlMaterial>,
+    warnings: Warnings,
+    usemtl_names: Vec<UsemtlName>,
+    usemtl_ids: HashMap<String, u32>,
+    current_material: Option<u32>,
+    smoothing_group: u32,
+    /// Library names asked for so far, and whether they were found.
+    libraries: HashMap<String, bool>,
+    /// Scratch: the current face's (vertex, normal) corners.
+    corners: Vec<(u32, Option<u32>)>,
+    loader: &'l mut dyn FnMut(&str) -> Option<(String, String)>,
+}
+
+/// Statements of the OBJ spec that this reader does not use (free-form geometry, its
+/// attributes, display and render attributes), and common extensions (`vw` skin weights,
+/// `t` subdivision tags): skipped with a warning that says they are not supported.
+const UNSUPPORTED: &[&str] = &[
+    "vp",
+    "cstype",
+    "deg",
+    "bmat",
+    "step",
+    "curv",
+    "curv2",
+    "surf",
+    "parm",
+    "trim",
+    "hole",
+    "scrv",
+    "sp",
+    "end",
+    "con",
+    "mg",
+    "bevel",
+    "c_interp",
+    "d_interp",
+    "lod",
+    "usemap",
+    "maplib",
+    "shadow_obj",
+    "trace_obj",
+    "ctech",
+    "stech",
+    "call",
+    "csh",
+    "res",
+    "vw",
+    "t",
+];
+
+impl Parser<'_> {
+    fn statement(&mut self, line: &Line<'_>) -> Result<(), MeshError> {
+        let mut tokens = line.tokens();
+        let Some(keyword) = tokens.next() else {
+            return Ok(());
+        };
+        match keyword.s {
+            "v" => self.vertex(line, keyword, tokens),
+            "vn" => {
+                let [x, y, z] = numbers::<3>(line, keyword, tokens, 3, "3 numbers (x y z)")?;
+                self.normals.push(Vec3A::new(x, y, z));
+                Ok(())
+            }
+            "vt" => {
+                numbers::<3>(line, keyword, tokens, 1, "1 to 3 numbers (u [v [w]])")?;
+                self.texcoords += 1;
+                Ok(())
+            }
+            "f" => self.face(line, keyword, tokens),
+            "o" | "g" => Ok(()),
+            "s" => self.smoothing(line, keyword, tokens),
+            "usemtl" => {
+                self.usemtl(line, keyword);
+                Ok(())
+            }
+            "mtllib" => self.mtllib(line, keyword),
+            "l" | "p" => {
+                let what = if keyword.s == "l" { "line" } else { "point" };
+                self.warnings.push(|| {
+                    line.warning(&format!(
+                        "`{}` ({what} primitive) skipped: only faces are loaded",
+                        keyword.s
+                    ))
+                });
+                Ok(())
+            }
+            other if UNSUPPORTED.contains(&other) => {
+                self.warnings.push(|| {
+                    line.warning(&format!("`{other}` is not supported; statement skipped"))
+                });
+                Ok(())
+            }
+            other => {
+                self.warnings.push(|| {
+                    line.warning(&format!("unknown statement `{}` skipped", shown(other)))
+                });
+                Ok(())
+            }
+        }
+    }
+
+    fn vertex(
+        &mut self,
+        line: &Line<'_>,
+        keyword: Token<'_>,
+        tokens: Tokens<'_>,
+    ) -> Result<(), MeshError> {
+        const EXPECTED: &str = "3 numbers (x y z), optionally followed by w or by a colour r g b";
+        let mut values = [0.0f32; 6];
+        let mut count = 0;
+        for token in tokens {
+            if count == values.len() {
+                return Err(line.error(
+                    token.off,
+                    format!("`v` takes {EXPECTED}; found more than 6 numbers"),
+                ));
+            }
+            values[count] = parse_f32(line, token, "v")?;
+            count += 1;
+        }
+        if !matches!(count, 3 | 4 | 6) {
+            return Err(line.error(keyword.off, format!("`v` takes {EXPECTED}; found {count}")));
+        }
+        self.positions
+            .push(Vec3A::new(values[0], values[1], values[2]));
+        Ok(())
+    }
+
+    fn face(
+        &mut self,
+        line: &Line<'_>,
+        keyword: Token<'_>,
+        tokens: Tokens<'_>,
+    ) -> Result<(), MeshError> {
+        self.corners.clear();
+        let mut all_normals = true;
+        for token in tokens {
+            // Split `v/vt/vn` into its (offset, text) fields.
+            let mut fields = [(token.off, ""); 3];
+            let mut count = 0;
+            let mut start = 0;
+            for (i, b) in token.s.bytes().enumerate() {
+                if b == b'/' {
+                    if count == 2 {
+                        return Err(line.error(
+                            token.off + i,
+                            format!(
+                                "a face corner is `v`, `v/vt`, `v//vn` or `v/vt/vn`; found `{}`",
+                                shown(token.s)
+                            ),
+                        ));
+                    }
+                    fields[count] = (token.off + start, &token.s[start..i]);
+                    count += 1;
+                    start = i + 1;
+                }
+            }
+            fields[count] = (token.off + start, &token.s[start..]);
+
+            let (off, text) = fields[0];
+            if text.is_empty() {
+                return Err(line.error(
+                    off,
+                    format!(
+                        "a face corner starts with a vertex index; found `{}`",
+                        shown(token.s)
+                    ),
+                ));
+            }
+            let v = resolve(line, off, text, self.positions.len(), Kind::Vertex)?;
+            let (off, text) = fields[1];
+            if !text.is_empty() {
+                resolve(line, off, text, self.texcoords, Kind::TexCoord)?;
+            }
+            let (off, text) = fields[2];
+            let n = if text.is_empty() {
+                all_normals = false;
+                None
+            } else {
+                match resolve(line, off, text, self.normals.len(), Kind::Normal) {
+                    Ok(n) => Some(n),
+                    // A well-formed index to a normal the file never defines (real files do
+                    // this, and other loaders accept them): the face gets smooth normals.
+                    Err(e) if text.parse::<i64>().is_ok_and(|i| i != 0) => {
+                        self.warnings
+                            .push(|| format!("{e}; the face's normals are ignored"));
+                        all_normals = false;
+                        None
+                    }
+                    Err(e) => return Err(e),
+                }
+            };
+            self.corners.push((v, n));
+        }
+        if self.corners.len() < 3 {
+            return Err(line.error(
+                keyword.off,
+                format!(
+                    "`f` needs at least 3 vertices, found {}",
+                    self.corners.len()
+                ),
+            ));
+        }
+        let (v0, n0) = self.corners[0];
+        for pair in self.corners[1..].windows(2) {
+            let [(v1, n1), (v2, n2)] = [pair[0], pair[1]];
+            let n = match (all_normals, n0, n1, n2) {
+                (true, Some(a), Some(b), Some(c)) => Some([a, b, c]),
+                _ => None,
+            };
+            self.triangles.push(ObjTriangle {
+                v: [v0, v1, v2],
+                n,
+                material: self.current_material,
+                smoothing_group: self.smoothing_group,
+            });
+        }
+        Ok(())
+    }
+
+    fn smoothing(
+        &mut self,
+        line: &Line<'_>,
+        keyword: Token<'_>,
+        mut tokens: Tokens<'_>,
+    ) -> Result<(), MeshError> {
+        const EXPECTED: &str = "`off` or a smoothing group number (0 = off)";
+        let Some(token) = tokens.next() else {
+            return Err(line.error(keyword.end(), format!("`s` expects {EXPECTED}")));
+        };
+        self.smoothing_group = if token.s.eq_ignore_ascii_case("off") {
+            0
+        } else {
+            token.s.parse::<u32>().map_err(|_| {
+                line.error(
+                    token.off,
+                    format!("`s` expects {EXPECTED}; found `{}`", shown(token.s)),
+                )
+            })?
+        };
+        if let Some(extra) = tokens.next() {
+            return Err(line.error(
+                extra.off,
+                format!(
+                    "`s` takes one value; unexpected `{}` after it",
+                    shown(extra.s)
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn usemtl(&mut self, line: &Line<'_>, keyword: Token<'_>) {
+        let name = line.rest_after(keyword).s;
+        if name.is_empty() {
+            self.warnings.push(|| {
+                line.warning("`usemtl` without a material name: the faces after it get no material")
+            });
+            self.current_material = None;
+            return;
+        }
+        let next = self.usemtl_names.len() as u32;
+        let id = *self.usemtl_ids.entry(name.to_owned()).or_insert_with(|| {
+            self.usemtl_names.push(UsemtlName {
+                name: name.to_owned(),
+                first_use: format!("{}:{}", line.file(), line.number()),
+            });
+            next
+        });
+        self.current_material = Some(id);
+    }
+
+    fn mtllib(&mut self, line: &Line<'_>, keyword: Token<'_>) -> Result<(), MeshError> {
+        let rest = line.rest_after(keyword);
+        if rest.s.is_empty() {
+            self.warnings
+                .push(|| line.warning("`mtllib` without a file name skipped"));
+            return Ok(());
+        }
+        let several = rest.s.contains(|c: char| c.is_ascii_whitespace());
+        if several && self.library(rest.s)?.is_some_and(|found| found) {
+            return Ok(());
+        }
+        let mut words = line.tokens();
+        words.next(); // the keyword
+        for word in words {
+            if self.library(word.s)? == Some(false) {
+                self.warnings.push(|| {
+                    line.warning(&format!(
+                        "material library `{}` not found (or unreadable); its materials are \
+                         not available",
+                        shown(word.s)
+                    ))
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads library `name` the first time it is named: `Some(found)` then, `None` when it was
+    /// named before (and so was read, or warned about, already).
+    fn library(&mut self, name: &str) -> Result<Option<bool>, MeshError> {
+        if let Some(&found) = self.libraries.get(name) {
+            return Ok(if found { Some(true) } else { None });
+        }
+        let found = match (self.loader)(name) {
+            Some((display, text)) => {
+                let (materials, warnings) = parse_mtl_with_warnings(&display, &text)?;
+                self.materials.extend(materials);
+                self.warnings.extend(warnings);
+                true
+            }
+            None => false,
+        };
+        self.libraries.insert(name.to_owned(), found);
+        Ok(Some(found))
+    }
+
+    fn finish(mut self) -> ObjModel {
+        let mut by_name: HashMap<&str, u32> = HashMap::new();
+        for (i, m) in self.materials.iter().enumerate() {
+            match by_name.entry(m.name.as_str()) {
+                Entry::Vacant(e) => {
+                    e.insert(i as u32);
+                }
+                Entry::Occupied(e) => {
+                    let first = &self.materials[*e.get() as usize];
+                    self.warnings.push(|| {
+                        format!(
+                            "{}:{}: material `{}` is defined again; the first definition \
+                             ({}:{}) is used",
+                            m.file,
+                            m.line,
+                            shown(&m.name),
+                            first.file,
+                            first.line
+                        )
+                    });
+                }
+            }
+        }
+        let resolved: Vec<Option<u32>> = self
+            .usemtl_names
+            .iter()
+            .map(|u| {
+                let found = by_name.get(u.name.as_str()).copied();
+                if found.is_none() {
+                    self.warnings.push(|| {
+                        format!(
+                            "{}: `usemtl {}`: no material library defines this material; its \
+                             faces get no material",
+                            u.first_use,
+                            shown(&u.name)
+                        )
+                    });
+                }
+                found
+            })
+            .collect();
+        for t in &mut self.triangles {
+            t.material = t.material.and_then(|id| resolved[id as usize]);
+        }
+        ObjModel {
+            positions: self.positions,
+            normals: self.normals,
+            triangles: self.triangles,
+            materials: self.materials,
+            warnings: self.warnings.finish(),
+        }
+    }
+}
+
+/// Reads between `min` and `N` numbers after `keyword`; the missing ones are 0.
+fn numbers<const N: usize>(
+    line: &Line<'_>,
+    keyword: Token<'_>,
+    tokens: Tokens<'_>,
+    min: usize,
+    expected: &str,
+) -> Result<[f32; N], MeshError> {
+    let mut values = [0.0f32; N];
+    let mut count = 0;
+    for token in tokens {
+        if count == N {
+            return Err(line.error(
+                token.off,
+                format!(
+                    "`{}` takes {expected}; unexpected `{}`",
+                    keyword.s,
+                    shown(token.s)
+                ),
+            ));
+        }
+        values[count] = parse_f32(line, token, keyword.s)?;
+        count += 1;
+    }
+    if count < min {
+        return Err(line.error(
+            keyword.off,
+            format!("`{}` takes {expected}; found {count}", keyword.s),
+        ));
+    }
+    Ok(values)
+}
+
+/// An optionally signed decimal integer; `None` if `s` is not one. Values too large for `i64`
+/// saturate (they are out of range for any file anyway).
+fn parse_index(s: &str) -> Option<i64> {
+    let (negative, digits) = match s.as_bytes().first()? {
+        b'-' => (true, &s[1..]),
+        b'+' => (false, &s[1..]),
+        _ => (false, s),
+    };
+    if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    let mut value: i64 = 0;
+    for b in digits.bytes() {
+        value = value.saturating_mul(10).saturating_add(i64::from(b - b'0'));
+    }
+    Some(if negative { -value } else { value })
+}
+
+/// The 0-based index that face index `text` (at byte `off`) refers to, given that `count`
+/// elements of `kind` are defined so far.
+fn resolve(
+    line: &Line<'_>,
+    off: usize,
+    text: &str,
+    count: usize,
+    kind: Kind,
+) -> Result<u32, MeshError> {
+    let Some(value) = parse_index(text) else {
+        return Err(line.error(
+            off,
+            format!(
+                "`f`: expected a {} index (a nonzero integer), found `{}`",
+                kind.one(),
+                shown(text)
+            ),
+        ));
+    };
+    const RULE: &str = "indices are 1-based; negative indices count back from the last";
+    if value == 0 {
+        return Err(line.error(
+            off,
+            format!(
+                "`f` refers to {} 0, but there is no {} 0 ({RULE} {})",
+                kind.one(),
+                kind.one(),
+                kind.one()
+            ),
+        ));
+    }
+    let index = if value > 0 {
+        usize::try_from(value - 1).ok().filter(|&i| i < count)
+    } else {
+        usize::try_from(value.unsigned_abs())
+            .ok()
+            .and_then(|back| count.checked_sub(back))
+    };
+    let Some(index) = index else {
+        let defined = match count {
+            0 => format!("no {} are defined so far", kind.many()),
+            1 => format!("only 1 {} is defined so far", kind.one()),
+            n => format!("only {n} {} are defined so far", kind.many()),
+        };
+        return Err(line.error(
+            off,
+            format!(
+                "`f` refers to {} {value}, but {defined} ({RULE} {})",
+                kind.one(),
+                kind.one()
+            ),
+        ));
+    };
+    u32::try_from(index).map_err(|_| {
+        line.error(
+            off,
+            format!(
+                "`f` refers to {} {value}; at most {} {} are supported",
+                kind.one(),
+                u32::MAX,
+                kind.many()
+            ),
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<ObjModel, MeshError> {
+        parse_obj("t.obj", text, &mut |_| None)
+    }
+
+    fn err(text: &str) -> String {
+        match parse(text) {
+            Ok(_) => panic!("expected an error for {text:?}"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    const SQUARE: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n";
+
+    #[test]
+    fn numbers_in_every_accepted_form() {
+        let m =
+            parse("v .5 1. +1\nv 1e-5 1E+03 -0\nv 1.5e002 7e-003 1e-40\nv 1e-300 -1e-300 5e-310\n")
+                .unwrap();
+        assert_eq!(m.positions[0], Vec3A::new(0.5, 1.0, 1.0));
+        assert_eq!(m.positions[1], Vec3A::new(1e-5, 1000.0, 0.0));
+        assert!(m.positions[1].z.is_sign_negative());
+        assert_eq!(m.positions[2].x, 150.0);
+        assert_eq!(m.positions[2].y, 0.007);
+        assert!(m.positions[2].z > 0.0 && m.positions[2].z < f32::MIN_POSITIVE); // subnormal
+        assert_eq!(m.positions[3], Vec3A::ZERO);
+    }
+
+    #[test]
+    fn non_finite_and_malformed_numbers_are_errors_with_their_column() {
+        assert_eq!(
+            err("v 0 0 0\nv 1 1e39 0\n"),
+            "t.obj:2:5: `v`: `1e39` is too large for a 32-bit float (the largest is about 3.4e38)"
+        );
+        assert_eq!(
+            err("v nan 0 0"),
+            "t.obj:1:3: `v`: `nan` is not a finite number (NaN and infinity are not allowed)"
+        );
+        assert!(err("vn 0 -inf 0").starts_with("t.obj:1:6: `vn`: `-inf` is not a finite"));
+        assert!(err("v 1 2 Infinity").starts_with("t.obj:1:7: `v`: `Infinity` is not a finite"));
+        assert_eq!(
+            err("v 1.#IND 0 0"),
+            "t.obj:1:3: `v`: expected a number, found `1.#IND`"
+        );
+        assert!(err("vt 0x10").contains("expected a number, found `0x10`"));
+        assert!(err("v 1 2 3e").contains("found `3e`"));
+    }
+
+    #[test]
+    fn vertex_forms_and_counts() {
+        let m = parse("v 1 2 3 0.5\nv 1 2 3 0.1 0.2 0.3\nvt 0.5\nvt 1 2\nvt 1 2 3\n").unwrap();
+        assert_eq!(m.positions, [Vec3A::new(1.0, 2.0, 3.0); 2]);
+        assert!(err("v 1 2").starts_with("t.obj:1:1: `v` takes 3 numbers (x y z)"));
+        assert!(err("v 1 2 3 4 5").ends_with("found 5"));
+        assert!(err("v 1 2 3 4 5 6 7").starts_with("t.obj:1:15: `v` takes"));
+        assert!(err("vt").starts_with("t.obj:1:1: `vt` takes 1 to 3 numbers"));
+        assert!(err("vt 1 2 3 4").starts_with("t.obj:1:10: `vt` takes 1 to 3 numbers"));
+        assert!(err("vn 1 2").starts_with("t.obj:1:1: `vn` takes 3 numbers"));
+        assert!(err("vn 1 2 3 4").starts_with("t.obj:1:10: `vn` takes 3 numbers"));
+    }
+
+    #[test]
+    fn face_forms_mixed_and_negative() {
+        let text = format!(
+            "{SQUARE}vt 0 0\nvt 1 0\nvn 0 0 1\nvn 0 0 2\n\
+             f 1 2 3\nf 1/1 2/2 3/1\nf 1//1 2//2 3//1 4//2\nf 1/1/1 2/2/2 3/2/1\n\
+             f 1/1/1 2/2 3//2\nf -4/-2/-2 -3/-1/-1 -1//-1\nf 1/ 2// 3\n"
+        );
+        let m = parse(&text).unwrap();
+        let t = &m.triangles;
+        assert_eq!(t.len(), 8);
+        assert_eq!((t[0].v, t[0].n), ([0, 1, 2], None));
+        assert_eq!(t[1].n, None);
+        assert_eq!((t[2].v, t[2].n), ([0, 1, 2], Some([0, 1, 0])));
+        assert_eq!((t[3].v, t[3].n), ([0, 2, 3], Some([0, 0, 1])));
+        assert_eq!(t[4].n, Some([0, 1, 0]));
+        assert_eq!(t[5].n, None, "normals only when every corner has one");
+        assert_eq!((t[6].v, t[6].n), ([0, 1, 3], Some([0, 1, 1])));
+        assert_eq!((t[7].v, t[7].n), ([0, 1, 2], None));
+        assert!(t
+            .iter()
+            .all(|t| t.material.is_none() && t.smoothing_group == 0));
+    }
+
+    #[test]
+    fn polygons_fan_and_degenerate_faces_are_kept() {
+        let m = parse(&format!("{SQUARE}v 2 2 2\nf 1 2 3 4 5\nf 1 1 2\nf 2 2 2\n")).unwrap();
+        let v: Vec<_> = m.triangles.iter().map(|t| t.v).collect();
+        assert_eq!(v, [[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 0, 1], [1, 1, 1]]);
+    }
+
+    #[test]
+    fn bad_indices_name_their_column() {
+        let cube8 = "v 0 0 0\n".repeat(8);
+        assert_eq!(
+            err(&format!("{cube8}f 1 2 9\n")),
+            "t.obj:9:7: `f` refers to vertex 9, but only 8 vertices are defined so far \
+             (indices are 1-based; negative indices count back from the last vertex)"
+        );
+        assert_eq!(
+            err(&format!("{cube8}f 1 2 -9\n")),
+            "t.obj:9:7: `f` refers to vertex -9, but only 8 vertices are defined so far \
+             (indices are 1-based; negative indices count back from the last vertex)"
+        );
+        assert_eq!(
+            err("v 0 0 0\nf 0 1 1"),
+            "t.obj:2:3: `f` refers to vertex 0, but there is no vertex 0 (indices are 1-based; \
+             negative indices count back from the last vertex)"
+        );
+        assert!(err(&format!("{SQUARE}f 1/1 2 3")).starts_with(
+            "t.obj:5:5: `f` refers to texture coordinate 1, but no texture coordinates are defined"
+        ));
+        // An undefined normal is a warning (the face loses its normals), not an error.
+        let mut no_mtl = |_: &str| None;
+        let m = parse_obj(
+            "t.obj",
+            &format!("{SQUARE}vn 0 0 1\nf 1//1 2//2 3//1"),
+            &mut no_mtl,
+        )
+        .unwrap();
+        assert_eq!(m.triangles.last().unwrap().n, None);
+        assert!(m.warnings.iter().any(|w| w.starts_with(
+            "t.obj:6:11: `f` refers to normal 2, but only 1 normal is defined so far"
+        )));
+        assert!(err(&format!("{SQUARE}f 1 2 x"))
+            .starts_with("t.obj:5:7: `f`: expected a vertex index (a nonzero integer), found `x`"));
+        assert!(err(&format!("{SQUARE}f 1 2 3.0")).contains("found `3.0`"));
+        assert!(err(&format!("{SQUARE}f 1 2 /3"))
+            .starts_with("t.obj:5:7: a face corner starts with a vertex index; found `/3`"));
+        assert!(err(&format!("{SQUARE}f 1 2 3/1/1/1")).starts_with("t.obj:5:12: a face corner is"));
+        assert!(err(&format!("{SQUARE}f 1 2 99999999999999999999999"))
+            .contains("vertex 9223372036854775807, but only 4 vertices"));
+        assert_eq!(
+            err(&format!("{SQUARE}f 1 2")),
+            "t.obj:5:1: `f` needs at least 3 vertices, found 2"
+        );
+        assert_eq!(
+            err("f"),
+            "t.obj:1:1: `f` needs at least 3 vertices, found 0"
+        );
+    }
+
+    #[test]
+    fn indices_refer_to_what_is_defined_so_far() {
+        // A later vertex cannot be used before it is defined.
+        assert!(err("v 0 0 0\nv 0 0 0\nf 1 2 3\nv 0 0 0\n").starts_with("t.obj:3:7:"));
+        let m = parse("v 0 0 0\nv 0 0 0\nv 0 0 0\nf -3 -2 -1\nv 1 1 1\nf -3 -2 -1\n").unwrap();
+        assert_eq!(m.triangles[0].v, [0, 1, 2]);
+        assert_eq!(m.triangles[1].v, [1, 2, 3]);
+    }
+
+    #[test]
+    fn smoothing_groups() {
+        let m = parse(&format!(
+            "{SQUARE}f 1 2 3\ns 4\nf 1 2 3\ns off\nf 1 2 3\ns 7\nf 1 2 3\ns 0\nf 1 2 3\nS 1\n"
+        ))
+        .unwrap();
+        let s: Vec<_> = m.triangles.iter().map(|t| t.smoothing_group).collect();
+        assert_eq!(s, [0, 4, 0, 7, 0]);
+        assert_eq!(m.warnings, ["t.obj:14: unknown statement `S` skipped"]);
+        assert!(err("s").starts_with("t.obj:1:2: `s` expects `off` or a smoothing group number"));
+        assert!(err("s on").starts_with("t.obj:1:3: `s` expects `off`"));
+        assert!(err("s -1").contains("found `-1`"));
+        assert!(err("s 1 2").starts_with("t.obj:1:5: `s` takes one value"));
+    }
+
+    fn libraries(name: &str) -> Option<(String, String)> {
+        let text = match name {
+            "a.mtl" => "newmtl red\nKd 1 0 0\nnewmtl green\nKd 0 1 0\n",
+            "b.mtl" => "newmtl blue\nKd 0 0 1\nnewmtl red\nKd 0.5 0 0\n",
+            "my materials.mtl" => "newmtl my gold\nKd 1 0.8 0\n",
+            "broken.mtl" => "newmtl x\nKd 1 1\n",
+            _ => return None,
+        };
+        Some((format!("lib/{name}"), text.to_owned()))
+    }
+
+    #[test]
+    fn materials_from_several_libraries_and_usemtl_anywhere() {
+        let text = format!(
+            "{SQUARE}usemtl blue\nf 1 2 3\nmtllib a.mtl missing.mtl\nmtllib b.mtl a.mtl\n\
+             f 1 2 3\nusemtl  red \nf 1 2 3\nusemtl nothing\nf 1 2 3\nusemtl\nf 1 2 3\n\
+             usemtl green\nf 1 2 3\nmtllib missing.mtl\n"
+        );
+        let mut asked = Vec::new();
+        let m = parse_obj("t.obj", &text, &mut |name| {
+            asked.push(name.to_owned());
+            libraries(name)
+        })
+        .unwrap();
+        // A line with several words is first tried as one name (names may contain spaces);
+        // after that each name is asked for once.
+        assert_eq!(
+            asked,
+            [
+                "a.mtl missing.mtl",
+                "a.mtl",
+                "missing.mtl",
+                "b.mtl a.mtl",
+                "b.mtl"
+            ]
+        );
+        let names: Vec<_> = m.materials.iter().map(|m| m.name.as_str()).collect();
+        assert_eq!(names, ["red", "green", "blue", "red"]);
+        let mats: Vec<_> = m.triangles.iter().map(|t| t.material).collect();
+        // `usemtl blue` before its library is read still finds it; the first `red` wins.
+        assert_eq!(mats, [Some(2), Some(2), Some(0), None, None, Some(1)]);
+        assert_eq!(
+            m.warnings,
+            [
+                "t.obj:7: material library `missing.mtl` not found (or unreadable); its \
+                 materials are not available",
+                "t.obj:14: `usemtl` without a material name: the faces after it get no material",
+                "lib/b.mtl:3: material `red` is defined again; the first definition \
+                 (lib/a.mtl:1) is used",
+                "t.obj:12: `usemtl nothing`: no material library defines this material; its \
+                 faces get no material",
+            ]
+        );
+    }
+
+    #[test]
+    fn library_names_with_spaces() {
+        let m = parse_obj(
+            "t.obj",
+            &format!("mtllib my materials.mtl\n{SQUARE}usemtl my gold\nf 1 2 3\n"),
+            &mut libraries,
+        )
+        .unwrap();
+        assert_eq!(m.materials[0].name, "my gold");
+        assert_eq!(m.triangles[0].material, Some(0));
+        assert!(m.warnings.is_empty(), "{:?}", m.warnings);
+    }
+
+    #[test]
+    fn errors_in_a_library_name_the_library() {
+        let e = parse_obj("t.obj", "mtllib broken.mtl\n", &mut libraries).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("lib/broken.mtl:2:7: `Kd` expects a colour"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn skipped_statements_warn() {
+        let m = parse(&format!(
+            "{SQUARE}l 1 2\np 1\nvp 0.5\ncurv 0 1 1 2\nfoo bar\no thing\ng a b\ng\no\nf 1 2 3\n"
+        ))
+        .unwrap();
+        assert_eq!(m.triangles.len(), 1);
+        assert_eq!(
+            m.warnings,
+            [
+                "t.obj:5: `l` (line primitive) skipped: only faces are loaded",
+                "t.obj:6: `p` (point primitive) skipped: only faces are loaded",
+                "t.obj:7: `vp` is not supported; statement skipped",
+                "t.obj:8: `curv` is not supported; statement skipped",
+                "t.obj:9: unknown statement `foo` skipped",
+            ]
+        );
+    }
+
+    #[test]
+    fn warnings_are_capped() {
+        let m = parse(&"x\n".repeat(5000)).unwrap();
+        assert_eq!(m.warnings.len(), 1001);
+        assert_eq!(
+            m.warnings[1000],
+            "4000 more warnings not shown (only the first 1000 are kept)"
+        );
+    }
+
+    #[test]
+    fn layout_comments_crlf_bom_continuation() {
+        let text = "\u{feff}# c\r\n\r\n   \t\r\n  v 0 0 0 # trailing\r\n\tv 1 0 0\r\nv 1 \\\r\n 1 \\\n0\nf 1 2 3#not a comment\n";
+        let e = parse(text).unwrap_err();
+        // The `#` glued to `3` is part of the token; the error points into line 9.
+        assert_eq!(
+            e.to_string(),
+            "t.obj:9:7: `f`: expected a vertex index (a nonzero integer), found `3#not`"
+        );
+        let m = parse(&text.replace("3#not", "3 #not")).unwrap();
+        assert_eq!(m.positions[2], Vec3A::new(1.0, 1.0, 0.0));
+        assert_eq!(m.triangles.len(), 1);
+        // Columns count characters, after the BOM, on the physical line of the token.
+        assert_eq!(err("\u{feff}v x 0 0").split(": ").next(), Some("t.obj:1:3"));
+        assert_eq!(err("v 1 \\\n  2 nan").split(": ").next(), Some("t.obj:2:5"));
+        assert_eq!(
+            err("v 1 \\\n  2 \\\n\n").split(": ").next(),
+            Some("t.obj:1:1")
+        );
+        assert_eq!(
+            err("o é\u{301}ö\nvt ä ö").split(": ").next(),
+            Some("t.obj:2:4")
+        );
+        // A comment line does not continue, even if it ends with a backslash.
+        assert_eq!(
+            parse("# C:\\models\\\nv 1 2 3\n").unwrap().positions.len(),
+            1
+        );
+        // A backslash not at the end is part of its token.
+        assert!(err("v 1 2 3\\4").contains("found `3\\4`"));
+    }
+
+    #[test]
+    fn hostile_input_is_linear() {
+        // One face with 200 000 corners, a 200 000-line continued line, a 1 MB token.
+        let mut text = "v 0 0 0\n".to_owned();
+        text.push('f');
+        text.push_str(&" 1".repeat(200_000));
+        text.push('\n');
+        assert_eq!(parse(&text).unwrap().triangles.len(), 199_998);
+        let e = err(&format!("v 1 {}x", "\\\n".repeat(200_000)));
+        assert!(
+            e.starts_with("t.obj:200001:1: `v`: expected a number, found `x`"),
+            "{e}"
+        );
+        let e = err(&format!("v {}", "9".repeat(1 << 20)));
+        assert!(e.starts_with("t.obj:1:3: `v`: `9999"), "{e}");
+        assert!(e.len() < 200, "long tokens are shortened in messages");
+        assert!(err(&format!("f{}", " 1".repeat(100_000))).starts_with("t.obj:1:3: `f` refers"));
+        let m = parse(&"mtllib a b c d e f g\n".repeat(10_000)).unwrap();
+        assert_eq!(m.warnings.len(), 7);
+    }
+
+    #[test]
+    fn load_obj_reports_io_errors_with_the_path() {
+        let e = load_obj(Path::new("/nonexistent/dir/x.obj")).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("/nonexistent/dir/x.obj: cannot read: "),
+            "{e}"
+        );
+        assert!(matches!(e, MeshError::Io { .. }));
+    }
+}
