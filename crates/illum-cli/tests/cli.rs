@@ -185,3 +185,65 @@ fn every_example_scene_renders_from_the_command_line() {
         }
     }
 }
+
+#[test]
+fn an_obj_alone_is_framed_lit_and_can_be_dumped_as_a_scene() {
+    let d = temp_dir("obj");
+    let teapot = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/models/teapot.obj");
+    std::fs::copy(&teapot, d.join("teapot.obj")).unwrap();
+    let o = illum(
+        &d,
+        &[
+            "render",
+            "-q",
+            "teapot.obj",
+            "--width",
+            "96",
+            "--height",
+            "72",
+            "-o",
+            "a.png",
+            "--dump-scene",
+            "teapot.toml",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(png_size(&d.join("a.png")), (96, 72));
+    let dumped = std::fs::read_to_string(d.join("teapot.toml")).unwrap();
+    // The model path is relative to the dumped file, and the model gets the clay material.
+    assert!(dumped.contains("path = \"teapot.obj\""), "{dumped}");
+    assert!(dumped.contains("[material.clay]"), "{dumped}");
+    // Rendering the dumped scene gives the same bytes.
+    let o = illum(
+        &d,
+        &[
+            "render",
+            "-q",
+            "teapot.toml",
+            "--width",
+            "96",
+            "--height",
+            "72",
+            "-o",
+            "b.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(d.join("a.png")).unwrap(),
+        std::fs::read(d.join("b.png")).unwrap()
+    );
+}
+
+#[test]
+fn a_broken_obj_exits_2_naming_file_and_line() {
+    let d = temp_dir("badobj");
+    std::fs::write(d.join("bad.obj"), "v 0 0 0\nv 1 0 nan\n").unwrap();
+    let o = illum(&d, &["render", "bad.obj"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("bad.obj:2:7:"), "{}", stderr(&o));
+    std::fs::write(d.join("empty.obj"), "v 0 0 0\n").unwrap();
+    let o = illum(&d, &["render", "empty.obj"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no faces"), "{}", stderr(&o));
+}

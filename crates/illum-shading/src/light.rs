@@ -19,10 +19,22 @@ pub struct Spot {
 
 impl Spot {
     /// A cone around `direction` (normalised here) with half-angle `cutoff` degrees.
+    ///
+    /// `cos_cutoff` is exact where the cosine is: 1 at 0° and 0 at 90°. (In f32, `cos` of the
+    /// rounded π/2 is −4.4·10⁻⁸, which would let a point exactly at 90° from the axis into a
+    /// 90° cone only by a rounding accident; OpenGL 1.5 §2.14.1 compares with cos(c_rl) itself.)
+    ///
+    /// ```
+    /// use illum_shading::{Spot, Vec3A};
+    /// assert_eq!(Spot::new(-Vec3A::Z, 90.0, 0.0).cos_cutoff, 0.0);
+    /// assert_eq!(Spot::new(-Vec3A::Z, 0.0, 0.0).cos_cutoff, 1.0);
+    /// ```
     #[must_use]
     pub fn new(direction: Vec3A, cutoff: f32, exponent: f32) -> Spot {
         let cos_cutoff = if cutoff >= 180.0 {
             -1.0
+        } else if cutoff == 90.0 {
+            0.0
         } else {
             cutoff.to_radians().cos()
         };
@@ -78,6 +90,17 @@ pub enum LightKind {
     Directional {
         /// The unit direction the light *travels* (so `L = −direction`).
         direction: Vec3A,
+    },
+    /// A directional light restricted to a cone: OpenGL's light at infinity (`w = 0`) with a
+    /// spot cutoff other than 180. OpenGL 1.5 §2.14.1 defines `spot_i` for every light,
+    /// whatever its `w`, from `P_pli V`, which for a light at infinity is the constant
+    /// `−L`; so the factor is the same at every point, and either lights everything (the
+    /// factor `(−L·s)^exponent`) or nothing. Never attenuated. Mesa does the same.
+    DirectionalSpot {
+        /// The unit direction the light *travels* (so `L = −direction`).
+        direction: Vec3A,
+        /// The cone.
+        spot: Spot,
     },
     /// A point light restricted to a cone.
     Spot {
@@ -158,6 +181,35 @@ impl Light {
         )
     }
 
+    /// A directional light travelling along `direction` (normalised here) with OpenGL's spot
+    /// cone around `spot_direction`: see [`LightKind::DirectionalSpot`].
+    ///
+    /// ```
+    /// use illum_shading::{Light, Vec3A};
+    /// // Light from +z (travelling −z), spot axis −z, cutoff 30°, exponent 2: −L·s = 1 → 1.
+    /// let on = Light::directional_spot(-Vec3A::Z, -Vec3A::Z, 30.0, 2.0, Vec3A::ONE);
+    /// assert_eq!(on.sample(Vec3A::ZERO).spot, 1.0);
+    /// // Spot axis along −x: −L·s = 0 < cos 30°, outside the cone everywhere.
+    /// let off = Light::directional_spot(-Vec3A::Z, -Vec3A::X, 30.0, 2.0, Vec3A::ONE);
+    /// assert_eq!(off.sample(Vec3A::new(5.0, 1.0, 2.0)).spot, 0.0);
+    /// ```
+    #[must_use]
+    pub fn directional_spot(
+        direction: Vec3A,
+        spot_direction: Vec3A,
+        cutoff: f32,
+        exponent: f32,
+        i_p: Vec3A,
+    ) -> Light {
+        Light::new(
+            LightKind::DirectionalSpot {
+                direction: direction.normalize(),
+                spot: Spot::new(spot_direction, cutoff, exponent),
+            },
+            i_p,
+        )
+    }
+
     fn new(kind: LightKind, i_p: Vec3A) -> Light {
         Light {
             kind,
@@ -202,6 +254,12 @@ impl Light {
                 distance: f32::INFINITY,
                 f_att: 1.0,
                 spot: 1.0,
+            },
+            LightKind::DirectionalSpot { direction, spot } => LightSample {
+                l: -direction,
+                distance: f32::INFINITY,
+                f_att: 1.0,
+                spot: spot.factor(-direction),
             },
             LightKind::Point { position } => {
                 let (l, distance) = towards(position, p);

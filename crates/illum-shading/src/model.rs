@@ -85,6 +85,32 @@ impl Settings {
             specular_weight: SpecularWeight::Constant,
         }
     }
+
+    /// The OpenGL fixed-function preset: [`Model::Gl`] with the light model's global ambient
+    /// `a_cs` (`GL_LIGHT_MODEL_AMBIENT`, whose default is 0.2 grey) and a constant `k_s`.
+    ///
+    /// With it, [`shade`] computes OpenGL 1.5 §2.14.1's lit colour for a material made with
+    /// [`Material::colors`] (`a_cm`, `d_cm`, `s_cm`, `s_rm`) plus `emission` (`e_cm`), lights
+    /// with [`crate::Attenuation::OpenGl`] and the viewer's `V` (`(0, 0, 1)` in eye space for
+    /// the default non-local viewer):
+    /// `e_cm + a_cm·a_cs + Σ att_i·spot_i·[a_cm·a_cli + (n·L) d_cm·d_cli + f_i (n·h)^s_rm s_cm·s_cli]`.
+    /// The clamp to [0, 1] (§2.14.6), the colour sum (§3.9) and fog (§3.10) are the caller's.
+    ///
+    /// ```
+    /// use illum_shading::{shade, Light, Material, Settings, SurfacePoint, Vec3A};
+    /// // GL's defaults: global ambient 0.2, material a = 0.2, d = 0.8, s = 0; light 0 white
+    /// // from +z. Head-on: 0.2·0.2 + 0.8·1 = 0.84.
+    /// let settings = Settings::gl(Vec3A::splat(0.2));
+    /// let m = Material::colors(Vec3A::splat(0.2), Vec3A::splat(0.8), Vec3A::ZERO, 0.0);
+    /// let light0 = Light::directional(-Vec3A::Z, Vec3A::ONE);
+    /// let p = SurfacePoint::new(Vec3A::new(0.0, 0.0, -5.0), Vec3A::Z, Vec3A::Z);
+    /// let c = shade(&settings, &m, &[light0], &p, |_, _| 1.0).color();
+    /// assert!((c.x - 0.84).abs() < 1e-6);
+    /// ```
+    #[must_use]
+    pub fn gl(global_ambient: Vec3A) -> Settings {
+        Settings::new(Model::Gl, global_ambient)
+    }
 }
 
 /// The geometry of one shaded point: position, normal and view vector, all in one space.

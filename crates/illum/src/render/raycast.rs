@@ -178,10 +178,16 @@ impl<'a> Tracer<'a> {
         let object = &scene.objects[hit.object];
         let p = ray.at(hit.t);
         let normal = object.shape.normal_at(p, &hit.shape);
-        // Shade the side that faces the ray.
-        let facing = if normal.dot(ray.dir) > 0.0 { -1.0 } else { 1.0 };
+        // Which side the ray came from; the shading normal is turned to it (outside `gl`,
+        // whose one-sided lighting shades a back face with its front normal, as OpenGL does).
+        let side = if normal.dot(ray.dir) > 0.0 { -1.0 } else { 1.0 };
         let material_index = self.material_index(&hit);
         let settings = scene.settings_for(material_index);
+        let facing = if settings.model == Model::Gl {
+            1.0
+        } else {
+            side
+        };
         let named = &scene.materials[material_index];
         let material = &named.material;
         let mut lights = Vec::new();
@@ -232,7 +238,7 @@ impl<'a> Tracer<'a> {
             }
         };
         // The ray-traced terms: I = I_local + k_r I_reflected + k_t I_transmitted.
-        let geometric = facing * normal;
+        let geometric = side * normal;
         let (reflected, transmitted) = if depth < scene.shading.max_depth {
             self.secondary(ray, p, geometric, normal, material, named.fresnel, depth)
         } else {
