@@ -184,3 +184,58 @@ fn gl_lights_back_faces_with_the_front_normal() {
     assert!((lit - 0.84).abs() < 1e-6, "{lit}");
     assert!((gl - 0.04).abs() < 1e-6, "{gl}");
 }
+
+#[test]
+fn mtl_illum_models_map_onto_the_shading_switches() {
+    use illum::mesh::{mtl::parse_mtl, mtl_material};
+    use illum_shading::Model;
+    let text = "newmtl m\nKa 0.1\nKd 0.6 0.5 0.4\nKs 0.3\nNs 20\nNi 1.5\nd 0.25\nTf 0.5 0.6 0.7\nKe 0.05\n";
+    let with = |illum: u32| {
+        mtl_material(&parse_mtl("m.mtl", &format!("{text}illum {illum}\n")).unwrap()[0])
+    };
+    // 0: unlit, the colour is Kd (+ Ke) as emission.
+    let m = with(0);
+    assert_eq!(m.model, None);
+    assert!(
+        (m.material.emission - Vec3A::new(0.65, 0.55, 0.45))
+            .abs()
+            .max_element()
+            < 1e-6
+    );
+    assert_eq!(m.material.k_d * m.material.o_d, Vec3A::ZERO);
+    // 1: ambient + Lambert, no highlight.
+    let m = with(1);
+    assert_eq!(m.model, Some(Model::Lambert));
+    assert_eq!(m.material.k_s * m.material.o_s, Vec3A::ZERO);
+    // 2: Blinn-Phong with Ks and Ns; no ray-traced terms.
+    let m = with(2);
+    assert_eq!(m.model, Some(Model::BlinnPhong));
+    assert_eq!(
+        (m.material.k_s * m.material.o_s, m.material.n),
+        (Vec3A::splat(0.3), 20.0)
+    );
+    assert_eq!((m.material.k_r, m.material.k_t), (Vec3A::ZERO, Vec3A::ZERO));
+    // 3 and 8: mirror weighted by Ks.
+    for i in [3, 8] {
+        assert_eq!(with(i).material.k_r, Vec3A::splat(0.3));
+    }
+    // 4 and 9: glass, transparency 1 − d = 0.75.
+    for i in [4, 9] {
+        assert_eq!(with(i).material.k_t, Vec3A::splat(0.75));
+    }
+    // 5 and 7 are Fresnel-weighted; 6 and 7 refract with Tf and η = Ni.
+    assert!(with(5).fresnel && with(7).fresnel && !with(6).fresnel && !with(3).fresnel);
+    let m = with(6);
+    assert_eq!(
+        (m.material.k_t, m.material.ior),
+        (Vec3A::new(0.5, 0.6, 0.7), 1.5)
+    );
+    // 10: its local part.
+    assert_eq!(with(10).model, Some(Model::Lambert));
+    // Emission is Ke everywhere else; Ka stays the ambient coefficient.
+    let m = with(2);
+    assert_eq!(
+        (m.material.emission, m.material.k_a * m.material.o_d),
+        (Vec3A::splat(0.05), Vec3A::splat(0.1))
+    );
+}
