@@ -156,9 +156,20 @@ impl<'a> Tracer<'a> {
 
     /// The sample seen along `ray` at recursion `depth` (0 for camera rays).
     fn trace_at(&self, ray: &Ray, depth: u32, record: bool) -> Sample {
-        let scene = self.scene;
         let t_min = if depth == 0 { 0.0 } else { self.epsilon };
-        let Some(hit) = self.closest_hit(ray, t_min, f32::INFINITY) else {
+        let hit = self.closest_hit(ray, t_min, f32::INFINITY);
+        self.shade_hit(ray, hit, depth, record)
+    }
+
+    /// Shade what a ray found: the local model at the hit, the ray-traced terms below
+    /// `max_depth`, and (for camera rays, `depth` 0) the depth cue or fog. `None` is the
+    /// background. This is where any visibility strategy hands over: the ray caster finds
+    /// `hit` by [`Tracer::closest_hit`], the rasterizer by its depth buffer, and both get the
+    /// same colour from here. With `record`, the sample keeps every light's numbers.
+    #[must_use]
+    pub fn shade_hit(&self, ray: &Ray, hit: Option<Hit>, depth: u32, record: bool) -> Sample {
+        let scene = self.scene;
+        let Some(hit) = hit else {
             return Sample {
                 ray: *ray,
                 hit: None,
