@@ -19,8 +19,10 @@
 #![deny(missing_docs)]
 
 pub mod camera;
+pub mod explain;
 pub mod film;
 pub mod geometry;
+pub mod gl;
 pub mod mesh;
 pub mod render;
 pub mod scene;

@@ -1,9 +1,11 @@
 //! The film: a linear floating-point image, and its encodings.
 
 mod atomic;
+mod exr;
 mod png;
 
 pub use atomic::write_atomically;
+pub use exr::encode_exr;
 pub use png::{encode_png, Compression, PngError};
 
 use crate::scene::Encoding;

@@ -155,12 +155,24 @@ impl Mesh {
             }
             out_normals.extend(acc.into_iter().map(Vec3A::normalize_or_zero));
         }
+        // A mirroring transform (negative determinant) reverses the winding, which would turn
+        // the face normals inwards; swapping two corners keeps them outward, matching the
+        // vertex normals (which the inverse transpose already transforms correctly).
+        let mirrored = linear.determinant() < 0.0;
         let mut tris: Vec<MeshTriangle> = triangles
             .iter()
-            .map(|f| MeshTriangle {
-                v: f.v,
-                n: f.n.unwrap_or_else(|| f.v.map(|i| smooth_base + i)),
-                material: f.material,
+            .map(|f| {
+                let mut v = f.v;
+                let mut n = f.n.unwrap_or_else(|| f.v.map(|i| smooth_base + i));
+                if mirrored {
+                    v.swap(1, 2);
+                    n.swap(1, 2);
+                }
+                MeshTriangle {
+                    v,
+                    n,
+                    material: f.material,
+                }
             })
             .collect();
         // A zero normal (a zero vn in the file, or a vertex of degenerate faces only) falls back

@@ -1,7 +1,9 @@
 //! Rendering: from a scene to a film.
 
+mod passes;
 mod raycast;
 
+pub use passes::{render_passes, Pass, Passes};
 pub use raycast::{Hit, Sample, Tracer};
 
 use crate::film::Film;

@@ -124,16 +124,26 @@ impl<'a> Tracer<'a> {
         if n == 1 {
             return self.color(x as f32 + 0.5, y as f32 + 0.5);
         }
-        let step = 1.0 / n as f32;
         let mut sum = Vec3A::ZERO;
-        for b in 0..n {
-            for a in 0..n {
-                let sx = x as f32 + (a as f32 + 0.5) * step;
-                let sy = y as f32 + (b as f32 + 0.5) * step;
-                sum += self.color(sx, sy);
-            }
+        for (sx, sy) in self.sample_positions(x, y) {
+            sum += self.color(sx, sy);
         }
         sum / (n * n) as f32
+    }
+
+    /// The image positions of pixel (`x`, `y`)'s samples, row by row: `(x + (a + 0.5)/N,
+    /// y + (b + 0.5)/N)` for `N = image.samples`; the centre alone when `N = 1`.
+    pub fn sample_positions(&self, x: u32, y: u32) -> impl Iterator<Item = (f32, f32)> {
+        let n = self.scene.image.samples;
+        let step = 1.0 / n as f32;
+        (0..n).flat_map(move |b| {
+            (0..n).map(move |a| {
+                (
+                    x as f32 + (a as f32 + 0.5) * step,
+                    y as f32 + (b as f32 + 0.5) * step,
+                )
+            })
+        })
     }
 
     /// The colour seen at image position (`x`, `y`) in pixels.
@@ -305,11 +315,9 @@ impl<'a> Tracer<'a> {
             material.ior
         };
         let cos_i = (-ray.dir.dot(n)).clamp(0.0, 1.0);
-        let refracted = if k_t == Vec3A::ZERO {
-            None
-        } else {
-            refract(ray.dir, n, eta)
-        };
+        // The refracted direction, also needed for the Fresnel angle when nothing transmits.
+        let direction = refract(ray.dir, n, eta);
+        let refracted = if k_t == Vec3A::ZERO { None } else { direction };
         let (mut w_r, mut w_t) = (k_r, k_t);
         if fresnel || self.scene.shading.fresnel {
             let (eta_i, eta_t) = if entering {
@@ -317,21 +325,23 @@ impl<'a> Tracer<'a> {
             } else {
                 (material.ior, 1.0)
             };
-            let f = if refracted.is_none() && k_t != Vec3A::ZERO {
-                1.0
-            } else {
-                // Schlick's form on the denser side's angle.
-                let cos = if eta_i > eta_t {
-                    refracted.map_or(0.0, |t| (-t).dot(-n).abs())
-                } else {
-                    cos_i
-                };
-                schlick(cos, schlick_f0(eta_i, eta_t))
+            let f = match direction {
+                // Total internal reflection: everything reflects.
+                None => 1.0,
+                // Schlick's form takes the angle on the side of the lower index.
+                Some(t) => {
+                    let cos = if eta_i > eta_t {
+                        t.dot(-n).abs()
+                    } else {
+                        cos_i
+                    };
+                    schlick(cos, schlick_f0(eta_i, eta_t))
+                }
             };
             w_r = f * (k_r + k_t);
             w_t = (1.0 - f) * k_t;
         }
-        if refracted.is_none() {
+        if direction.is_none() {
             // Total internal reflection: the transmitted share goes into the reflection.
             w_r += w_t;
             w_t = Vec3A::ZERO;
@@ -352,9 +362,9 @@ impl<'a> Tracer<'a> {
         (reflected, transmitted)
     }
 
-    /// The index of the material at a hit.
+    /// The index into [`Scene::materials`] of the material at a hit.
     #[inline]
-    fn material_index(&self, hit: &Hit) -> usize {
+    pub fn material_index(&self, hit: &Hit) -> usize {
         let object = &self.scene.objects[hit.object];
         match &object.shape {
             Shape::Mesh(mesh) => mesh.triangles[hit.shape.triangle as usize].material as usize,

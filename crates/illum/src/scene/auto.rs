@@ -6,7 +6,7 @@ use glam::Vec3A;
 /// The scene `illum render model.obj` renders, as scene-file text: a perspective camera that
 /// frames the model's bounding sphere from the front, a little above and to the right; a key
 /// light from the upper left and a dimmer fill from the right (directional, so the model's size
-/// does not matter); and, when the model brings no materials, SCENE.md's "clay" (`ka 0.1, kd 0.7,
+/// does not matter); and, when the model brings no materials, the "clay" of docs/scene-format.md (`ka 0.1, kd 0.7,
 /// ks 0.3, n 32`, white). `model_path` is written as given; paths in a scene file are relative
 /// to the file.
 ///
@@ -27,7 +27,7 @@ pub fn obj_scene_toml(model_path: &str, bounds: &Aabb, clay: bool) -> String {
     let v = |p: Vec3A| format!("[{}, {}, {}]", p.x, p.y, p.z);
     let quoted = toml_string(model_path);
     let material = if clay {
-        "\n[material.clay]                 # SCENE.md's default for a model without materials\nka = 0.1\nkd = 0.7\nks = 0.3\nn = 32\n"
+        "\n[material.clay]                 # the default for a model without materials\nka = 0.1\nkd = 0.7\nks = 0.3\nn = 32\n"
     } else {
         ""
     };

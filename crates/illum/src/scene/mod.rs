@@ -1,15 +1,19 @@
-//! Scenes: the file format of `SCENE.md`, read in three steps — parse (TOML into
+//! Scenes: the file format of `docs/scene-format.md`, read in three steps — parse (TOML into
 //! [`raw`] types with spans), validate (every value checked, errors with file, line and column),
 //! and the checked [`Scene`] that renderers use.
 
 mod auto;
 mod builtin;
 mod error;
+mod overrides;
 pub(crate) mod raw;
 mod validate;
 
 pub use auto::obj_scene_toml;
 pub use error::{Invalid, Location, SceneError};
+pub use overrides::{
+    apply_overrides, load_with_overrides, Overridden, Override, SetError, PHONG_GRID_TOML,
+};
 
 use crate::camera::Camera;
 use crate::geometry::Shape;
@@ -48,8 +52,21 @@ pub enum Backend {
     /// One ray per sample, closest hit.
     #[default]
     Raytrace,
-    /// A z-buffer rasterizer.
+    /// A z-buffer rasterizer for primary visibility (rays still do shadows, reflection and
+    /// refraction).
     Raster,
+}
+
+/// Which triangles the rasterizer drops before drawing (`render.cull`). The ray caster draws
+/// every face whatever this says.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Cull {
+    /// Draw both sides of every triangle.
+    #[default]
+    None,
+    /// Drop triangles whose front (counter-clockwise, the face normal's side) faces away from
+    /// the eye, as `glCullFace(GL_BACK)` does.
+    Back,
 }
 
 /// Where `V` comes from.
@@ -141,8 +158,10 @@ pub struct Scene {
     pub image: ImageSettings,
     /// `[camera]`.
     pub camera: Camera,
-    /// `[render]`.
+    /// `render.backend`.
     pub backend: Backend,
+    /// `render.cull`.
+    pub cull: Cull,
     /// `[shading]`.
     pub shading: ShadingSettings,
     /// `[depth_cue]` or `[fog]`, if any.
@@ -194,7 +213,7 @@ impl Scene {
         validate::validate(file, &text, base)
     }
 
-    /// The built-in scene: the lecture's Phong figure (SCENE.md, "The built-in scene").
+    /// The built-in scene: the lecture's Phong figure (docs/scene-format.md, "The built-in scene").
     #[must_use]
     pub fn phong_grid() -> Scene {
         builtin::phong_grid()
