@@ -11,6 +11,8 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+mod shade;
+
 /// Exit code for a failed render (I/O, encoding).
 const EXIT_FAILED: u8 = 1;
 /// Exit code for bad input (arguments, scene files).
@@ -33,6 +35,9 @@ struct Cli {
 enum Command {
     /// Render a scene file (or, with none, the lecture's Phong figure) to a PNG.
     Render(RenderArgs),
+    /// Light JSON cases of OpenGL state as OpenGL 1.5's fixed-function pipeline does, and
+    /// print each vertex's lit and final colour as JSON (see README, "Check your port").
+    Shade(shade::ShadeArgs),
 }
 
 #[derive(clap::Args)]
@@ -129,6 +134,7 @@ fn main() -> ExitCode {
     }
     let result = match &cli.command {
         Command::Render(args) => render_command(args, cli.quiet),
+        Command::Shade(args) => shade::shade_command(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

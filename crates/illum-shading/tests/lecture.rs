@@ -701,6 +701,69 @@ fn spot_light_in_shade() {
 }
 
 #[test]
+fn directional_spot_light_opengl() {
+    // OpenGL 1.5 §2.14.1 applies spot_i to lights at infinity too: P_pli V = −L is constant.
+    // Light travelling along (0, −0.6, −0.8) (L = (0, 0.6, 0.8)), spot axis −z, cutoff 45°,
+    // exponent 3: −L·s = 0.8 ≥ cos 45° = 0.7071, spot = 0.8³ = 0.512. With N = z, k_d = 1,
+    // I_p = 1: diffuse = 0.512 · N·L = 0.512 · 0.8 = 0.4096, at every point.
+    let light = Light::directional_spot(
+        Vec3A::new(0.0, -0.6, -0.8),
+        -Vec3A::Z,
+        45.0,
+        3.0,
+        Vec3A::ONE,
+    );
+    let m = Material::lecture(0.0, 1.0, 0.0, 1.0, Vec3A::ONE);
+    for p in [Vec3A::ZERO, Vec3A::new(7.0, -3.0, 2.0)] {
+        let s = light.sample(p);
+        assert_eq!(s.f_att, 1.0);
+        assert_eq!(s.distance, f32::INFINITY);
+        close(s.spot, 0.512);
+        let sp = SurfacePoint::new(p, Vec3A::Z, Vec3A::Z);
+        close3(
+            shade1(Model::Gl, Vec3A::ZERO, &m, &[light], &sp).diffuse,
+            grey(0.4096),
+        );
+    }
+    // Cutoff 30°: 0.8 < cos 30° = 0.8660, outside the cone, no light anywhere (not even the
+    // light's own ambient, which the spot factor scales too).
+    let outside = Light::directional_spot(
+        Vec3A::new(0.0, -0.6, -0.8),
+        -Vec3A::Z,
+        30.0,
+        3.0,
+        Vec3A::ONE,
+    )
+    .with_ambient(Vec3A::ONE);
+    let sp = SurfacePoint::new(Vec3A::ZERO, Vec3A::Z, Vec3A::Z);
+    let m = Material::lecture(1.0, 1.0, 0.0, 1.0, Vec3A::ONE);
+    let s = shade1(Model::Gl, Vec3A::ZERO, &m, &[outside], &sp);
+    assert_eq!(s.color(), Vec3A::ZERO);
+    // Cutoff 180: the plain directional light.
+    let plain = Light::directional_spot(
+        Vec3A::new(0.0, -0.6, -0.8),
+        -Vec3A::X,
+        180.0,
+        3.0,
+        Vec3A::ONE,
+    );
+    assert_eq!(plain.sample(Vec3A::ZERO).spot, 1.0);
+}
+
+#[test]
+fn spot_cutoff_90_is_exactly_perpendicular() {
+    // cos 90° = 0 exactly, so a direction exactly perpendicular to the axis is on the cone
+    // (−L·s = 0 ≥ 0) and gets 0^0 = 1 with exponent 0 (OpenGL 1.5 §2.14.1), 0 with exponent 2;
+    // one step further back is outside.
+    let spot = Spot::new(-Vec3A::Z, 90.0, 0.0);
+    assert_eq!(spot.cos_cutoff, 0.0);
+    assert_eq!(spot.factor(Vec3A::X), 1.0);
+    assert_eq!(Spot::new(-Vec3A::Z, 90.0, 2.0).factor(Vec3A::X), 0.0);
+    let behind = Vec3A::new(1.0, 0.0, -1e-6).normalize();
+    assert_eq!(spot.factor(behind), 0.0);
+}
+
+#[test]
 fn directional_light_is_never_attenuated() {
     // Travelling (−0.6, 0, −0.8) → L = (0.6, 0, 0.8), N·L = 0.8 everywhere; with any
     // attenuation f_att = 1, so k_d = 0.45 → diffuse 0.36 at the origin and far away.

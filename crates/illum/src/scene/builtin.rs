@@ -48,6 +48,7 @@ pub(super) fn phong_grid() -> Scene {
             up: Vec3A::Y,
         },
         backend: Backend::Raytrace,
+        cull: Cull::None,
         shading: ShadingSettings {
             settings: Settings::new(Model::Phong, Vec3A::ONE),
             viewer: ViewerMode::Local,

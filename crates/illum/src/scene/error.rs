@@ -65,6 +65,10 @@ pub enum SceneError {
     #[error(transparent)]
     #[diagnostic(transparent)]
     Invalid(Box<Invalid>),
+    /// A `--set KEY=VALUE` override that cannot be used, or that makes the scene invalid.
+    #[error(transparent)]
+    #[diagnostic(transparent)]
+    Set(Box<super::overrides::SetError>),
 }
 
 /// A problem at a place in a text: what `file:line:col: message` says, with the text for a
@@ -112,7 +116,7 @@ impl SceneError {
     pub fn location(&self) -> Option<&Location> {
         match self {
             SceneError::Invalid(e) => Some(&e.location),
-            SceneError::Io { .. } => None,
+            SceneError::Io { .. } | SceneError::Set(_) => None,
         }
     }
 }

@@ -55,6 +55,7 @@ pub struct RawCamera {
 #[serde(deny_unknown_fields)]
 pub struct RawRender {
     pub backend: Option<S<String>>,
+    pub cull: Option<S<String>>,
 }
 
 #[derive(Debug, Default, Deserialize)]

@@ -165,16 +165,14 @@ pub(super) fn validate(file: &str, text: &Arc<str>, base: &std::path::Path) -> R
         },
         None => Backend::Raytrace,
     };
-    if backend == Backend::Raster {
-        let b = raw
-            .render
-            .as_ref()
-            .and_then(|r| r.get_ref().backend.as_ref());
-        return Err(cx.err(
-            b.map_or(0..0, |b| b.span()),
-            "`render.backend` \"raster\" is not available yet: use \"raytrace\"",
-        ));
-    }
+    let cull = match raw.render.as_ref().and_then(|r| r.get_ref().cull.as_ref()) {
+        Some(c) => cx.choice(
+            c,
+            "render.cull",
+            &[("none", Cull::None), ("back", Cull::Back)],
+        )?,
+        None => Cull::None,
+    };
     let shading = shading(&cx, &raw)?;
     let atmosphere = atmosphere(&cx, &raw)?;
     let lights = raw
@@ -231,6 +229,7 @@ pub(super) fn validate(file: &str, text: &Arc<str>, base: &std::path::Path) -> R
         image,
         camera,
         backend,
+        cull,
         shading,
         atmosphere,
         lights,

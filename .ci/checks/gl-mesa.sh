@@ -1,0 +1,93 @@
+#!/usr/bin/env bash
+# Live OpenGL conformance check: `illum shade` against Mesa (OSMesa, llvmpipe) on fresh random
+# cases, with a seed other than the committed fixture's (20240611). Fails if any channel of any
+# vertex differs by more than 5e-5. The generator already steers away from the documented Mesa
+# deviations (tools/gl-reference/DEVIATIONS.md), so nothing is excluded here.
+#
+# Installs what is missing: libosmesa6 (apt-get, only if libOSMesa is absent) and the Python
+# packages of tools/gl-reference/requirements.txt (pip; into a virtual environment under
+# target/ when the system Python refuses or lacks pip). Works from a clean clone, as root, with
+# CI=true and no stdin.
+#
+# Environment: GL_MESA_SEED (default 20250417), GL_MESA_CASES (default 150), PYTHON (default
+# python3), KEEP=1 keeps the work files.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+root=$(pwd)
+exec </dev/null
+export DEBIAN_FRONTEND=noninteractive PIP_NO_INPUT=1 PIP_DISABLE_PIP_VERSION_CHECK=1
+export PYOPENGL_PLATFORM=osmesa
+
+seed=${GL_MESA_SEED:-20250417}
+cases=${GL_MESA_CASES:-150}
+if [ "$seed" = 20240611 ]; then
+  echo "gl-mesa: seed $seed is the fixture's; pick another" >&2
+  exit 2
+fi
+
+as_root() {
+  if [ "$(id -u)" = 0 ]; then
+    "$@"
+  elif command -v sudo >/dev/null 2>&1; then
+    sudo -n "$@"
+  else
+    echo "gl-mesa: need root to run: $*" >&2
+    return 1
+  fi
+}
+
+apt_install() {
+  as_root apt-get update -q
+  as_root apt-get install -y -q "$@"
+}
+
+have_osmesa() {
+  { ldconfig -p 2>/dev/null || /sbin/ldconfig -p 2>/dev/null || true; } | grep -q 'libOSMesa\.so'
+}
+
+if ! have_osmesa; then
+  echo "gl-mesa: installing libosmesa6"
+  apt_install libosmesa6
+fi
+
+py=${PYTHON:-python3}
+if ! command -v "$py" >/dev/null 2>&1; then
+  echo "gl-mesa: installing python3"
+  apt_install python3 python3-venv
+fi
+
+reqs=tools/gl-reference/requirements.txt
+pinned_ok() {
+  "$1" - "$reqs" <<'EOF' >/dev/null 2>&1
+import sys
+from importlib.metadata import version
+for line in open(sys.argv[1]):
+    line = line.split("#")[0].strip()
+    if line:
+        name, want = line.split("==")
+        assert version(name) == want, (name, version(name), want)
+import OpenGL, numpy
+EOF
+}
+
+if ! pinned_ok "$py"; then
+  if ! "$py" -m pip install -q -r "$reqs" || ! pinned_ok "$py"; then
+    # Debian's Python is externally managed (PEP 668): use a virtual environment.
+    venv=$root/target/gl-reference-venv
+    if [ ! -x "$venv/bin/python" ]; then
+      "$py" -m venv "$venv" 2>/dev/null || { apt_install python3-venv && "$py" -m venv "$venv"; }
+    fi
+    "$venv/bin/python" -m pip install -q -r "$reqs"
+    py=$venv/bin/python
+  fi
+fi
+pinned_ok "$py" || { echo "gl-mesa: cannot get the packages of $reqs for $py" >&2; exit 1; }
+"$py" tools/gl-reference/gl_reference.py --version
+
+cargo build --release --quiet --bin illum
+illum=$root/target/release/illum
+
+start=$(date +%s)
+PYTHON=$py SEED=$seed CASES=$cases VERTICES=10 TOL=5e-5 \
+  tools/gl-reference/live-check.sh "$illum"
+echo "gl-mesa: ok in $(($(date +%s) - start)) s"
