@@ -11,7 +11,9 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+mod scale;
 mod shade;
+mod teach;
 
 /// Exit code for a failed render (I/O, encoding).
 const EXIT_FAILED: u8 = 1;
@@ -38,6 +40,13 @@ enum Command {
     /// Light JSON cases of OpenGL state as OpenGL 1.5's fixed-function pipeline does, and
     /// print each vertex's lit and final colour as JSON (see README, "Check your port").
     Shade(shade::ShadeArgs),
+    /// Render one of the lecture's figures (--list to see them), with its caption beside it.
+    Figure(teach::FigureArgs),
+    /// Explain one pixel: what it sees and the lecture's equation with every number.
+    Explain(teach::ExplainArgs),
+    /// Assemble the PNGs of `render --region` into the full image, checking that they tile it
+    /// exactly; the bytes are those of the full render.
+    Merge(scale::MergeArgs),
 }
 
 #[derive(clap::Args)]
@@ -61,9 +70,27 @@ struct RenderArgs {
     /// Shading model (overrides the scene).
     #[arg(long, value_enum, value_name = "M")]
     model: Option<ModelArg>,
+    /// Visibility: `raytrace` (one ray per sample) or `raster` (a z-buffer rasterizer; rays
+    /// still do shadows, reflection and refraction). Overrides the scene's `render.backend`.
+    #[arg(long, value_enum, value_name = "B")]
+    backend: Option<BackendArg>,
     /// PNG compression: fast (default), default (zlib's level), best (smallest).
     #[arg(long, value_enum, default_value_t = CompressionArg::Fast)]
     compression: CompressionArg,
+    /// Also write per-term passes, comma-separated (emission, ambient, diffuse, specular,
+    /// reflected, transmitted, depth-cue, background, attenuation, s0, normal, depth): each as
+    /// OUT-NAME.png, and all with the beauty as layers of a float OUT.exr.
+    #[arg(long, value_delimiter = ',', value_name = "LIST")]
+    passes: Vec<String>,
+    /// --set, sweeps, frame ranges and regions (see docs/scale-out.md).
+    #[command(flatten)]
+    scale: scale::ScaleArgs,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum BackendArg {
+    Raytrace,
+    Raster,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -135,6 +162,9 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Render(args) => render_command(args, cli.quiet),
         Command::Shade(args) => shade::shade_command(args),
+        Command::Figure(args) => teach::figure_command(args, cli.quiet),
+        Command::Explain(args) => teach::explain_command(args),
+        Command::Merge(args) => scale::merge_command(args, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -146,8 +176,12 @@ fn main() -> ExitCode {
 }
 
 fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
+    if args.scale.is_scaled() {
+        return scale::render_scaled(args, quiet);
+    }
     let load_start = Instant::now();
     let mut scene = match &args.scene {
+        _ if !args.scale.overrides.set.is_empty() => scale::load_overridden(args)?,
         Some(path) if is_obj(path) => obj_scene(path, args.dump_scene.as_deref())?,
         Some(path) => {
             if let Some(dump) = &args.dump_scene {
@@ -171,16 +205,23 @@ fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
         }
     };
     let loaded = load_start.elapsed();
-    if let Some(w) = args.width {
-        scene.image.width = w;
-    }
-    if let Some(h) = args.height {
-        scene.image.height = h;
-    }
-    if let Some(m) = args.model {
-        scene
-            .set_model(m.into())
-            .map_err(|e| Failure::bad_input(miette::miette!("--model: {e}")))?;
+    apply_options(args, &mut scene)?;
+    if !args.passes.is_empty() {
+        let passes = teach::parse_passes(&args.passes)?;
+        let written = with_progress(scene.image.height, quiet, |options| {
+            teach::render_with_passes(
+                &scene,
+                &passes,
+                &args.output,
+                compression_of(args.compression),
+                options,
+            )
+        })?;
+        if !quiet {
+            let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
+            eprintln!("illum: wrote {}", names.join(", "));
+        }
+        return Ok(());
     }
     let start = Instant::now();
     let film = with_progress(scene.image.height, quiet, |options| {
@@ -188,11 +229,7 @@ fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
     })
     .map_err(Failure::failed)?;
     let rendered = start.elapsed();
-    let compression = match args.compression {
-        CompressionArg::Fast => Compression::Fast,
-        CompressionArg::Default => Compression::Default,
-        CompressionArg::Best => Compression::Best,
-    };
+    let compression = compression_of(args.compression);
     let bytes = encode_png(&film, scene.image.encoding, compression).map_err(Failure::failed)?;
     write_atomically(&args.output, &bytes).map_err(|e| {
         Failure::failed(miette::miette!(
@@ -213,6 +250,37 @@ fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
     Ok(())
 }
 
+/// The options that change a loaded scene (--width, --height, --model, --backend), in one
+/// place so that every way of rendering (plain, sweeps, regions) applies the same ones.
+fn apply_options(args: &RenderArgs, scene: &mut Scene) -> Result<(), Failure> {
+    if let Some(w) = args.width {
+        scene.image.width = w;
+    }
+    if let Some(h) = args.height {
+        scene.image.height = h;
+    }
+    if let Some(m) = args.model {
+        scene
+            .set_model(m.into())
+            .map_err(|e| Failure::bad_input(miette::miette!("--model: {e}")))?;
+    }
+    if let Some(b) = args.backend {
+        scene.backend = match b {
+            BackendArg::Raytrace => illum::scene::Backend::Raytrace,
+            BackendArg::Raster => illum::scene::Backend::Raster,
+        };
+    }
+    Ok(())
+}
+
+fn compression_of(c: CompressionArg) -> Compression {
+    match c {
+        CompressionArg::Fast => Compression::Fast,
+        CompressionArg::Default => Compression::Default,
+        CompressionArg::Best => Compression::Best,
+    }
+}
+
 fn is_obj(path: &Path) -> bool {
     path.extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
@@ -221,6 +289,12 @@ fn is_obj(path: &Path) -> bool {
 /// The scene for an OBJ given alone: framed, lit, with its MTL materials or clay. With
 /// `dump`, the scene file is also written there, its model path relative to it.
 fn obj_scene(path: &Path, dump: Option<&Path>) -> Result<Scene, Failure> {
+    let text = obj_scene_text(path, dump)?;
+    Scene::from_toml(&format!("(scene for {})", path.display()), &text).map_err(Failure::bad_input)
+}
+
+/// The text of [`obj_scene`], its model path absolute (and the dump, as there).
+fn obj_scene_text(path: &Path, dump: Option<&Path>) -> Result<String, Failure> {
     let model =
         illum::mesh::obj::load_obj(path).map_err(|e| Failure::bad_input(miette::miette!("{e}")))?;
     if model.triangles.is_empty() {
@@ -251,7 +325,7 @@ fn obj_scene(path: &Path, dump: Option<&Path>) -> Result<Scene, Failure> {
             Failure::failed(miette::miette!("{}: cannot write: {e}", dump.display()))
         })?;
     }
-    Scene::from_toml(&format!("(scene for {})", path.display()), &text).map_err(Failure::bad_input)
+    Ok(text)
 }
 
 /// Run a render with a progress bar on stderr that appears only if the render takes longer than

@@ -247,3 +247,89 @@ fn a_broken_obj_exits_2_naming_file_and_line() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("no faces"), "{}", stderr(&o));
 }
+
+#[test]
+fn explain_prints_the_equation_with_numbers() {
+    let d = temp_dir("explain");
+    let o = illum(&d, &["explain", "--pixel", "480,270"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    for needle in [
+        "N·L = 0.80322",
+        "R·V = 0.796935",
+        "0.796935^10 = 0.10333",
+        "= 0.487281",
+        "[124, 124, 124]",
+    ] {
+        assert!(text.contains(needle), "missing {needle:?} in:\n{text}");
+    }
+    let o = illum(&d, &["explain", "--pixel", "480,270", "--json"]);
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(json["bytes"], serde_json::json!([124, 124, 124]));
+    assert!(
+        (json["samples"][0]["terms"]["lights"][0]["n_dot_l"]
+            .as_f64()
+            .unwrap()
+            - 0.80322)
+            .abs()
+            < 1e-5
+    );
+    assert_eq!(
+        illum(&d, &["explain", "--pixel", "960,0"]).status.code(),
+        Some(2)
+    );
+    assert_eq!(
+        illum(&d, &["explain", "--pixel", "12"]).status.code(),
+        Some(2)
+    );
+}
+
+#[test]
+fn figures_are_listed_and_rendered_with_captions() {
+    let d = temp_dir("figure");
+    let o = illum(&d, &["figure", "--list"]);
+    let list = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        list.lines().count() >= 9
+            && list.contains("phong-grid")
+            && list.contains("attenuation-faces"),
+        "{list}"
+    );
+    let o = illum(&d, &["figure", "-q", "phong-vs-blinn", "-o", "f.png"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(png_size(&d.join("f.png")).0 > 100);
+    let caption = std::fs::read_to_string(d.join("f.txt")).unwrap();
+    assert!(caption.contains("4n"), "{caption}");
+    let o = illum(&d, &["figure", "no-such-figure"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("expected one of"), "{}", stderr(&o));
+}
+
+#[test]
+fn passes_are_written_as_pngs_and_one_exr() {
+    let d = temp_dir("passes");
+    let o = illum(
+        &d,
+        &[
+            "render",
+            "-q",
+            "--width",
+            "32",
+            "--height",
+            "18",
+            "--passes",
+            "diffuse,specular,normal",
+            "-o",
+            "p.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["p.png", "p-diffuse.png", "p-specular.png", "p-normal.png"] {
+        assert_eq!(png_size(&d.join(f)), (32, 18), "{f}");
+    }
+    let exr = std::fs::read(d.join("p.exr")).unwrap();
+    assert_eq!(&exr[..4], &[0x76, 0x2f, 0x31, 0x01], "OpenEXR magic number");
+    let o = illum(&d, &["render", "-q", "--passes", "diffuse,shine"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("`shine`"), "{}", stderr(&o));
+}

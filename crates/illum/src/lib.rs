@@ -20,6 +20,7 @@
 
 pub mod camera;
 pub mod explain;
+pub mod figures;
 pub mod film;
 pub mod geometry;
 pub mod gl;

@@ -38,8 +38,11 @@ fn one(text: &str) -> ([f32; 4], [f32; 4]) {
     (out[0].vertices[0].lit, out[0].vertices[0].color)
 }
 
-/// Mesa's output file: per case, per vertex, (lit, color) as f64 (NaN for null).
-fn mesa_output(text: &str) -> Vec<(String, Vec<([f64; 4], [f64; 4])>)> {
+/// One vertex of an output file: (lit, color).
+type Colors = ([f64; 4], [f64; 4]);
+
+/// Mesa's output file: per case, its name and per vertex (lit, color) as f64 (NaN for null).
+fn mesa_output(text: &str) -> Vec<(String, Vec<Colors>)> {
     let doc: Value = serde_json::from_str(text).unwrap();
     let four = |v: &Value| -> [f64; 4] {
         let a = v.as_array().expect("a list of 4");
@@ -131,7 +134,7 @@ struct Deviation {
     /// illum's output, per vertex.
     illum: Vec<([f32; 4], [f32; 4])>,
     /// Mesa's, per vertex.
-    mesa: Vec<([f64; 4], [f64; 4])>,
+    mesa: Vec<Colors>,
 }
 
 /// The case of `deviations.json` whose name starts with `prefix`, lit by illum, and Mesa's
@@ -604,7 +607,7 @@ fn out_of_range_values_are_gl_invalid_value() {
 
 #[test]
 fn other_input_errors_name_the_case_and_the_key() {
-    let nine = vec!["{}"; 9].join(", ");
+    let nine = ["{}"; 9].join(", ");
     invalid(
         &format!(r#"{{"lights": [{nine}], "vertices": [{{"position": [0, 0, -1]}}]}}"#),
         "lights",

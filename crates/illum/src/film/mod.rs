@@ -1,12 +1,19 @@
 //! The film: a linear floating-point image, and its encodings.
 
+mod apng;
 mod atomic;
 mod exr;
+mod merge;
 mod png;
 
+pub use apng::ApngWriter;
 pub use atomic::write_atomically;
 pub use exr::encode_exr;
-pub use png::{encode_png, Compression, PngError};
+pub use merge::{
+    fnv1a64, merge_files, merge_parts, read_part, sidecar_path, MergeError, Part, PartInfo,
+    SIDECAR_FORMAT,
+};
+pub use png::{encode_png, encode_rgb8, Compression, PngError};
 
 use crate::scene::Encoding;
 use glam::Vec3A;

@@ -1,10 +1,17 @@
 //! Rendering: from a scene to a film.
 
+mod clip;
 mod passes;
+mod raster;
+mod raster_scene;
 mod raycast;
+mod region;
 
 pub use passes::{render_passes, Pass, Passes};
+pub use raster::{render_raster, Rasterizer, TILE};
+pub use raster_scene::{raster_scene, SPHERE_SLICES, SPHERE_STACKS};
 pub use raycast::{Hit, Sample, Tracer};
+pub use region::{crop, render_region, Region};
 
 use crate::film::Film;
 use crate::scene::Scene;
@@ -25,7 +32,8 @@ pub struct RenderOptions<'a> {
     pub cancel: Option<&'a AtomicBool>,
 }
 
-/// Render the whole image with the ray caster.
+/// Render the whole image with the scene's backend (the ray caster unless `render.backend`
+/// says "raster").
 ///
 /// Each pixel is computed on its own from the scene alone, so the result is the same whatever
 /// the number of threads.
@@ -43,6 +51,9 @@ pub fn render(scene: &Scene) -> Film {
 /// # Errors
 /// [`Cancelled`] if the cancel flag was set before the last row finished.
 pub fn render_with(scene: &Scene, options: &RenderOptions) -> Result<Film, Cancelled> {
+    if scene.backend == crate::scene::Backend::Raster {
+        return render_raster(scene, options);
+    }
     let tracer = Tracer::new(scene);
     let (w, h) = (scene.image.width, scene.image.height);
     let mut film = Film::new(w, h);

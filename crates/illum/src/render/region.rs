@@ -161,7 +161,6 @@ pub fn render_region(
     match scene.backend {
         Backend::Raytrace => trace_region(scene, region, options),
         // Any other backend: the full render, cropped (exact, not faster).
-        #[allow(unreachable_patterns)]
         _ => render_with(scene, options).map(|full| crop(&full, region)),
     }
 }
@@ -199,7 +198,12 @@ fn trace_region(scene: &Scene, r: Region, options: &RenderOptions) -> Result<Fil
 /// If `r` reaches beyond the film.
 #[must_use]
 pub fn crop(film: &Film, r: Region) -> Film {
-    assert!(r.x1 <= film.width && r.y1 <= film.height, "crop {r} of a {}×{} film", film.width, film.height);
+    assert!(
+        r.x1 <= film.width && r.y1 <= film.height,
+        "crop {r} of a {}×{} film",
+        film.width,
+        film.height
+    );
     let mut out = Film::new(r.width(), r.height());
     for (j, row) in out.pixels.chunks_mut(r.width() as usize).enumerate() {
         let start = (r.y0 as usize + j) * film.width as usize + r.x0 as usize;

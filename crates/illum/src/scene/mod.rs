@@ -7,6 +7,7 @@ mod builtin;
 mod error;
 mod overrides;
 pub(crate) mod raw;
+mod sweep;
 mod validate;
 
 pub use auto::obj_scene_toml;
@@ -14,6 +15,7 @@ pub use error::{Invalid, Location, SceneError};
 pub use overrides::{
     apply_overrides, load_with_overrides, Overridden, Override, SetError, PHONG_GRID_TOML,
 };
+pub use sweep::{Sweep, SweepScale};
 
 use crate::camera::Camera;
 use crate::geometry::Shape;

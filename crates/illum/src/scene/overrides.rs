@@ -237,12 +237,17 @@ impl Override {
                             "`{here}` is an array: expected an index, e.g. `{here}.0`"
                         )));
                     };
+                    if a.is_empty() {
+                        return Err(self.error(format!(
+                            "`{here}` is empty: expected a path into a value the scene has"
+                        )));
+                    }
                     if k >= a.len() {
                         return Err(self.error(format!(
-                            "`{here}` has {} entr{}: expected an index in 0..{}",
+                            "`{here}` has {} entr{}: expected an index from 0 to {}",
                             a.len(),
                             if a.len() == 1 { "y" } else { "ies" },
-                            a.len()
+                            a.len() - 1
                         )));
                     }
                     if i == last {
