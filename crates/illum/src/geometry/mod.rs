@@ -90,6 +90,19 @@ impl Shape {
         }
     }
 
+    /// The shape's bounding box; `None` for an unbounded plane.
+    #[must_use]
+    pub fn bounds(&self) -> Option<Aabb> {
+        match self {
+            Shape::Sphere(s) => Some(Aabb {
+                min: s.center - Vec3A::splat(s.radius),
+                max: s.center + Vec3A::splat(s.radius),
+            }),
+            Shape::Plane(_) => None,
+            Shape::Mesh(m) => Some(m.bounds),
+        }
+    }
+
     /// A bound on how far the shape reaches from the origin (for epsilon scaling); planes count
     /// by their anchor point.
     #[must_use]

@@ -1,7 +1,7 @@
 //! The ray caster: closest hits, shadow rays, and the shading of what a ray sees.
 
 use crate::camera::CameraFrame;
-use crate::geometry::{Ray, Shape, ShapeHit};
+use crate::geometry::{Bvh, Ray, Shape, ShapeHit};
 use crate::scene::{Atmosphere, DepthDistance, Interpolation, Scene, ViewerMode};
 use illum_shading::{
     reflect_dir, refract, schlick, schlick_f0, shade_each, LightTerms, Material, Model, Settings,
@@ -58,6 +58,12 @@ pub struct Tracer<'a> {
     epsilon: f32,
     /// Whether any material transmits light (then shadow rays pass through it, attenuated).
     transparent: bool,
+    /// Objects without bounds (planes), tested one by one.
+    unbounded: Vec<usize>,
+    /// A BVH over the bounded objects (spheres, meshes)...
+    objects: Bvh,
+    /// ...whose leaf position `i` holds object `bounded[i]`.
+    bounded: Vec<usize>,
 }
 
 impl<'a> Tracer<'a> {
@@ -70,7 +76,22 @@ impl<'a> Tracer<'a> {
             .iter()
             .map(|o| o.shape.extent())
             .fold(scene.camera.eye.abs().max_element(), f32::max);
+        let (mut bounds, mut bounded, mut unbounded) = (Vec::new(), Vec::new(), Vec::new());
+        for (i, o) in scene.objects.iter().enumerate() {
+            match o.shape.bounds() {
+                Some(b) => {
+                    bounds.push(b);
+                    bounded.push(i);
+                }
+                None => unbounded.push(i),
+            }
+        }
+        let objects = Bvh::build(&bounds);
+        let bounded = objects.order().iter().map(|&k| bounded[k as usize]).collect();
         Tracer {
+            unbounded,
+            objects,
+            bounded,
             scene,
             frame,
             v_infinite: -frame.forward,
@@ -92,18 +113,21 @@ impl<'a> Tracer<'a> {
     #[must_use]
     #[inline]
     pub fn closest_hit(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
+        let objects = &self.scene.objects;
         let mut best: Option<Hit> = None;
         let mut t_far = t_max;
-        for (object, o) in self.scene.objects.iter().enumerate() {
-            if let Some(h) = o.shape.intersect(ray, t_min, t_far) {
+        for &object in &self.unbounded {
+            if let Some(h) = objects[object].shape.intersect(ray, t_min, t_far) {
                 t_far = h.t;
-                best = Some(Hit {
-                    t: h.t,
-                    object,
-                    shape: h,
-                });
+                best = Some(Hit { t: h.t, object, shape: h });
             }
         }
+        self.objects.closest(ray, t_min, t_far, |i, t_far| {
+            let object = self.bounded[i as usize];
+            let h = objects[object].shape.intersect(ray, t_min, t_far)?;
+            best = Some(Hit { t: h.t, object, shape: h });
+            Some(h.t)
+        });
         best
     }
 
@@ -111,10 +135,13 @@ impl<'a> Tracer<'a> {
     #[must_use]
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
-        self.scene
-            .objects
+        let objects = &self.scene.objects;
+        self.unbounded
             .iter()
-            .any(|o| o.shape.occludes(ray, 0.0, t_max))
+            .any(|&o| objects[o].shape.occludes(ray, 0.0, t_max))
+            || self.objects.any(ray, 0.0, t_max, |i| {
+                objects[self.bounded[i as usize]].shape.occludes(ray, 0.0, t_max)
+            })
     }
 
     /// The colour of pixel (`x`, `y`): the mean of its N×N regular sub-pixel samples.
