@@ -102,7 +102,8 @@ class Gen:
 
     def light(self, index, kind):
         L = {}
-        if kind == "directional":
+        # Spot lights at infinity (w = 0) too: GL applies the spot factor to them as well.
+        if kind == "directional" or (kind == "spot" and self.chance(0.2)):
             d = self.unit()
             s = self.u(0.5, 3.0) if self.chance(0.3) else 1.0
             L["position"] = [r7(d[0] * s), r7(d[1] * s), r7(d[2] * s), 0.0]
