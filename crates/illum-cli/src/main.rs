@@ -11,8 +11,10 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+mod lab;
 mod scale;
 mod shade;
+mod signals;
 mod teach;
 
 /// Exit code for a failed render (I/O, encoding).
@@ -47,6 +49,9 @@ enum Command {
     /// Assemble the PNGs of `render --region` into the full image, checking that they tile it
     /// exactly; the bytes are those of the full render.
     Merge(scale::MergeArgs),
+    /// The lighting lab: a local web page with sliders for every term of the lecture's
+    /// equation; the picture follows at once, and a click explains a pixel.
+    Lab(lab::LabArgs),
 }
 
 #[derive(clap::Args)]
@@ -159,15 +164,24 @@ fn main() -> ExitCode {
             return ExitCode::from(EXIT_FAILED);
         }
     }
+    if matches!(cli.command, Command::Render(_)) {
+        // Ctrl-C stops a render and exits 130 without writing (see signals.rs).
+        signals::install();
+    }
     let result = match &cli.command {
         Command::Render(args) => render_command(args, cli.quiet),
         Command::Shade(args) => shade::shade_command(args),
         Command::Figure(args) => teach::figure_command(args, cli.quiet),
         Command::Explain(args) => teach::explain_command(args),
         Command::Merge(args) => scale::merge_command(args, cli.quiet),
+        Command::Lab(args) => lab::lab_command(args, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(_) if signals::interrupted() => {
+            eprintln!("illum: interrupted; the file being rendered was not written");
+            ExitCode::from(signals::exit_code())
+        }
         Err(f) => {
             eprintln!("{:?}", f.report);
             ExitCode::from(f.code)
@@ -231,7 +245,7 @@ fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
     let rendered = start.elapsed();
     let compression = compression_of(args.compression);
     let bytes = encode_png(&film, scene.image.encoding, compression).map_err(Failure::failed)?;
-    write_atomically(&args.output, &bytes).map_err(|e| {
+    signals::write_unless_interrupted(&args.output, &bytes).map_err(|e| {
         Failure::failed(miette::miette!(
             "{}: cannot write: {e}",
             args.output.display()
@@ -353,7 +367,7 @@ fn with_progress<T>(rows: u32, quiet: bool, run: impl FnOnce(&RenderOptions) -> 
     };
     let options = RenderOptions {
         progress: Some(&progress),
-        cancel: None,
+        cancel: Some(signals::stop_flag()),
     };
     let out = run(&options);
     bar.finish_and_clear();

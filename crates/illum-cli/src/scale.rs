@@ -111,7 +111,8 @@ pub fn scene_source(scene: Option<&Path>) -> Result<SceneSource, Failure> {
             base: PathBuf::from("."),
         }),
         Some(path) => {
-            let text = std::fs::read_to_string(path).map_err(|e| {
+            let limits = illum::Limits::cli();
+            let text = illum::limits::read_scene_text(path, &limits).map_err(|e| {
                 Failure::bad_input(miette::miette!("{}: cannot read: {e}", path.display()))
             })?;
             Ok(SceneSource {
@@ -284,12 +285,6 @@ pub fn render_scaled(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
                     path.display()
                 ))
             })?;
-            if !quiet {
-                eprintln!(
-                    "illum: rendered {}×{}{} in {:.0} ms",
-                    done.film.width, done.film.height, done.about, done.ms
-                );
-            }
             Ok(())
         };
         add(&first)?;

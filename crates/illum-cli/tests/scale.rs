@@ -21,12 +21,15 @@ fn ok(dir: &Path, args: &[&str]) {
     );
 }
 
-/// Run illum expecting bad input (exit 2); its stderr.
+/// Run illum expecting bad input (exit 2); its stderr on one line, without miette's wrapping.
 fn bad(dir: &Path, args: &[&str]) -> String {
     let o = illum(dir, args);
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert_eq!(o.status.code(), Some(2), "illum {args:?}: {err}");
-    err
+    err.split_whitespace()
+        .filter(|w| *w != "│")
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn temp_dir(name: &str) -> PathBuf {
@@ -79,7 +82,15 @@ fn regions_merge_to_the_full_render(threads: &str) {
         for (k, r) in grid(64, 48, 4, 3).iter().enumerate() {
             let part = format!("{name}-part{k}.png");
             let mut args = vec![
-                "render", "-q", "--threads", threads, s, "--region", r, "-o", &part,
+                "render",
+                "-q",
+                "--threads",
+                threads,
+                s,
+                "--region",
+                r,
+                "-o",
+                &part,
             ];
             args.extend(size);
             ok(&d, &args);
@@ -151,13 +162,28 @@ fn a_frame_range_gives_the_frames_of_the_whole_sweep() {
     // The sweep really changes the picture, and its last frame is the built-in scene's n = 200.
     let frame = |i: u32| std::fs::read(d.join(format!("all/sweep-000{i}.png"))).unwrap();
     assert!(frame(0) != frame(7));
-    ok(&d, &["render", "-q", "--width", "40", "--height", "24", "-o", "builtin.png"]);
+    ok(
+        &d,
+        &[
+            "render",
+            "-q",
+            "--width",
+            "40",
+            "--height",
+            "24",
+            "-o",
+            "builtin.png",
+        ],
+    );
     assert!(frame(7) == std::fs::read(d.join("builtin.png")).unwrap());
     // Out of range.
     let mut wrong = sweep.to_vec();
     wrong.extend(["--frame-range", "6..8"]);
     let err = bad(&d, &wrong);
-    assert!(err.contains("--frame-range 6..8") && err.contains("A ≤ B ≤ 7"), "{err}");
+    assert!(
+        err.contains("--frame-range 6..8") && err.contains("A ≤ B ≤ 7"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -222,13 +248,26 @@ fn merge_refuses_overlapping_missing_and_mismatched_parts() {
     ok(
         &d,
         &[
-            "render", "-q", "--width", "64", "--height", "48", "--region", "16,0,48,32", "-o",
+            "render",
+            "-q",
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--region",
+            "16,0,48,32",
+            "-o",
             "over.png",
         ],
     );
-    let err = bad(&d, &["merge", &p[0], &p[1], &p[2], "over.png", "-o", "out.png"]);
+    let err = bad(
+        &d,
+        &["merge", &p[0], &p[1], &p[2], "over.png", "-o", "out.png"],
+    );
     assert!(
-        err.contains("p0.png (region 0,0,64,16) and over.png (region 16,0,48,32) overlap in 16,0,48,16"),
+        err.contains(
+            "p0.png (region 0,0,64,16) and over.png (region 16,0,48,32) overlap in 16,0,48,16"
+        ),
         "{err}"
     );
     // The same part twice.
@@ -249,19 +288,32 @@ fn merge_refuses_overlapping_missing_and_mismatched_parts() {
     ok(
         &d,
         &[
-            "render", "-q", "--width", "64", "--height", "50", "--region", "32,16,64,48", "-o",
+            "render",
+            "-q",
+            "--width",
+            "64",
+            "--height",
+            "50",
+            "--region",
+            "32,16,64,48",
+            "-o",
             "tall.png",
         ],
     );
     let err = bad(&d, &["merge", &p[0], &p[1], "tall.png", "-o", "out.png"]);
     assert!(
-        err.contains("p0.png and tall.png are parts of different images: p0.png of 64×48, tall.png of 64×50"),
+        err.contains(
+            "p0.png and tall.png are parts of different images: p0.png of 64×48, tall.png of 64×50"
+        ),
         "{err}"
     );
     // No sidecar.
     std::fs::copy(d.join(&p[2]), d.join("bare.png")).unwrap();
     let err = bad(&d, &["merge", &p[0], &p[1], "bare.png", "-o", "out.png"]);
-    assert!(err.contains("bare.png: cannot read its sidecar bare.png.json"), "{err}");
+    assert!(
+        err.contains("bare.png: cannot read its sidecar bare.png.json"),
+        "{err}"
+    );
     // A sidecar that does not match its PNG.
     std::fs::copy(d.join(format!("{}.json", p[0])), d.join("bare.png.json")).unwrap();
     let err = bad(&d, &["merge", &p[0], &p[1], "bare.png", "-o", "out.png"]);
@@ -276,7 +328,18 @@ fn merge_refuses_overlapping_missing_and_mismatched_parts() {
 #[test]
 fn region_arguments_are_checked() {
     let d = temp_dir("region-args");
-    let err = bad(&d, &["render", "--width", "64", "--height", "48", "--region", "0,0,65,10"]);
+    let err = bad(
+        &d,
+        &[
+            "render",
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--region",
+            "0,0,65,10",
+        ],
+    );
     assert!(
         err.contains("--region 0,0,65,10 reaches beyond the 64×48 image: expected X1 ≤ 64"),
         "{err}"
@@ -331,17 +394,25 @@ fn set_errors_name_the_argument_and_what_was_expected() {
     ];
     for (arg, want) in cases {
         let err = bad(&d, &["render", "--set", arg]);
-        let flat = err.split_whitespace().collect::<Vec<_>>().join(" ");
-        let flat = flat.replace(" │ ", " ");
-        assert!(flat.contains(want), "--set {arg}:\n{err}");
+        assert!(err.contains(want), "--set {arg}:\n{err}");
     }
     // The same checks on a sweep's values.
     let err = bad(
         &d,
-        &["render", "--sweep", "image.width=10..11", "--frames", "3", "-o", "s.png"],
+        &[
+            "render",
+            "--sweep",
+            "image.width=10..11",
+            "--frames",
+            "3",
+            "-o",
+            "s.png",
+        ],
     );
     assert!(
-        err.contains("--set image.width=10.5: wrong type: found floating point `10.5`, expected an integer"),
+        err.contains(
+            "--set image.width=10.5: wrong type: found floating point `10.5`, expected an integer"
+        ),
         "{err}"
     );
 }
@@ -355,8 +426,19 @@ fn set_on_a_file_equals_editing_the_file() {
     ok(
         &d,
         &[
-            "render", "-q", s, "--width", "48", "--height", "27", "--set", "shading.ambient=0.5",
-            "-o", "set.png", "--dump-scene", "dumped.toml",
+            "render",
+            "-q",
+            s,
+            "--width",
+            "48",
+            "--height",
+            "27",
+            "--set",
+            "shading.ambient=0.5",
+            "-o",
+            "set.png",
+            "--dump-scene",
+            "dumped.toml",
         ],
     );
     let dumped = std::fs::read_to_string(d.join("dumped.toml")).unwrap();
@@ -366,7 +448,19 @@ fn set_on_a_file_equals_editing_the_file() {
     std::fs::write(d.join("edited.toml"), edited).unwrap();
     ok(
         &d,
-        &["render", "-q", "edited.toml", "--width", "48", "--height", "27", "-o", "edited.png"],
+        &[
+            "render",
+            "-q",
+            "edited.toml",
+            "--width",
+            "48",
+            "--height",
+            "27",
+            "-o",
+            "edited.png",
+        ],
     );
-    assert!(std::fs::read(d.join("set.png")).unwrap() == std::fs::read(d.join("edited.png")).unwrap());
+    assert!(
+        std::fs::read(d.join("set.png")).unwrap() == std::fs::read(d.join("edited.png")).unwrap()
+    );
 }

@@ -48,8 +48,16 @@ impl DepthCue {
             (self.z_back, self.z_front)
         };
         let z0 = z0.clamp(lo, hi);
-        self.s_back
-            + (z0 - self.z_back) * (self.s_front - self.s_back) / (self.z_front - self.z_back)
+        let s0 = self.s_back
+            + (z0 - self.z_back) * (self.s_front - self.s_back) / (self.z_front - self.z_back);
+        if s0.is_finite() {
+            s0
+        } else {
+            // Scales near the f32 limit overflow the product above; the same interpolation as
+            // weights in [0, 1] stays finite.
+            let t = (z0 - self.z_back) / (self.z_front - self.z_back);
+            self.s_back * (1.0 - t) + self.s_front * t
+        }
     }
 
     /// The depth-cued colour `s0·I + (1 − s0)·I_dc` at distance `z0`.

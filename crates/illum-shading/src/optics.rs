@@ -64,7 +64,15 @@ pub fn refract(d: Vec3A, n: Vec3A, eta: f32) -> Option<Vec3A> {
         return None;
     }
     let cos_t = (1.0 - sin2_t).sqrt();
-    Some((eta * d + (eta * cos_i - cos_t) * n).normalize())
+    let t = (eta * d + (eta * cos_i - cos_t) * n).normalize();
+    if t.is_finite() {
+        Some(t)
+    } else {
+        // Only for an η so large (or small) that η² overflows: then a ray that is not head-on
+        // was reflected above, and a head-on ray (sin θ_i = 0, where η²·0 is NaN) goes straight
+        // on, as Snell's law says for sin θ_i = 0.
+        Some(d)
+    }
 }
 
 /// Reflectance at normal incidence for an interface between indices `eta_i` and `eta_t`:

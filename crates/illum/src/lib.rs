@@ -24,11 +24,13 @@ pub mod figures;
 pub mod film;
 pub mod geometry;
 pub mod gl;
+pub mod limits;
 pub mod mesh;
 pub mod render;
 pub mod scene;
 
 pub use film::Film;
+pub use limits::Limits;
 pub use render::{render, render_with, RenderOptions};
 pub use scene::{Encoding, Scene, SceneError};
 

@@ -6,11 +6,15 @@ use std::path::{Path, PathBuf};
 /// Write `bytes` to `path` so that the destination holds either its previous content or all of
 /// the new one: the bytes go to a temporary file beside it, are flushed to disk, and the
 /// temporary is renamed over the destination (atomic on POSIX file systems). On error the
-/// temporary is removed and the destination is untouched.
+/// temporary is removed and the destination is untouched. If the process is killed outright
+/// (SIGKILL) before the rename, the destination is untouched too and the temporary
+/// `.NAME.PID.tmp` remains; the next write to the same destination removes it.
 ///
 /// # Errors
 /// Any I/O error from creating, writing, syncing or renaming.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    // A writer killed between write and rename (SIGKILL) leaves its temporary: clear those.
+    super::stale::remove_stale_temps(path);
     let tmp = temp_path(path);
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;

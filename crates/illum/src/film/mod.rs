@@ -5,6 +5,7 @@ mod atomic;
 mod exr;
 mod merge;
 mod png;
+mod stale;
 
 pub use apng::ApngWriter;
 pub use atomic::write_atomically;

@@ -210,6 +210,11 @@ impl Mesh {
         let shear = RayShear::new(ray);
         let mut best = None;
         self.bvh.closest(ray, t_min, t_max, |i, t_far| {
+            // A zero-area triangle (no face normal) is never hit: sheared into ray space, a
+            // collinear one is only nearly degenerate and would be hit along its line.
+            if self.face_normals[i as usize] == Vec3A::ZERO {
+                return None;
+            }
             let t = &self.triangles[i as usize];
             let [a, b, c] = t.v.map(|k| self.positions[k as usize]);
             let h = shear.intersect(a, b, c, t_min, t_far)?;
@@ -230,6 +235,9 @@ impl Mesh {
     pub fn occludes(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
         let shear = RayShear::new(ray);
         self.bvh.any(ray, t_min, t_max, |i| {
+            if self.face_normals[i as usize] == Vec3A::ZERO {
+                return false;
+            }
             let t = &self.triangles[i as usize];
             let [a, b, c] = t.v.map(|k| self.positions[k as usize]);
             shear.intersect(a, b, c, t_min, t_max).is_some()

@@ -14,6 +14,7 @@ use glam::Vec3A;
 
 use super::error::{parse_f32, shown, Line, MeshError, Source, Token, Tokens, Warnings};
 use super::mtl::{parse_mtl_with_warnings, MtlMaterial};
+use crate::limits::Limits;
 
 /// The geometry and materials of an OBJ file.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -54,29 +55,64 @@ pub struct ObjTriangle {
 /// the OBJ's folder joined with its name). Text that is not valid UTF-8 is read with the
 /// invalid bytes replaced by U+FFFD. See [`parse_obj`] for the syntax accepted.
 pub fn load_obj(path: &Path) -> Result<ObjModel, MeshError> {
-    let text = read_text(path)?;
+    load_obj_with_limits(path, &Limits::cli())
+}
+
+/// [`load_obj`] within `limits`: the OBJ file and each MTL library may have at most
+/// [`Limits::max_mesh_bytes`] (checked before reading, and the read stops there whatever the
+/// file system says), and the model at most [`Limits::max_triangles`] triangles (checked as
+/// each face is read, so an oversized model is refused before it is all in memory). A library
+/// over the size limit is an error, not the warning of a missing one.
+///
+/// # Errors
+/// As [`load_obj`], and [`MeshError::Io`] of kind [`std::io::ErrorKind::FileTooLarge`] or
+/// [`MeshError::Parse`] at the face that crosses the triangle limit.
+pub fn load_obj_with_limits(path: &Path, limits: &Limits) -> Result<ObjModel, MeshError> {
+    // A model is a regular file: a FIFO would block, a device (`/dev/zero`) never end.
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+        return Err(MeshError::Io {
+            path: path.to_path_buf(),
+            cause: std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "not a regular file (a model must be an OBJ file on disk)",
+            ),
+        });
+    }
+    let text = read_text(path, limits, "an OBJ file")?;
     let folder = path.parent().unwrap_or(Path::new("")).to_path_buf();
+    let mut too_large = None;
     let mut loader = |name: &str| {
         let file = folder.join(name);
         // Only regular files: a FIFO or a device named by `mtllib` must not block or flood us.
         if !std::fs::metadata(&file).is_ok_and(|m| m.is_file()) {
             return None;
         }
-        let text = read_text(&file).ok()?;
-        Some((file.display().to_string(), text))
+        match read_text(&file, limits, "an MTL file") {
+            Ok(text) => Some((file.display().to_string(), text)),
+            Err(e) => {
+                if matches!(&e, MeshError::Io { cause, .. } if cause.kind() == std::io::ErrorKind::FileTooLarge)
+                {
+                    too_large.get_or_insert(e);
+                }
+                None
+            }
+        }
     };
-    parse_obj(&path.display().to_string(), &text, &mut loader)
+    let result = parse_obj_with_limits(&path.display().to_string(), &text, &mut loader, limits);
+    match too_large {
+        Some(e) => Err(e),
+        None => result,
+    }
 }
 
-fn read_text(path: &Path) -> Result<String, MeshError> {
-    let bytes = std::fs::read(path).map_err(|cause| MeshError::Io {
-        path: path.to_path_buf(),
-        cause,
-    })?;
-    Ok(match String::from_utf8(bytes) {
-        Ok(text) => text,
-        Err(e) => String::from_utf8_lossy(e.as_bytes()).into_owned(),
-    })
+fn read_text(path: &Path, limits: &Limits, what: &str) -> Result<String, MeshError> {
+    let bytes = crate::limits::read_limited(path, limits.max_mesh_bytes, what, limits).map_err(
+        |cause| MeshError::Io {
+            path: path.to_path_buf(),
+            cause,
+        },
+    )?;
+    Ok(crate::limits::lossy_text(bytes))
 }
 
 /// Parses OBJ text; `file` names it in errors and warnings.
@@ -133,7 +169,46 @@ pub fn parse_obj(
     text: &str,
     mtl_loader: &mut dyn FnMut(&str) -> Option<(String, String)>,
 ) -> Result<ObjModel, MeshError> {
+    parse_obj_with_limits(file, text, mtl_loader, &Limits::cli())
+}
+
+/// [`parse_obj`] with at most [`Limits::max_triangles`] triangles: the face that would add
+/// one more is an error at its line, and nothing more is read.
+///
+/// ```
+/// use illum::{mesh::obj::parse_obj_with_limits, Limits};
+/// let limits = Limits { max_triangles: 1, ..Limits::lab() };
+/// let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 3 2\n";
+/// let e = parse_obj_with_limits("two.obj", text, &mut |_| None, &limits).unwrap_err();
+/// assert_eq!(
+///     e.to_string(),
+///     "two.obj:5:1: `f`: this face makes more than 1 triangles: expected at most 1 (the lab limit)"
+/// );
+/// ```
+///
+/// # Errors
+/// As [`parse_obj`], and a [`MeshError::Parse`] at the face that crosses the limit.
+pub fn parse_obj_with_limits(
+    file: &str,
+    text: &str,
+    mtl_loader: &mut dyn FnMut(&str) -> Option<(String, String)>,
+    limits: &Limits,
+) -> Result<ObjModel, MeshError> {
+    if text.len() as u64 > limits.max_mesh_bytes {
+        return Err(MeshError::Parse {
+            file: file.to_owned(),
+            line: 1,
+            column: 1,
+            message: format!(
+                "the text is {}, more than the {} allowed for an OBJ file {}",
+                crate::limits::human_bytes(text.len() as u64),
+                crate::limits::human_bytes(limits.max_mesh_bytes),
+                limits.which()
+            ),
+        });
+    }
     let mut parser = Parser {
+        limits,
         positions: Vec::new(),
         normals: Vec::new(),
         texcoords: 0,
@@ -188,6 +263,7 @@ struct UsemtlName {
 }
 
 struct Parser<'l> {
+    limits: &'l Limits,
     positions: Vec<Vec3A>,
     normals: Vec<Vec3A>,
     texcoords: usize,
@@ -397,6 +473,17 @@ impl Parser<'_> {
             ));
         }
         let (v0, n0) = self.corners[0];
+        let adds = self.corners.len() - 2;
+        if self.triangles.len().saturating_add(adds) > self.limits.max_triangles {
+            let max = self.limits.max_triangles;
+            return Err(line.error(
+                keyword.off,
+                format!(
+                    "`f`: this face makes more than {max} triangles: expected at most {max} {}",
+                    self.limits.which()
+                ),
+            ));
+        }
         for pair in self.corners[1..].windows(2) {
             let [(v1, n1), (v2, n2)] = [pair[0], pair[1]];
             let n = match (all_normals, n0, n1, n2) {

@@ -202,11 +202,12 @@ mod tests {
 
     #[test]
     fn a_triangle_through_the_near_plane_becomes_a_quad_in_front_of_it() {
-        // One corner behind the eye: two edges cross z = 0.1, the result has four vertices.
+        // One corner behind the eye: two edges cross z = 0.1, the result has four vertices (all
+        // inside the guard band |x|, |y| ≤ 2w).
         let tri = [
             point(0.0, 0.0, -1.0),
-            point(0.5, 0.0, 1.0),
-            point(0.0, 0.5, 1.0),
+            point(0.05, 0.0, 1.0),
+            point(0.0, 0.05, 1.0),
         ];
         let p = CLIPPER.clip(tri);
         assert_eq!(p.len, 4);
@@ -219,11 +220,11 @@ mod tests {
     fn shared_edges_get_identical_cut_points() {
         // a is behind the near plane, b in front: both triangles cut a–b from b's side, though
         // one runs a → b and the other b → a.
-        let (a, b) = (point(0.3, 0.2, -1.0), point(0.4, -0.3, 2.0));
+        let (a, b) = (point(0.03, 0.02, -1.0), point(0.04, -0.03, 2.0));
         let (da, db) = (a.z - 0.1, b.z - 0.1);
         let cut = b.lerp(&a, db / (db - da));
-        let left = CLIPPER.clip([a, b, point(-0.5, 0.1, 1.0)]);
-        let right = CLIPPER.clip([b, a, point(0.9, 0.1, 1.0)]);
+        let left = CLIPPER.clip([a, b, point(-0.05, 0.01, 1.0)]);
+        let right = CLIPPER.clip([b, a, point(0.09, 0.01, 1.0)]);
         for p in [left, right] {
             assert!(p.v[..p.len].contains(&cut), "{:?}", &p.v[..p.len]);
         }

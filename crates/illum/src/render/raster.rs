@@ -312,7 +312,7 @@ impl<'a> Rasterizer<'a> {
         // The far side: nothing at or behind the eye plane reaches the divide.
         if vs
             .iter()
-            .any(|c| !(c.w > 0.0) || !c.x.is_finite() || !c.y.is_finite())
+            .any(|c| c.w.is_nan() || c.w <= 0.0 || !c.x.is_finite() || !c.y.is_finite())
         {
             return;
         }

@@ -87,7 +87,11 @@ impl<'a> Tracer<'a> {
             }
         }
         let objects = Bvh::build(&bounds);
-        let bounded = objects.order().iter().map(|&k| bounded[k as usize]).collect();
+        let bounded = objects
+            .order()
+            .iter()
+            .map(|&k| bounded[k as usize])
+            .collect();
         Tracer {
             unbounded,
             objects,
@@ -119,13 +123,21 @@ impl<'a> Tracer<'a> {
         for &object in &self.unbounded {
             if let Some(h) = objects[object].shape.intersect(ray, t_min, t_far) {
                 t_far = h.t;
-                best = Some(Hit { t: h.t, object, shape: h });
+                best = Some(Hit {
+                    t: h.t,
+                    object,
+                    shape: h,
+                });
             }
         }
         self.objects.closest(ray, t_min, t_far, |i, t_far| {
             let object = self.bounded[i as usize];
             let h = objects[object].shape.intersect(ray, t_min, t_far)?;
-            best = Some(Hit { t: h.t, object, shape: h });
+            best = Some(Hit {
+                t: h.t,
+                object,
+                shape: h,
+            });
             Some(h.t)
         });
         best
@@ -140,7 +152,9 @@ impl<'a> Tracer<'a> {
             .iter()
             .any(|&o| objects[o].shape.occludes(ray, 0.0, t_max))
             || self.objects.any(ray, 0.0, t_max, |i| {
-                objects[self.bounded[i as usize]].shape.occludes(ray, 0.0, t_max)
+                objects[self.bounded[i as usize]]
+                    .shape
+                    .occludes(ray, 0.0, t_max)
             })
     }
 
@@ -415,8 +429,15 @@ impl<'a> Tracer<'a> {
                 return 0.0;
             }
             fraction *= mean.min(1.0);
-            let step = hit.t + self.epsilon;
-            ray.origin += step * ray.dir;
+            // Go on from ε beyond the surface along its normal. (A step of ε along the ray
+            // leaves a grazing ray within rounding of the surface, and it crossed the same
+            // surface twice.)
+            let p = ray.at(hit.t);
+            let normal = self.scene.objects[hit.object].shape.normal_at(p, &hit.shape);
+            let beyond = if normal.dot(ray.dir) < 0.0 { -normal } else { normal };
+            let origin = p + beyond * self.epsilon;
+            let step = (origin - ray.origin).dot(ray.dir).max(hit.t);
+            ray.origin = origin;
             t_max -= step;
             if t_max <= 0.0 {
                 return fraction;

@@ -183,12 +183,24 @@ impl Scene {
     /// [`SceneError::Io`] if it cannot be read, [`SceneError::Invalid`] with the location of the
     /// first problem otherwise.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|cause| SceneError::Io {
-            path: path.to_owned(),
-            cause,
-        })?;
+        Scene::load_with_limits(path, &crate::Limits::cli())
+    }
+
+    /// [`Scene::load`] within `limits` ([`crate::limits`]): the file may have at most
+    /// `max_scene_bytes` (the read stops there), and the scene and its meshes must keep within
+    /// the rest.
+    ///
+    /// # Errors
+    /// As [`Scene::load`]; a file over the size limit is [`SceneError::Io`] of kind
+    /// [`std::io::ErrorKind::FileTooLarge`].
+    pub fn load_with_limits(path: &Path, limits: &crate::Limits) -> Result<Scene, SceneError> {
+        let text =
+            crate::limits::read_scene_text(path, limits).map_err(|cause| SceneError::Io {
+                path: path.to_owned(),
+                cause,
+            })?;
         let base = path.parent().unwrap_or(Path::new("."));
-        Scene::from_toml_in(&path.display().to_string(), &text, base)
+        Scene::from_toml_with_limits(&path.display().to_string(), &text, base, limits)
     }
 
     /// Parse and check a scene from TOML text; `file` names it in errors.
@@ -211,8 +223,23 @@ impl Scene {
     /// # Errors
     /// [`SceneError::Invalid`] with the location of the first problem.
     pub fn from_toml_in(file: &str, text: &str, base: &Path) -> Result<Scene, SceneError> {
+        Scene::from_toml_with_limits(file, text, base, &crate::Limits::cli())
+    }
+
+    /// [`Scene::from_toml_in`] within `limits` ([`crate::limits`]): the text's size, the image
+    /// size, samples, lights, objects, depth, and the triangles and file sizes of its meshes.
+    ///
+    /// # Errors
+    /// [`SceneError::Invalid`] with the location of the first problem, a limit included.
+    pub fn from_toml_with_limits(
+        file: &str,
+        text: &str,
+        base: &Path,
+        limits: &crate::Limits,
+    ) -> Result<Scene, SceneError> {
+        crate::limits::check_scene_text(limits, file, text)?;
         let text: Arc<str> = Arc::from(text);
-        validate::validate(file, &text, base)
+        validate::validate(file, &text, base, limits)
     }
 
     /// The built-in scene: the lecture's Phong figure (docs/scene-format.md, "The built-in scene").

@@ -59,7 +59,7 @@ pub struct SetError {
 }
 
 impl SetError {
-    fn new(arg: &str, span: Range<usize>, message: impl Into<String>) -> SceneError {
+    fn error(arg: &str, span: Range<usize>, message: impl Into<String>) -> SceneError {
         let message = message.into();
         let label = match message.rfind("expected") {
             Some(i) if message.len() - i <= 70 => message[i..].to_owned(),
@@ -112,24 +112,24 @@ impl Override {
     /// neither a TOML value nor a bare word.
     pub fn parse(arg: &str) -> Result<Override, SceneError> {
         let Some(eq) = arg.find('=') else {
-            return Err(SetError::new(
+            return Err(SetError::error(
                 arg,
                 0..arg.len(),
                 "expected KEY=VALUE, e.g. material.white.n=27 or shading.model=blinn-phong",
             ));
         };
         let key = arg[..eq].trim();
-        let path = parse_path(key).map_err(|m| SetError::new(arg, 0..eq, m))?;
+        let path = parse_path(key).map_err(|m| SetError::error(arg, 0..eq, m))?;
         let raw = arg[eq + 1..].trim();
         let value_span = eq + 1..arg.len();
         if raw.is_empty() {
-            return Err(SetError::new(
+            return Err(SetError::error(
                 arg,
                 value_span,
                 "no value after `=`: expected a TOML value, e.g. 27, [1, 2, 3] or blinn-phong",
             ));
         }
-        let value = parse_value(raw).map_err(|m| SetError::new(arg, value_span, m))?;
+        let value = parse_value(raw).map_err(|m| SetError::error(arg, value_span, m))?;
         Ok(Override {
             arg: arg.to_owned(),
             key: key.to_owned(),
@@ -145,7 +145,7 @@ impl Override {
     /// [`SceneError::Set`] if `key` is not a dotted path.
     pub fn new(key: &str, value: Value) -> Result<Override, SceneError> {
         let arg = format!("{key}={value}");
-        let path = parse_path(key).map_err(|m| SetError::new(&arg, 0..key.len(), m))?;
+        let path = parse_path(key).map_err(|m| SetError::error(&arg, 0..key.len(), m))?;
         Ok(Override {
             arg,
             key: key.to_owned(),
@@ -181,7 +181,7 @@ impl Override {
     }
 
     fn error(&self, message: impl Into<String>) -> SceneError {
-        SetError::new(&self.arg, self.key_span(), message)
+        SetError::error(&self.arg, self.key_span(), message)
     }
 
     /// Put the value into `table`. Missing tables on the way are created, except a material
@@ -501,7 +501,7 @@ fn attribute(o: &Override, e: SceneError) -> SceneError {
             } else {
                 o.value_span()
             };
-            SetError::new(&o.arg, span, inv.message)
+            SetError::error(&o.arg, span, inv.message)
         }
         other => other,
     }

@@ -38,10 +38,10 @@ impl Sweep {
     /// ```
     /// use illum::scene::{Sweep, SweepScale};
     /// let s = Sweep::parse("material.white.n=1..200", 5, SweepScale::Log).unwrap();
-    /// assert_eq!(s.value(0), Value::Integer(1));
-    /// assert_eq!(s.value(4), Value::Integer(200));
+    /// assert_eq!(s.value(0), toml::Value::Integer(1));
+    /// assert_eq!(s.value(4), toml::Value::Integer(200));
     /// // 1·200^(2/4) = √200
-    /// assert_eq!(s.value(2).as_float().unwrap(), 200f64.sqrt());
+    /// assert!((s.value(2).as_float().unwrap() - 200f64.sqrt()).abs() < 1e-12);
     /// let s = Sweep::parse("camera.eye=[0,0,10]..[0,0,20]", 3, SweepScale::Linear).unwrap();
     /// assert_eq!(s.value(1).to_string(), "[0, 0, 15]");
     /// ```

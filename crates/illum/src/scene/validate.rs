@@ -22,6 +22,9 @@ pub const MAX_DEPTH: i64 = 64;
 struct Cx<'a> {
     file: &'a str,
     text: &'a Arc<str>,
+    /// What the input may ask for, and the triangles its meshes have used so far.
+    limits: &'a crate::Limits,
+    triangles: std::cell::Cell<usize>,
 }
 
 impl Cx<'_> {
@@ -145,12 +148,23 @@ impl Cx<'_> {
     }
 }
 
-pub(super) fn validate(file: &str, text: &Arc<str>, base: &std::path::Path) -> Result<Scene> {
-    let cx = Cx { file, text };
+pub(super) fn validate(
+    file: &str,
+    text: &Arc<str>,
+    base: &std::path::Path,
+    limits: &crate::Limits,
+) -> Result<Scene> {
+    let cx = Cx {
+        file,
+        text,
+        limits,
+        triangles: std::cell::Cell::new(0),
+    };
     let raw: RawScene = toml::from_str(text).map_err(|e| {
         let span = e.span().unwrap_or(0..0);
         cx.err(span, friendly_toml_message(e.message()))
     })?;
+    crate::limits::check_raw_scene(cx.limits, file, text, &raw)?;
 
     let image = image(&cx, &raw)?;
     let camera = camera(&cx, &raw)?;
@@ -881,7 +895,7 @@ fn mesh_object(
         None => Transform::default(),
     };
     let full = base.join(path.get_ref());
-    let model = crate::mesh::obj::load_obj(&full)
+    let model = crate::limits::load_scene_mesh(cx.limits, &cx.triangles, &full)
         .map_err(|e| cx.err(path.span(), format!("cannot load the mesh: {e}")))?;
     if model.triangles.is_empty() {
         return Err(cx.err(

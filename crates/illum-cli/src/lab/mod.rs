@@ -1,0 +1,411 @@
+//! `illum lab`: the lighting lab. A local web server (axum on tokio) serving one page where a
+//! student moves sliders for k_a, k_d, k_s, n, the lights, the viewer and the depth cue and
+//! sees the picture change at once, and clicks a pixel to see every term of its equation.
+//!
+//! The page is plain HTML and JavaScript embedded in the binary ([`INDEX_HTML`]); it needs no
+//! network beyond this server. Its API:
+//!
+//! | method and path | body | answer |
+//! |---|---|---|
+//! | `GET /` | — | the page |
+//! | `GET /api/scenes` | — | the picker: `{ "default": ID, "scenes": [{ id, title, group, caption }] }` |
+//! | `GET /api/scene?id=ID` | — | the scene's values in scene-file form, to fill the controls |
+//! | `POST /api/render[?format=png]` | a [lab request](request) | the frame: raw RGBA8 (`x-image-width`, `x-image-height`), or a PNG |
+//! | `POST /api/explain[?format=text]` | `{ "state": REQUEST, "x": X, "y": Y }` | [`illum::explain::Explanation`] as JSON, or its text |
+//!
+//! A request that breaks a rule gets `400` (`413` for a body over 64 KiB) and
+//! `{ "error": MESSAGE }`; see [`request`] for the checks and the limits. Every render reports
+//! where its time went in a `server-timing` header.
+//!
+//! Stale frames are dropped, not queued: the page keeps one render request in flight and, when
+//! it returns, sends only the latest state; and a render request carrying the page's
+//! `x-lab-client` id cancels that page's render still running (which then answers `409`).
+//!
+//! The picker lists the lecture's figures (built into the binary) and every `*.toml` in the
+//! scenes folder (`--scenes`, default `scenes/` relative to the working directory), loaded when
+//! first picked, with their meshes relative to that folder; plus the scene given on the command
+//! line, opened first.
+
+mod catalog;
+mod frame;
+pub(crate) mod request;
+#[cfg(test)]
+mod tests;
+
+use crate::Failure;
+use axum::body::Body;
+use axum::extract::{Query, State};
+use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use axum::Router;
+use catalog::Catalog;
+use frame::{Frame, HitCache};
+use request::{ExplainRequest, LabRequest, Rejection};
+use serde::Deserialize;
+use std::collections::HashMap;
+use std::net::{IpAddr, Ipv4Addr, SocketAddr};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+/// The page, embedded: plain HTML, CSS and JavaScript, no external resources.
+pub(crate) const INDEX_HTML: &str = include_str!("index.html");
+
+/// The port `illum lab` listens on unless told otherwise.
+const DEFAULT_PORT: u16 = 8000;
+
+/// `illum lab`'s arguments.
+#[derive(clap::Args)]
+pub(crate) struct LabArgs {
+    /// A scene file (TOML) or an OBJ model to open first. Without one: the lecture's Phong
+    /// figure.
+    scene: Option<PathBuf>,
+    /// The port to listen on; 0 picks a free one (the URL printed says which).
+    #[arg(long, default_value_t = DEFAULT_PORT, value_name = "PORT")]
+    port: u16,
+    /// The address to listen on (default 127.0.0.1, this machine only). An address other
+    /// machines can reach needs --listen-any as well.
+    #[arg(long, value_name = "IP")]
+    address: Option<IpAddr>,
+    /// Allow other machines to connect: listen on 0.0.0.0, or on a non-loopback --address.
+    /// Anyone who can reach the port can then use the lab.
+    #[arg(long)]
+    listen_any: bool,
+    /// The folder of example scenes the picker lists (its *.toml files).
+    #[arg(long, default_value = "scenes", value_name = "DIR")]
+    scenes: PathBuf,
+}
+
+/// Run `illum lab`: load the catalog, bind, print the URL and serve until Ctrl-C.
+pub(crate) fn lab_command(args: &LabArgs, quiet: bool) -> Result<(), Failure> {
+    let addr = listen_address(args)?;
+    let catalog = Catalog::new(args.scene.as_deref(), &args.scenes)?;
+    let app = Lab::new(catalog);
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_io()
+        .build()
+        .map_err(|e| Failure::failed(miette::miette!("cannot start the server: {e}")))?;
+    runtime.block_on(async move {
+        let listener = tokio::net::TcpListener::bind(addr)
+            .await
+            .map_err(|e| Failure::failed(miette::miette!("cannot listen on {addr}: {e}")))?;
+        let bound = listener
+            .local_addr()
+            .map_err(|e| Failure::failed(miette::miette!("cannot listen on {addr}: {e}")))?;
+        println!("illum lab: http://{bound}/");
+        if !quiet {
+            eprintln!(
+                "illum lab: serving {} scenes; Ctrl-C to stop",
+                app.catalog.len()
+            );
+        }
+        axum::serve(listener, router(app))
+            .with_graceful_shutdown(async {
+                let _ = tokio::signal::ctrl_c().await;
+            })
+            .await
+            .map_err(|e| Failure::failed(miette::miette!("the server stopped: {e}")))
+    })
+}
+
+/// Where to listen: loopback unless `--listen-any` says otherwise.
+fn listen_address(args: &LabArgs) -> Result<SocketAddr, Failure> {
+    let ip = match (args.address, args.listen_any) {
+        (Some(ip), _) if ip.is_loopback() => ip,
+        (Some(ip), true) => ip,
+        (Some(ip), false) => {
+            return Err(Failure::bad_input(miette::miette!(
+                "--address {ip} is not a loopback address: the lab serves this machine only \
+                 unless you also pass --listen-any (then anyone who can reach port {} can use it)",
+                args.port
+            )))
+        }
+        (None, true) => IpAddr::V4(Ipv4Addr::UNSPECIFIED),
+        (None, false) => IpAddr::V4(Ipv4Addr::LOCALHOST),
+    };
+    Ok(SocketAddr::new(ip, args.port))
+}
+
+/// The server's state, shared by every request.
+pub(crate) struct Lab {
+    catalog: Catalog,
+    /// What each camera sample of the last frame hit, reused while only shading changes.
+    hits: HitCache,
+    /// The cancel flag of each page's render in flight, by the page's `x-lab-client` id.
+    in_flight: Mutex<HashMap<String, Arc<AtomicBool>>>,
+}
+
+impl Lab {
+    fn new(catalog: Catalog) -> Arc<Lab> {
+        Arc::new(Lab {
+            catalog,
+            hits: HitCache::default(),
+            in_flight: Mutex::new(HashMap::new()),
+        })
+    }
+
+    /// Register a render for `client`, cancelling the one it had running.
+    fn start(&self, client: Option<&str>) -> Arc<AtomicBool> {
+        let flag = Arc::new(AtomicBool::new(false));
+        if let Some(c) = client {
+            let mut map = self.in_flight.lock().unwrap_or_else(|e| e.into_inner());
+            if let Some(old) = map.insert(c.to_owned(), flag.clone()) {
+                old.store(true, Ordering::Relaxed);
+            }
+        }
+        flag
+    }
+
+    fn finish(&self, client: Option<&str>, flag: &Arc<AtomicBool>) {
+        if let Some(c) = client {
+            let mut map = self.in_flight.lock().unwrap_or_else(|e| e.into_inner());
+            if map.get(c).is_some_and(|f| Arc::ptr_eq(f, flag)) {
+                map.remove(c);
+            }
+        }
+    }
+}
+
+/// The router: the page and its API.
+pub(crate) fn router(lab: Arc<Lab>) -> Router {
+    Router::new()
+        .route("/", get(index))
+        .route("/api/scenes", get(scenes))
+        .route("/api/scene", get(scene))
+        .route("/api/render", post(render))
+        .route("/api/explain", post(explain))
+        .with_state(lab)
+}
+
+async fn index() -> Response {
+    (
+        [
+            (header::CONTENT_TYPE, "text/html; charset=utf-8"),
+            (header::CACHE_CONTROL, "no-store"),
+        ],
+        INDEX_HTML,
+    )
+        .into_response()
+}
+
+async fn scenes(State(lab): State<Arc<Lab>>) -> Response {
+    json_response(&lab.catalog.listing())
+}
+
+#[derive(Deserialize)]
+struct SceneQuery {
+    id: String,
+}
+
+async fn scene(
+    State(lab): State<Arc<Lab>>,
+    query: Result<Query<SceneQuery>, axum::extract::rejection::QueryRejection>,
+) -> Response {
+    let Ok(Query(q)) = query else {
+        return Rejection::bad("expected /api/scene?id=ID, with an id from /api/scenes")
+            .into_response();
+    };
+    match lab.catalog.get(&q.id).await {
+        Ok(s) => json_response(&catalog::describe(lab.catalog.entry(&q.id), &s)),
+        Err(r) => r.into_response(),
+    }
+}
+
+#[derive(Deserialize, Default)]
+struct FormatQuery {
+    format: Option<String>,
+}
+
+/// The body, at most [`request::MAX_BODY`] bytes.
+async fn read_body(headers: &HeaderMap, body: Body) -> Result<axum::body::Bytes, Rejection> {
+    let too_large = || Rejection {
+        status: StatusCode::PAYLOAD_TOO_LARGE,
+        message: format!(
+            "the request body is larger than {} KiB",
+            request::MAX_BODY / 1024
+        ),
+    };
+    let declared = headers
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse::<u64>().ok());
+    if declared.is_some_and(|n| n > request::MAX_BODY as u64) {
+        return Err(too_large());
+    }
+    axum::body::to_bytes(body, request::MAX_BODY)
+        .await
+        .map_err(|_| too_large())
+}
+
+/// The page's id, from `x-lab-client` (ignored unless short and printable).
+fn client_of(headers: &HeaderMap) -> Option<String> {
+    headers
+        .get("x-lab-client")
+        .and_then(|v| v.to_str().ok())
+        .filter(|s| !s.is_empty() && s.len() <= 64)
+        .map(str::to_owned)
+}
+
+async fn render(
+    State(lab): State<Arc<Lab>>,
+    query: Result<Query<FormatQuery>, axum::extract::rejection::QueryRejection>,
+    headers: HeaderMap,
+    body: Body,
+) -> Response {
+    let format = query.map(|Query(q)| q).unwrap_or_default().format;
+    let png = match format.as_deref() {
+        None | Some("rgba") => false,
+        Some("png") => true,
+        Some(other) => {
+            return Rejection::bad(format!(
+                "`format` is \"{other}\": expected \"rgba\" (the default) or \"png\""
+            ))
+            .into_response()
+        }
+    };
+    match render_inner(&lab, &headers, body, png).await {
+        Ok(r) => r,
+        Err(r) => r.into_response(),
+    }
+}
+
+async fn render_inner(
+    lab: &Arc<Lab>,
+    headers: &HeaderMap,
+    body: Body,
+    png: bool,
+) -> Result<Response, Rejection> {
+    let start = Instant::now();
+    let bytes = read_body(headers, body).await?;
+    let req = LabRequest::parse(&bytes)?;
+    let base = lab.catalog.get(&req.scene).await?;
+    let scene = req.apply(&base)?;
+    let checked = start.elapsed();
+    let client = client_of(headers);
+    let cancel = lab.start(client.as_deref());
+    let worker = {
+        let lab = lab.clone();
+        let cancel = cancel.clone();
+        tokio::task::spawn_blocking(move || lab.hits.render(&base, &scene, &cancel, png))
+    };
+    let result = worker.await;
+    lab.finish(client.as_deref(), &cancel);
+    let frame: Frame = match result {
+        Ok(Some(frame)) => frame,
+        Ok(None) => {
+            return Err(Rejection {
+                status: StatusCode::CONFLICT,
+                message: "superseded by a newer request from the same page".into(),
+            })
+        }
+        Err(e) => {
+            return Err(Rejection {
+                status: StatusCode::INTERNAL_SERVER_ERROR,
+                message: format!("the render failed: {e}"),
+            })
+        }
+    };
+    let total = start.elapsed();
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+    let timing = format!(
+        "check;dur={:.3}, visibility;dur={:.3}, shade;dur={:.3}, encode;dur={:.3}, total;dur={:.3}",
+        ms(checked),
+        ms(frame.visibility),
+        ms(frame.shade),
+        ms(frame.encode),
+        ms(total)
+    );
+    let mut response = Response::new(Body::from(frame.bytes));
+    let h = response.headers_mut();
+    let content_type = if png {
+        "image/png"
+    } else {
+        "application/octet-stream"
+    };
+    h.insert(header::CONTENT_TYPE, HeaderValue::from_static(content_type));
+    h.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-store"));
+    h.insert("x-image-width", HeaderValue::from(frame.width));
+    h.insert("x-image-height", HeaderValue::from(frame.height));
+    h.insert(
+        "x-hits-cached",
+        HeaderValue::from_static(if frame.cached { "1" } else { "0" }),
+    );
+    if let Ok(v) = HeaderValue::from_str(&timing) {
+        h.insert("server-timing", v);
+    }
+    Ok(response)
+}
+
+async fn explain(
+    State(lab): State<Arc<Lab>>,
+    query: Result<Query<FormatQuery>, axum::extract::rejection::QueryRejection>,
+    headers: HeaderMap,
+    body: Body,
+) -> Response {
+    let text = match query
+        .map(|Query(q)| q)
+        .unwrap_or_default()
+        .format
+        .as_deref()
+    {
+        None | Some("json") => false,
+        Some("text") => true,
+        Some(other) => {
+            return Rejection::bad(format!(
+                "`format` is \"{other}\": expected \"json\" (the default) or \"text\""
+            ))
+            .into_response()
+        }
+    };
+    let result = async {
+        let bytes = read_body(&headers, body).await?;
+        let req = ExplainRequest::parse(&bytes)?;
+        let base = lab.catalog.get(&req.state.scene).await?;
+        let scene = req.state.apply(&base)?;
+        let (w, h) = (scene.image.width, scene.image.height);
+        if req.x >= w || req.y >= h {
+            return Err(Rejection::bad(format!(
+                "pixel ({}, {}) is outside the {w}×{h} image: expected 0 ≤ x < {w}, 0 ≤ y < {h}",
+                req.x, req.y
+            )));
+        }
+        let (x, y) = (req.x, req.y);
+        tokio::task::spawn_blocking(move || illum::explain::explain(&scene, x, y))
+            .await
+            .map_err(|e| Rejection {
+                status: StatusCode::INTERNAL_SERVER_ERROR,
+                message: format!("explain failed: {e}"),
+            })
+    }
+    .await;
+    match result {
+        Ok(e) if text => (
+            [(header::CONTENT_TYPE, "text/plain; charset=utf-8")],
+            e.to_text(),
+        )
+            .into_response(),
+        Ok(e) => json_response(&e),
+        Err(r) => r.into_response(),
+    }
+}
+
+fn json_response<T: serde::Serialize>(value: &T) -> Response {
+    match serde_json::to_vec(value) {
+        Ok(bytes) => (
+            [
+                (header::CONTENT_TYPE, "application/json"),
+                (header::CACHE_CONTROL, "no-store"),
+            ],
+            bytes,
+        )
+            .into_response(),
+        Err(e) => Rejection {
+            status: StatusCode::INTERNAL_SERVER_ERROR,
+            message: format!("cannot write the answer as JSON: {e}"),
+        }
+        .into_response(),
+    }
+}

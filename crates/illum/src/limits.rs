@@ -1,0 +1,367 @@
+//! How much input a caller accepts: image size, samples, lights, objects, recursion depth,
+//! triangles and file sizes, each with a clear error naming the key and the limit.
+//!
+//! Every input path applies one [`Limits`]: scene files ([`Scene::load_with_limits`](crate::Scene::load_with_limits)),
+//! scene text ([`Scene::from_toml_with_limits`](crate::Scene::from_toml_with_limits)), OBJ and
+//! MTL files ([`load_obj_with_limits`](crate::mesh::obj::load_obj_with_limits), which checks
+//! the file size before reading and the triangle count while reading). The functions without
+//! `_with_limits` use [`Limits::cli`], the generous defaults of the command line, under which a
+//! user's big model loads (50 million triangles, 2 GiB files). [`Limits::lab`] is the strict set
+//! for anything a web page can send.
+//!
+//! ```
+//! use illum::{Limits, Scene};
+//! let text = "[image]\nwidth = 4096\nheight = 64\n";
+//! assert!(Scene::from_toml("big.toml", text).is_ok());
+//! let e = Scene::from_toml_with_limits("big.toml", text, ".".as_ref(), &Limits::lab()).unwrap_err();
+//! assert_eq!(
+//!     e.to_string(),
+//!     "big.toml:2:9: `image.width` is 4096: expected at most 1024 pixels (the lab limit)"
+//! );
+//! ```
+//!
+//! A file is read through [`read_limited`], which stops at the limit even when the file grows
+//! while it is read or is not a regular file (`/dev/zero`), so memory stays bounded by the
+//! limit.
+
+use std::io::Read;
+use std::path::Path;
+
+/// Upper bounds on what one input may ask for. Every field is a maximum, inclusive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Limits {
+    /// Largest `image.width` and `image.height`, in pixels.
+    pub max_image_side: u32,
+    /// Largest `image.samples` (N × N rays per pixel).
+    pub max_samples: u32,
+    /// Most `[[light]]` tables.
+    pub max_lights: usize,
+    /// Most `[[object]]` tables.
+    pub max_objects: usize,
+    /// Largest `shading.max_depth` (reflection and refraction bounces).
+    pub max_depth: u32,
+    /// Most triangles, over all the meshes of a scene (and in one OBJ file read alone).
+    pub max_triangles: usize,
+    /// Largest scene file (or scene text), in bytes.
+    pub max_scene_bytes: u64,
+    /// Largest OBJ or MTL file, in bytes (each file on its own).
+    pub max_mesh_bytes: u64,
+    /// What the limits are called in messages: "the default limit", "the lab limit".
+    pub name: &'static str,
+}
+
+impl Default for Limits {
+    /// [`Limits::cli`].
+    fn default() -> Limits {
+        Limits::cli()
+    }
+}
+
+const KIB: u64 = 1024;
+const MIB: u64 = 1024 * KIB;
+const GIB: u64 = 1024 * MIB;
+
+impl Limits {
+    /// The command line's limits: the scene format's own maxima for image size (32768),
+    /// samples (16) and depth (64), and room for big models: 50 million triangles, OBJ and
+    /// MTL files up to 2 GiB, scene files up to 64 MiB, 100 000 lights and 10 million objects.
+    #[must_use]
+    pub const fn cli() -> Limits {
+        Limits {
+            max_image_side: 32_768,
+            max_samples: 16,
+            max_lights: 100_000,
+            max_objects: 10_000_000,
+            max_depth: 64,
+            max_triangles: 50_000_000,
+            max_scene_bytes: 64 * MIB,
+            max_mesh_bytes: 2 * GIB,
+            name: "default",
+        }
+    }
+
+    /// Strict limits for input from a web page: 1024 × 1024 pixels, 4 × 4 samples, 8 lights,
+    /// 64 objects, depth 8, 1 million triangles, scene text up to 64 KiB and model files up to
+    /// 64 MiB. One such render is at most 1024² · 16 camera rays.
+    #[must_use]
+    pub const fn lab() -> Limits {
+        Limits {
+            max_image_side: 1024,
+            max_samples: 4,
+            max_lights: 8,
+            max_objects: 64,
+            max_depth: 8,
+            max_triangles: 1_000_000,
+            max_scene_bytes: 64 * KIB,
+            max_mesh_bytes: 64 * MIB,
+            name: "lab",
+        }
+    }
+
+    /// `(the lab limit)`, for the end of a message.
+    pub(crate) fn which(&self) -> String {
+        format!("(the {} limit)", self.name)
+    }
+}
+
+/// A byte count for people: `512 bytes`, `64 KiB`, `2.5 GiB`.
+#[must_use]
+pub fn human_bytes(n: u64) -> String {
+    let (unit, name) = [(GIB, "GiB"), (MIB, "MiB"), (KIB, "KiB")]
+        .into_iter()
+        .find(|&(u, _)| n >= u)
+        .unwrap_or((1, "bytes"));
+    if unit == 1 {
+        format!("{n} bytes")
+    } else if n % unit == 0 {
+        format!("{} {name}", n / unit)
+    } else {
+        format!("{:.1} {name}", n as f64 / unit as f64)
+    }
+}
+
+/// Read at most `max` bytes of `path`: the whole file, or an error of kind
+/// [`std::io::ErrorKind::FileTooLarge`] whose text says how large the file is (when the file
+/// system knows) and what the limit is. `what` names the kind of file in that text ("a scene
+/// file", "an OBJ file"). Never reads more than `max + 1` bytes.
+///
+/// # Errors
+/// The file cannot be opened or read, or it is larger than `max`.
+pub fn read_limited(
+    path: &Path,
+    max: u64,
+    what: &str,
+    limits: &Limits,
+) -> std::io::Result<Vec<u8>> {
+    let file = std::fs::File::open(path)?;
+    let too_large = |size: Option<u64>| {
+        let size = size.map_or_else(
+            || "larger than".to_owned(),
+            |s| format!("{}, more than", human_bytes(s)),
+        );
+        std::io::Error::new(
+            std::io::ErrorKind::FileTooLarge,
+            format!(
+                "the file is {size} the {} allowed for {what} {}",
+                human_bytes(max),
+                limits.which()
+            ),
+        )
+    };
+    let meta = file.metadata()?;
+    if meta.is_file() && meta.len() > max {
+        return Err(too_large(Some(meta.len())));
+    }
+    let mut bytes = Vec::new();
+    file.take(max.saturating_add(1)).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > max {
+        return Err(too_large(None));
+    }
+    Ok(bytes)
+}
+
+/// A scene file's text, read within `limits.max_scene_bytes`; text that is not UTF-8 is an
+/// error of kind [`std::io::ErrorKind::InvalidData`] naming the first bad byte.
+///
+/// # Errors
+/// As [`read_limited`], or the text is not UTF-8.
+pub fn read_scene_text(path: &Path, limits: &Limits) -> std::io::Result<String> {
+    let bytes = read_limited(path, limits.max_scene_bytes, "a scene file", limits)?;
+    String::from_utf8(bytes).map_err(|e| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "the file is not UTF-8 text (byte {} is not valid UTF-8)",
+                e.utf8_error().valid_up_to() + 1
+            ),
+        )
+    })
+}
+
+/// Text from bytes: UTF-8, with invalid sequences replaced by U+FFFD.
+pub(crate) fn lossy_text(bytes: Vec<u8>) -> String {
+    match String::from_utf8(bytes) {
+        Ok(text) => text,
+        Err(e) => String::from_utf8_lossy(e.as_bytes()).into_owned(),
+    }
+}
+
+/// The scene-wide limits that the raw file already shows: image size, samples, the number of
+/// lights and objects, and the recursion depth. Run before anything is built, so a scene over
+/// the limits costs no more than its parse.
+pub(crate) fn check_raw_scene(
+    limits: &Limits,
+    file: &str,
+    text: &std::sync::Arc<str>,
+    raw: &crate::scene::raw::RawScene,
+) -> Result<(), crate::SceneError> {
+    use crate::SceneError;
+    let over = |span: std::ops::Range<usize>, message: String| {
+        Err(SceneError::at(file, text, span, message))
+    };
+    let which = limits.which();
+    if let Some(image) = &raw.image {
+        let image = image.get_ref();
+        for (value, key) in [
+            (&image.width, "image.width"),
+            (&image.height, "image.height"),
+        ] {
+            if let Some(v) = value {
+                let x = *v.get_ref();
+                if x > i64::from(limits.max_image_side) {
+                    return over(
+                        v.span(),
+                        format!(
+                            "`{key}` is {x}: expected at most {} pixels {which}",
+                            limits.max_image_side
+                        ),
+                    );
+                }
+            }
+        }
+        if let Some(v) = &image.samples {
+            let x = *v.get_ref();
+            if x > i64::from(limits.max_samples) {
+                return over(
+                    v.span(),
+                    format!(
+                        "`image.samples` is {x}: expected at most {} ({0} × {0} rays per pixel) {which}",
+                        limits.max_samples
+                    ),
+                );
+            }
+        }
+    }
+    if let Some(shading) = &raw.shading {
+        if let Some(v) = &shading.get_ref().max_depth {
+            let x = *v.get_ref();
+            if x > i64::from(limits.max_depth) {
+                return over(
+                    v.span(),
+                    format!(
+                        "`shading.max_depth` is {x}: expected at most {} bounces {which}",
+                        limits.max_depth
+                    ),
+                );
+            }
+        }
+    }
+    if let Some(extra) = raw.light.get(limits.max_lights) {
+        return over(
+            extra.span(),
+            format!(
+                "`light[{}]`: the scene has {} lights, expected at most {} {which}",
+                limits.max_lights,
+                raw.light.len(),
+                limits.max_lights
+            ),
+        );
+    }
+    if let Some(extra) = raw.object.get(limits.max_objects) {
+        return over(
+            extra.span(),
+            format!(
+                "`object[{}]`: the scene has {} objects, expected at most {} {which}",
+                limits.max_objects,
+                raw.object.len(),
+                limits.max_objects
+            ),
+        );
+    }
+    Ok(())
+}
+
+/// The size of scene text handed over directly (not read from a file).
+pub(crate) fn check_scene_text(
+    limits: &Limits,
+    file: &str,
+    text: &str,
+) -> Result<(), crate::SceneError> {
+    let len = text.len() as u64;
+    if len > limits.max_scene_bytes {
+        // Only the start of the text goes into the error, for the pointer.
+        let mut cut = text.len().min(200);
+        while !text.is_char_boundary(cut) {
+            cut -= 1;
+        }
+        let head = text[..cut].lines().next().unwrap_or("");
+        return Err(crate::SceneError::at(
+            file,
+            &std::sync::Arc::from(head),
+            0..0,
+            format!(
+                "the scene is {}, more than the {} allowed for a scene {}",
+                human_bytes(len),
+                human_bytes(limits.max_scene_bytes),
+                limits.which()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Load the OBJ of a scene's mesh within what is left of the scene's triangle budget:
+/// `used` counts the triangles of the meshes loaded before it, and grows by this one's.
+pub(crate) fn load_scene_mesh(
+    limits: &Limits,
+    used: &std::cell::Cell<usize>,
+    path: &Path,
+) -> Result<crate::mesh::obj::ObjModel, crate::mesh::MeshError> {
+    let left = Limits {
+        max_triangles: limits.max_triangles.saturating_sub(used.get()),
+        ..*limits
+    };
+    let model = crate::mesh::obj::load_obj_with_limits(path, &left)?;
+    used.set(used.get() + model.triangles.len());
+    Ok(model)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cli_limits_are_the_scene_formats_own_maxima() {
+        // docs/scene-format.md: MAX_IMAGE_SIDE = 32768, MAX_SAMPLES = 16, MAX_DEPTH = 64.
+        let l = Limits::cli();
+        assert_eq!(
+            (l.max_image_side, l.max_samples, l.max_depth),
+            (32_768, 16, 64)
+        );
+        assert_eq!(Limits::default(), l);
+    }
+
+    #[test]
+    fn lab_limits_are_stricter_everywhere() {
+        let (c, l) = (Limits::cli(), Limits::lab());
+        assert!(l.max_image_side < c.max_image_side);
+        assert!(l.max_samples < c.max_samples);
+        assert!(l.max_lights < c.max_lights);
+        assert!(l.max_objects < c.max_objects);
+        assert!(l.max_depth < c.max_depth);
+        assert!(l.max_triangles < c.max_triangles);
+        assert!(l.max_scene_bytes < c.max_scene_bytes);
+        assert!(l.max_mesh_bytes < c.max_mesh_bytes);
+    }
+
+    #[test]
+    fn human_bytes_reads_well() {
+        assert_eq!(human_bytes(512), "512 bytes");
+        assert_eq!(human_bytes(64 * 1024), "64 KiB");
+        assert_eq!(human_bytes(3 * GIB / 2), "1.5 GiB");
+    }
+
+    #[test]
+    fn read_limited_stops_at_the_limit_on_an_endless_file() {
+        let path = Path::new("/dev/zero");
+        if !path.exists() {
+            return;
+        }
+        let e = read_limited(path, 1000, "a scene file", &Limits::lab()).unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::FileTooLarge);
+        assert_eq!(
+            e.to_string(),
+            "the file is larger than the 1000 bytes allowed for a scene file (the lab limit)"
+        );
+    }
+}
