@@ -458,18 +458,7 @@ fn rasterizer_agrees_with_the_ray_caster_on_every_example_scene() {
     let mut worst: f32 = 0.0;
     eprintln!("scene                 interp   rays  covered silhouette worst×255 ties edges");
     for file in &files {
-        let mut text = std::fs::read_to_string(file).unwrap();
-        if file.ends_with("water-pane.toml") {
-            // The pane rests on the floor: its bottom face and the floor coincide, and the
-            // refracted rays that reach them z-fight (speckle) in either backend. Lifted by
-            // 0.02, both agree within 1/255 everywhere, at full size too.
-            let resting = "translate = [0, 1.5, 0.8]";
-            assert!(
-                text.contains(resting),
-                "water-pane.toml changed: revisit this"
-            );
-            text = text.replace(resting, "translate = [0, 1.52, 0.8]");
-        }
+        let text = std::fs::read_to_string(file).unwrap();
         let base = Scene::from_toml_in(&file.display().to_string(), &text, &scenes_dir())
             .unwrap_or_else(|e| panic!("{e}"));
         for interpolation in [
