@@ -24,13 +24,14 @@ fuzz_target!(|data: &[u8]| {
         max_triangles: 100_000,
         ..Limits::lab()
     };
-    let model = match illum::mesh::obj::parse_obj_with_limits("fuzz.obj", &obj, &mut loader, &limits) {
-        Ok(m) => m,
-        Err(e) => {
-            assert!(!e.to_string().is_empty());
-            return;
-        }
-    };
+    let model =
+        match illum::mesh::obj::parse_obj_with_limits("fuzz.obj", &obj, &mut loader, &limits) {
+            Ok(m) => m,
+            Err(e) => {
+                assert!(!e.to_string().is_empty());
+                return;
+            }
+        };
     if model.triangles.is_empty() {
         return;
     }

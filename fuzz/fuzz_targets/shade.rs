@@ -16,8 +16,15 @@ struct V3([f32; 3]);
 enum Kind {
     Point,
     Directional,
-    Spot { cutoff: f32, exponent: f32 },
-    DirectionalSpot { cutoff: f32, exponent: f32, axis: V3 },
+    Spot {
+        cutoff: f32,
+        exponent: f32,
+    },
+    DirectionalSpot {
+        cutoff: f32,
+        exponent: f32,
+        axis: V3,
+    },
 }
 
 #[derive(Arbitrary, Debug)]
@@ -145,21 +152,32 @@ fuzz_target!(|input: Input| {
         k_t: Vec3A::ZERO,
         ior: input.ior,
     };
-    let (lights, lights_ok): (Vec<Light>, Vec<bool>) = input.lights.iter().take(8).map(light).unzip();
+    let (lights, lights_ok): (Vec<Light>, Vec<bool>) =
+        input.lights.iter().take(8).map(light).unzip();
     // Any floats at all: the raw N and V, NaN included. Must not panic.
     let raw = SurfacePoint::new(v(&input.p), v(&input.normal), v(&input.view));
     let vis = input.visibility;
     let _ = shade(&settings, &material, &lights, &raw, |_, _| vis);
 
     // The contract: unit N and V, and values in the ranges the scene format accepts.
-    let (Some(n), Some(view)) = (v(&input.normal).try_normalize(), v(&input.view).try_normalize())
-    else {
+    let (Some(n), Some(view)) = (
+        v(&input.normal).try_normalize(),
+        v(&input.view).try_normalize(),
+    ) else {
         return;
     };
     let valid = lights_ok.iter().all(|&ok| ok)
-        && [&input.ambient, &input.k_a, &input.k_d, &input.k_s, &input.o_d, &input.o_s, &input.emission]
-            .into_iter()
-            .all(colour_ok)
+        && [
+            &input.ambient,
+            &input.k_a,
+            &input.k_d,
+            &input.k_s,
+            &input.o_d,
+            &input.o_s,
+            &input.emission,
+        ]
+        .into_iter()
+        .all(colour_ok)
         && vec_ok(&input.p)
         && in_range(input.n, 0.0, BIG)
         && in_range(input.ior, 1e-6, BIG)

@@ -84,7 +84,10 @@ fn bad_scene_exits_2_with_file_line_column() {
     for (text, needle) in [
         ("[image\n", "bad.toml:1:"),
         ("[image]\nwidht = 3\n", "bad.toml:2:1: unknown key `widht`"),
-        ("[image]\nwidth = 2.5\n", "bad.toml:2:9: wrong type"),
+        (
+            "[image]\nwidth = 2.5\n",
+            "bad.toml:2:9: `image.width`: wrong type",
+        ),
         (
             "[material.m]\nn = -1\n",
             "bad.toml:2:5: `material.m.n` is -1",

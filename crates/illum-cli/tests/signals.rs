@@ -97,7 +97,11 @@ fn let_it_run(child: &mut Child) {
 #[test]
 fn sigint_stops_a_long_render_promptly_with_130_and_writes_nothing() {
     for previous in [Some(PREVIOUS), None] {
-        let d = temp_dir(if previous.is_some() { "int-prev" } else { "int-none" });
+        let d = temp_dir(if previous.is_some() {
+            "int-prev"
+        } else {
+            "int-none"
+        });
         let out = d.join("out.png");
         if let Some(bytes) = previous {
             std::fs::write(&out, bytes).unwrap();
@@ -126,7 +130,11 @@ fn sigint_stops_a_long_render_promptly_with_130_and_writes_nothing() {
 #[test]
 fn sigkill_leaves_the_destination_absent_or_the_previous_file_intact() {
     for previous in [Some(PREVIOUS), None] {
-        let d = temp_dir(if previous.is_some() { "kill-prev" } else { "kill-none" });
+        let d = temp_dir(if previous.is_some() {
+            "kill-prev"
+        } else {
+            "kill-none"
+        });
         let out = d.join("out.png");
         if let Some(bytes) = previous {
             std::fs::write(&out, bytes).unwrap();
@@ -135,7 +143,11 @@ fn sigkill_leaves_the_destination_absent_or_the_previous_file_intact() {
         let_it_run(&mut child);
         signal(&child, "KILL");
         let (status, _) = wait_at_most(&mut child, Duration::from_secs(5));
-        assert_eq!(status.code(), None, "SIGKILL gives no exit code: {status:?}");
+        assert_eq!(
+            status.code(),
+            None,
+            "SIGKILL gives no exit code: {status:?}"
+        );
         match previous {
             Some(bytes) => assert_eq!(std::fs::read(&out).unwrap(), bytes),
             None => assert!(!out.exists(), "a killed render left {}", out.display()),
@@ -181,7 +193,9 @@ fn sigkill_at_any_moment_leaves_the_previous_file_or_a_whole_png() {
     }
     // A last, uninterrupted run clears what the kills left behind.
     let mut child = start(&d, "short.toml", "out.png");
-    assert!(wait_at_most(&mut child, Duration::from_secs(120)).0.success());
+    assert!(wait_at_most(&mut child, Duration::from_secs(120))
+        .0
+        .success());
     assert_eq!(std::fs::read(&out).unwrap(), complete);
     assert_eq!(temporaries(&d), Vec::<String>::new());
     std::fs::remove_dir_all(&d).unwrap();

@@ -1,6 +1,6 @@
 //! Rasterizer benchmarks on the bunny and the teapot at 1920×1080: set-up (transform, clip,
-//! snap, bin), visibility (depth test and hit reconstruction, no shading), and the whole
-//! render against the ray caster's.
+//! snap, cull, bin), fill (edge functions and the top-left rule over every tile, no depth test,
+//! no shading), and the whole render against the ray caster's.
 //!
 //! `cargo bench -p illum --bench raster`
 
@@ -28,7 +28,7 @@ fn benches(c: &mut Criterion) {
         g.sample_size(10).measurement_time(Duration::from_secs(8));
         g.bench_function("raster_setup", |b| b.iter(|| Rasterizer::new(&scene)));
         let raster = Rasterizer::new(&scene);
-        g.bench_function("raster_visibility", |b| b.iter(|| raster.hits()));
+        g.bench_function("raster_fill", |b| b.iter(|| raster.coverage()));
         let mut raster_scene = scene.clone();
         raster_scene.backend = Backend::Raster;
         g.bench_function("raster_render", |b| b.iter(|| render(&raster_scene)));

@@ -42,7 +42,8 @@ fn lab_limits_reject_what_the_command_line_accepts_with_the_key_and_the_limit() 
     );
     let objects = "[[object]]\nkind = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\n".repeat(65);
     assert!(Scene::from_toml("cli.toml", &objects).is_ok());
-    assert!(lab_error(&objects).contains("`object[64]`: the scene has 65 objects, expected at most 64 (the lab limit)"));
+    assert!(lab_error(&objects)
+        .contains("`object[64]`: the scene has 65 objects, expected at most 64 (the lab limit)"));
 }
 
 #[test]
@@ -56,7 +57,9 @@ fn scene_text_and_files_over_the_size_limit_are_refused_before_parsing() {
     let path = d.join("big.toml");
     std::fs::write(&path, &big).unwrap();
     let e = Scene::load_with_limits(&path, &Limits::lab()).unwrap_err();
-    assert!(matches!(&e, SceneError::Io { cause, .. } if cause.kind() == std::io::ErrorKind::FileTooLarge));
+    assert!(
+        matches!(&e, SceneError::Io { cause, .. } if cause.kind() == std::io::ErrorKind::FileTooLarge)
+    );
     assert_eq!(
         e.to_string(),
         format!(
@@ -64,11 +67,18 @@ fn scene_text_and_files_over_the_size_limit_are_refused_before_parsing() {
             path.display()
         )
     );
-    assert!(Scene::load(&path).is_ok(), "the command line's limit is 64 MiB");
+    assert!(
+        Scene::load(&path).is_ok(),
+        "the command line's limit is 64 MiB"
+    );
     // A scene file that never ends is cut off at the limit, not read into memory for ever.
     if Path::new("/dev/zero").exists() {
         let e = Scene::load_with_limits(Path::new("/dev/zero"), &Limits::lab()).unwrap_err();
-        assert!(e.to_string().contains("larger than the 64 KiB allowed for a scene file"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("larger than the 64 KiB allowed for a scene file"),
+            "{e}"
+        );
     }
     std::fs::remove_dir_all(&d).unwrap();
 }
@@ -77,11 +87,18 @@ const QUAD: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";
 
 #[test]
 fn the_triangle_limit_holds_while_reading_and_over_all_the_meshes_of_a_scene() {
-    let two = Limits { max_triangles: 2, ..Limits::lab() };
-    let three = Limits { max_triangles: 3, ..Limits::lab() };
+    let two = Limits {
+        max_triangles: 2,
+        ..Limits::lab()
+    };
+    let three = Limits {
+        max_triangles: 3,
+        ..Limits::lab()
+    };
     // A quad is two triangles: it fits in 2; a second face crosses the limit at its line.
     assert!(parse_obj_with_limits("q.obj", QUAD, &mut |_| None, &two).is_ok());
-    let e = parse_obj_with_limits("q.obj", &format!("{QUAD}f 1 3 4\n"), &mut |_| None, &two).unwrap_err();
+    let e = parse_obj_with_limits("q.obj", &format!("{QUAD}f 1 3 4\n"), &mut |_| None, &two)
+        .unwrap_err();
     assert_eq!(
         e.to_string(),
         "q.obj:6:1: `f`: this face makes more than 2 triangles: expected at most 2 (the lab limit)"
@@ -95,20 +112,32 @@ fn the_triangle_limit_holds_while_reading_and_over_all_the_meshes_of_a_scene() {
     let e = Scene::from_toml_with_limits("s.toml", &mesh.repeat(2), &d, &three).unwrap_err();
     let m = e.to_string();
     assert!(m.starts_with("s.toml:6:8: cannot load the mesh: "), "{m}");
-    assert!(m.contains("quad.obj:5:1: `f`: this face makes more than 1 triangles"), "{m}");
+    assert!(
+        m.contains("quad.obj:5:1: `f`: this face makes more than 1 triangles"),
+        "{m}"
+    );
     std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
 fn obj_and_mtl_files_over_the_size_limit_are_errors_not_warnings() {
     let d = temp_dir("mesh-size");
-    let small = Limits { max_mesh_bytes: 100, ..Limits::lab() };
+    let small = Limits {
+        max_mesh_bytes: 100,
+        ..Limits::lab()
+    };
     let obj = d.join("m.obj");
     std::fs::write(&obj, format!("mtllib m.mtl\nusemtl a\n{QUAD}")).unwrap();
-    std::fs::write(d.join("m.mtl"), format!("newmtl a\nKd 1 0 0\n# {}\n", "x".repeat(200))).unwrap();
+    std::fs::write(
+        d.join("m.mtl"),
+        format!("newmtl a\nKd 1 0 0\n# {}\n", "x".repeat(200)),
+    )
+    .unwrap();
     assert!(load_obj(&obj).is_ok());
     let e = load_obj_with_limits(&obj, &small).unwrap_err();
-    assert!(matches!(&e, MeshError::Io { cause, .. } if cause.kind() == std::io::ErrorKind::FileTooLarge));
+    assert!(
+        matches!(&e, MeshError::Io { cause, .. } if cause.kind() == std::io::ErrorKind::FileTooLarge)
+    );
     assert_eq!(
         e.to_string(),
         format!(
@@ -118,7 +147,11 @@ fn obj_and_mtl_files_over_the_size_limit_are_errors_not_warnings() {
     );
     std::fs::write(&obj, format!("{QUAD}# {}\n", "x".repeat(200))).unwrap();
     let e = load_obj_with_limits(&obj, &small).unwrap_err();
-    assert!(e.to_string().ends_with("more than the 100 bytes allowed for an OBJ file (the lab limit)"), "{e}");
+    assert!(
+        e.to_string()
+            .ends_with("more than the 100 bytes allowed for an OBJ file (the lab limit)"),
+        "{e}"
+    );
     // A device is refused at once, not read.
     if Path::new("/dev/zero").exists() {
         let e = load_obj(Path::new("/dev/zero")).unwrap_err();
@@ -167,7 +200,10 @@ fn zero_length_normals_fall_back_to_the_face_normal_end_to_end() {
         let zero = mesh_scene(&d, &format!("{verts}vn 0 0 0\n{quad_faces}"), interpolation);
         let true_normal = mesh_scene(&d, &format!("{verts}vn 0 0 1\n{quad_faces}"), interpolation);
         assert!(without.pixels.iter().any(|c| c.x > 0.3), "the quad is lit");
-        assert_eq!(zero.pixels, true_normal.pixels, "{interpolation}: vn 0 0 0 is the face normal");
+        assert_eq!(
+            zero.pixels, true_normal.pixels,
+            "{interpolation}: vn 0 0 0 is the face normal"
+        );
         assert_eq!(zero.pixels, without.pixels, "{interpolation}");
     }
     std::fs::remove_dir_all(&d).unwrap();
@@ -180,10 +216,18 @@ fn zero_area_triangles_are_kept_never_hit_and_change_nothing() {
     let clean = mesh_scene(&d, &format!("{verts}f 1 2 3\nf 1 3 4\n"), "phong");
     // A repeated vertex, three collinear points (1, 3, 5 lie on y = x), and all three equal.
     let degenerate = "f 1 1 2\nf 1 3 5\nf 2 2 2\n";
-    let with = mesh_scene(&d, &format!("{verts}f 1 2 3\n{degenerate}f 1 3 4\n"), "phong");
+    let with = mesh_scene(
+        &d,
+        &format!("{verts}f 1 2 3\n{degenerate}f 1 3 4\n"),
+        "phong",
+    );
     assert_eq!(with.pixels, clean.pixels);
     let m = load_obj(&d.join("m.obj")).unwrap();
-    assert_eq!(m.triangles.len(), 5, "degenerate faces are kept (and never hit)");
+    assert_eq!(
+        m.triangles.len(),
+        5,
+        "degenerate faces are kept (and never hit)"
+    );
     // A model of degenerate faces only loads and shows nothing but the background.
     let only = mesh_scene(&d, &format!("{verts}{degenerate}"), "gouraud");
     assert!(only.pixels.iter().all(|c| *c == glam::Vec3A::ZERO));
@@ -195,6 +239,9 @@ fn zero_and_negative_radius_spheres_are_rejected_at_the_value() {
     for (r, shown) in [("0", "0"), ("-1", "-1"), ("0.0", "0"), ("1e-50", "0")] {
         let text = format!("[[object]]\nkind = \"sphere\"\ncenter = [0, 0, 0]\nradius = {r}\n");
         let e = Scene::from_toml("s.toml", &text).unwrap_err().to_string();
-        assert_eq!(e, format!("s.toml:4:10: `object[0].radius` is {shown}: expected a number > 0"));
+        assert_eq!(
+            e,
+            format!("s.toml:4:10: `object[0].radius` is {shown}: expected a number > 0")
+        );
     }
 }

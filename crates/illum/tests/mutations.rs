@@ -129,20 +129,27 @@ struct Tally {
 }
 
 impl Tally {
-    fn check(&mut self, what: &str, file: &str, run: impl FnOnce() -> Result<Option<(u32, u32)>, String>) {
+    fn check(
+        &mut self,
+        what: &str,
+        file: &str,
+        run: impl FnOnce() -> Result<Option<(u32, u32)>, String>,
+    ) {
         match catch_unwind(AssertUnwindSafe(run)) {
             Err(_) => self.failures.push(format!("{what}: panicked")),
             Ok(Err(message)) => {
                 self.rejected += 1;
                 if message.trim().is_empty() || !message.contains(file) {
-                    self.failures
-                        .push(format!("{what}: the message `{message}` does not name {file}"));
+                    self.failures.push(format!(
+                        "{what}: the message `{message}` does not name {file}"
+                    ));
                 }
             }
             Ok(Ok(None)) => self.accepted += 1,
             Ok(Ok(Some((x, y)))) => {
                 self.accepted += 1;
-                self.failures.push(format!("{what}: accepted, but pixel ({x}, {y}) is NaN"));
+                self.failures
+                    .push(format!("{what}: accepted, but pixel ({x}, {y}) is NaN"));
             }
         }
     }
@@ -152,7 +159,12 @@ impl Tally {
             self.failures.is_empty(),
             "{} of the {what} failed:\n{}",
             self.failures.len(),
-            self.failures.iter().take(20).cloned().collect::<Vec<_>>().join("\n")
+            self.failures
+                .iter()
+                .take(20)
+                .cloned()
+                .collect::<Vec<_>>()
+                .join("\n")
         );
     }
 }
@@ -169,20 +181,30 @@ fn every_mutant_of_every_example_scene_is_rejected_with_a_message_or_renders() {
         let base = path.parent().unwrap();
         for (what, mutant) in mutants(&text) {
             count += 1;
-            tally.check(&format!("{name}, {what}"), &name, || {
-                match Scene::from_toml_in(&name, &mutant, base) {
+            tally.check(
+                &format!("{name}, {what}"),
+                &name,
+                || match Scene::from_toml_in(&name, &mutant, base) {
                     Ok(scene) => Ok(tiny_render_nan(scene)),
                     Err(e) => Err(e.to_string()),
-                }
-            });
+                },
+            );
         }
     }
     tally.assert_clean("scene mutants");
     // The mutations do bite: most are rejected, and some (deleting an optional key, a value
     // still in range) are accepted.
     assert!(count > 3000, "only {count} mutants");
-    assert!(tally.rejected > count / 2 && tally.accepted > 100, "{} rejected, {} accepted of {count}", tally.rejected, tally.accepted);
-    println!("{count} scene mutants: {} rejected, {} accepted", tally.rejected, tally.accepted);
+    assert!(
+        tally.rejected > count / 2 && tally.accepted > 100,
+        "{} rejected, {} accepted of {count}",
+        tally.rejected,
+        tally.accepted
+    );
+    println!(
+        "{count} scene mutants: {} rejected, {} accepted",
+        tally.rejected, tally.accepted
+    );
 }
 
 #[test]
@@ -191,7 +213,10 @@ fn every_obj_and_mtl_edge_case_loads_or_is_rejected_with_a_message() {
     let mut tally = Tally::default();
     let objs = files(&dir, "obj");
     let mtls = files(&dir, "mtl");
-    assert!(objs.len() >= 40 && mtls.len() >= 20, "the edge cases are missing");
+    assert!(
+        objs.len() >= 40 && mtls.len() >= 20,
+        "the edge cases are missing"
+    );
     for path in &objs {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         // Through a scene, as a user's mesh: load, validate, render.

@@ -23,14 +23,28 @@ const SPAN: f32 = 20.0;
 enum Atten {
     None,
     D0(f32),
-    K { kc: f32, kl: f32, kq: f32, clamp: bool },
+    K {
+        kc: f32,
+        kl: f32,
+        kq: f32,
+        clamp: bool,
+    },
 }
 
 #[derive(Clone, Debug)]
 enum LightKind {
-    Point { position: Vec3 },
-    Directional { direction: Vec3 },
-    Spot { position: Vec3, direction: Vec3, cutoff: f32, exponent: f32 },
+    Point {
+        position: Vec3,
+    },
+    Directional {
+        direction: Vec3,
+    },
+    Spot {
+        position: Vec3,
+        direction: Vec3,
+        cutoff: f32,
+        exponent: f32,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -69,8 +83,18 @@ struct ObjectSpec {
 
 #[derive(Clone, Debug)]
 enum Atmosphere {
-    DepthCue { front: f32, back: f32, s_front: f32, s_back: f32, radial: bool },
-    Fog { mode: &'static str, a: f32, b: f32 },
+    DepthCue {
+        front: f32,
+        back: f32,
+        s_front: f32,
+        s_back: f32,
+        radial: bool,
+    },
+    Fog {
+        mode: &'static str,
+        a: f32,
+        b: f32,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -114,25 +138,79 @@ impl Spec {
     fn toml(&self) -> String {
         let mut s = String::new();
         let w = &mut s;
-        writeln!(w, "[image]\nwidth = {}\nheight = {}", self.width, self.height).unwrap();
-        writeln!(w, "samples = {}\nbackground = {}", self.samples, f(self.background)).unwrap();
+        writeln!(
+            w,
+            "[image]\nwidth = {}\nheight = {}",
+            self.width, self.height
+        )
+        .unwrap();
+        writeln!(
+            w,
+            "samples = {}\nbackground = {}",
+            self.samples,
+            f(self.background)
+        )
+        .unwrap();
         writeln!(w, "\n[camera]").unwrap();
         if self.ortho {
-            writeln!(w, "projection = \"orthographic\"\nheight = {}", f(self.fov_or_height)).unwrap();
+            writeln!(
+                w,
+                "projection = \"orthographic\"\nheight = {}",
+                f(self.fov_or_height)
+            )
+            .unwrap();
         } else {
-            writeln!(w, "projection = \"perspective\"\nfov_y = {}", f(self.fov_or_height)).unwrap();
+            writeln!(
+                w,
+                "projection = \"perspective\"\nfov_y = {}",
+                f(self.fov_or_height)
+            )
+            .unwrap();
         }
-        writeln!(w, "eye = {}\nlook_at = {}\nup = {}", v3(self.eye), v3(self.look_at), v3(self.up))
-            .unwrap();
+        writeln!(
+            w,
+            "eye = {}\nlook_at = {}\nup = {}",
+            v3(self.eye),
+            v3(self.look_at),
+            v3(self.up)
+        )
+        .unwrap();
         writeln!(w, "\n[shading]\nmodel = \"{}\"", self.model).unwrap();
-        writeln!(w, "specular_weight = \"{}\"\nviewer = \"{}\"", self.specular_weight, self.viewer)
-            .unwrap();
-        writeln!(w, "ambient = {}\nshadows = {}", f(self.ambient), self.shadows).unwrap();
-        writeln!(w, "max_depth = {}\nfresnel = {}", self.max_depth, self.fresnel).unwrap();
+        writeln!(
+            w,
+            "specular_weight = \"{}\"\nviewer = \"{}\"",
+            self.specular_weight, self.viewer
+        )
+        .unwrap();
+        writeln!(
+            w,
+            "ambient = {}\nshadows = {}",
+            f(self.ambient),
+            self.shadows
+        )
+        .unwrap();
+        writeln!(
+            w,
+            "max_depth = {}\nfresnel = {}",
+            self.max_depth, self.fresnel
+        )
+        .unwrap();
         match &self.atmosphere {
             None => {}
-            Some(Atmosphere::DepthCue { front, back, s_front, s_back, radial }) => {
-                writeln!(w, "\n[depth_cue]\nfront = {}\nback = {}", f(*front), f(*back)).unwrap();
+            Some(Atmosphere::DepthCue {
+                front,
+                back,
+                s_front,
+                s_back,
+                radial,
+            }) => {
+                writeln!(
+                    w,
+                    "\n[depth_cue]\nfront = {}\nback = {}",
+                    f(*front),
+                    f(*back)
+                )
+                .unwrap();
                 writeln!(w, "s_front = {}\ns_back = {}", f(*s_front), f(*s_back)).unwrap();
                 writeln!(w, "color = [0.5, 0.6, 0.7]").unwrap();
                 let d = if *radial { "radial" } else { "eye-plane" };
@@ -156,13 +234,24 @@ impl Spec {
                 LightKind::Directional { direction } => {
                     writeln!(w, "kind = \"directional\"\ndirection = {}", v3(*direction)).unwrap();
                 }
-                LightKind::Spot { position, direction, cutoff, exponent } => {
+                LightKind::Spot {
+                    position,
+                    direction,
+                    cutoff,
+                    exponent,
+                } => {
                     writeln!(w, "kind = \"spot\"\nposition = {}", v3(*position)).unwrap();
                     writeln!(w, "direction = {}", v3(*direction)).unwrap();
                     writeln!(w, "cutoff = {}\nexponent = {}", f(*cutoff), f(*exponent)).unwrap();
                 }
             }
-            writeln!(w, "intensity = {}\nambient = {}", c3(l.intensity), f(l.ambient)).unwrap();
+            writeln!(
+                w,
+                "intensity = {}\nambient = {}",
+                c3(l.intensity),
+                f(l.ambient)
+            )
+            .unwrap();
             if !matches!(l.kind, LightKind::Directional { .. }) {
                 match &l.attenuation {
                     Atten::None => writeln!(w, "attenuation = \"none\"").unwrap(),
@@ -181,14 +270,41 @@ impl Spec {
         for (i, m) in self.materials.iter().enumerate() {
             writeln!(w, "\n[material.m{i}]").unwrap();
             if m.colour_form {
-                writeln!(w, "Ka = {}\nKd = {}\nKs = {}\nNs = {}", c3(m.a), c3(m.d), c3(m.s), f(m.n))
-                    .unwrap();
+                writeln!(
+                    w,
+                    "Ka = {}\nKd = {}\nKs = {}\nNs = {}",
+                    c3(m.a),
+                    c3(m.d),
+                    c3(m.s),
+                    f(m.n)
+                )
+                .unwrap();
             } else {
-                writeln!(w, "ka = {}\nkd = {}\nks = {}", f(m.a[0]), f(m.d[0]), f(m.s[0])).unwrap();
-                writeln!(w, "color = {}\nspecular_color = {}\nn = {}", c3(m.d), c3(m.s), f(m.n))
-                    .unwrap();
+                writeln!(
+                    w,
+                    "ka = {}\nkd = {}\nks = {}",
+                    f(m.a[0]),
+                    f(m.d[0]),
+                    f(m.s[0])
+                )
+                .unwrap();
+                writeln!(
+                    w,
+                    "color = {}\nspecular_color = {}\nn = {}",
+                    c3(m.d),
+                    c3(m.s),
+                    f(m.n)
+                )
+                .unwrap();
             }
-            writeln!(w, "emission = {}\nkr = {}\nkt = {}", f(m.emission), f(m.kr), f(m.kt)).unwrap();
+            writeln!(
+                w,
+                "emission = {}\nkr = {}\nkt = {}",
+                f(m.emission),
+                f(m.kr),
+                f(m.kt)
+            )
+            .unwrap();
             writeln!(w, "ior = {}", f(m.ior)).unwrap();
             if let Some(model) = m.model {
                 writeln!(w, "model = \"{model}\"").unwrap();
@@ -202,8 +318,13 @@ impl Spec {
                     writeln!(w, "radius = {}", f(*radius)).unwrap();
                 }
                 Shape::Plane { point, normal } => {
-                    writeln!(w, "kind = \"plane\"\npoint = {}\nnormal = {}", v3(*point), v3(*normal))
-                        .unwrap();
+                    writeln!(
+                        w,
+                        "kind = \"plane\"\npoint = {}\nnormal = {}",
+                        v3(*point),
+                        v3(*normal)
+                    )
+                    .unwrap();
                 }
             }
             if let Some(m) = o.material {
@@ -223,11 +344,18 @@ impl Spec {
         s.up = d(self.up);
         for l in &mut s.lights {
             l.kind = match l.kind.clone() {
-                LightKind::Point { position } => LightKind::Point { position: p(position) },
-                LightKind::Directional { direction } => {
-                    LightKind::Directional { direction: d(direction) }
-                }
-                LightKind::Spot { position, direction, cutoff, exponent } => LightKind::Spot {
+                LightKind::Point { position } => LightKind::Point {
+                    position: p(position),
+                },
+                LightKind::Directional { direction } => LightKind::Directional {
+                    direction: d(direction),
+                },
+                LightKind::Spot {
+                    position,
+                    direction,
+                    cutoff,
+                    exponent,
+                } => LightKind::Spot {
                     position: p(position),
                     direction: d(direction),
                     cutoff,
@@ -237,8 +365,14 @@ impl Spec {
         }
         for o in &mut s.objects {
             o.shape = match o.shape.clone() {
-                Shape::Sphere { center, radius } => Shape::Sphere { center: p(center), radius },
-                Shape::Plane { point, normal } => Shape::Plane { point: p(point), normal: d(normal) },
+                Shape::Sphere { center, radius } => Shape::Sphere {
+                    center: p(center),
+                    radius,
+                },
+                Shape::Plane { point, normal } => Shape::Plane {
+                    point: p(point),
+                    normal: d(normal),
+                },
             };
         }
         s
@@ -267,14 +401,18 @@ fn light() -> impl Strategy<Value = LightSpec> {
     let kind = prop_oneof![
         point().prop_map(|position| LightKind::Point { position }),
         direction().prop_map(|direction| LightKind::Directional { direction }),
-        (point(), direction(), prop_oneof![0.0f32..=90.0, Just(180.0)], 0.0f32..64.0).prop_map(
-            |(position, direction, cutoff, exponent)| LightKind::Spot {
+        (
+            point(),
+            direction(),
+            prop_oneof![0.0f32..=90.0, Just(180.0)],
+            0.0f32..64.0
+        )
+            .prop_map(|(position, direction, cutoff, exponent)| LightKind::Spot {
                 position,
                 direction,
                 cutoff,
                 exponent
-            }
-        ),
+            }),
     ];
     let attenuation = prop_oneof![
         Just(Atten::None),
@@ -308,18 +446,20 @@ fn material() -> impl Strategy<Value = MaterialSpec> {
             Just(Some("lambert")),
         ],
     )
-        .prop_map(|(colour_form, (a, d, s), n, emission, (kr, kt, ior), model)| MaterialSpec {
-            colour_form,
-            a,
-            d,
-            s,
-            n,
-            emission,
-            kr,
-            kt,
-            ior,
-            model,
-        })
+        .prop_map(
+            |(colour_form, (a, d, s), n, emission, (kr, kt, ior), model)| MaterialSpec {
+                colour_form,
+                a,
+                d,
+                s,
+                n,
+                emission,
+                kr,
+                kt,
+                ior,
+                model,
+            },
+        )
 }
 
 fn object() -> impl Strategy<Value = ObjectSpec> {
@@ -327,7 +467,8 @@ fn object() -> impl Strategy<Value = ObjectSpec> {
         3 => (point(), 0.2f32..4.0).prop_map(|(center, radius)| Shape::Sphere { center, radius }),
         1 => (point(), direction()).prop_map(|(point, normal)| Shape::Plane { point, normal }),
     ];
-    (shape, proptest::option::of(0usize..4)).prop_map(|(shape, material)| ObjectSpec { shape, material })
+    (shape, proptest::option::of(0usize..4))
+        .prop_map(|(shape, material)| ObjectSpec { shape, material })
 }
 
 fn atmosphere() -> impl Strategy<Value = Option<Atmosphere>> {
@@ -403,13 +544,35 @@ enum Mutation {
 fn mutation() -> impl Strategy<Value = Mutation> {
     prop_oneof![
         Just(Mutation::Delete),
-        prop_oneof![Just("\"text\""), Just("true"), Just("[1, 2]"), Just("{ x = 1 }"), Just("7"), Just("[\"a\", \"b\", \"c\"]")]
-            .prop_map(Mutation::Swap),
         prop_oneof![
-            Just("nan"), Just("-nan"), Just("inf"), Just("-inf"), Just("1e300"), Just("-1e300"),
-            Just("1e39"), Just("3.4e38"), Just("-3.4e38"), Just("0"), Just("-1"), Just("0.0"),
-            Just("1e-45"), Just("9223372036854775807"), Just("-9223372036854775808"),
-            Just("100000"), Just("[nan, 0, 0]"), Just("[1e38, 1e38, 1e38]"), Just("[0, 0, 0]"),
+            Just("\"text\""),
+            Just("true"),
+            Just("[1, 2]"),
+            Just("{ x = 1 }"),
+            Just("7"),
+            Just("[\"a\", \"b\", \"c\"]")
+        ]
+        .prop_map(Mutation::Swap),
+        prop_oneof![
+            Just("nan"),
+            Just("-nan"),
+            Just("inf"),
+            Just("-inf"),
+            Just("1e300"),
+            Just("-1e300"),
+            Just("1e39"),
+            Just("3.4e38"),
+            Just("-3.4e38"),
+            Just("0"),
+            Just("-1"),
+            Just("0.0"),
+            Just("1e-45"),
+            Just("9223372036854775807"),
+            Just("-9223372036854775808"),
+            Just("100000"),
+            Just("[nan, 0, 0]"),
+            Just("[1e38, 1e38, 1e38]"),
+            Just("[0, 0, 0]"),
         ]
         .prop_map(Mutation::Value),
     ]
@@ -453,12 +616,25 @@ const TOLERANCE: f32 = 1e-3;
 /// size (~1e-3 here) per edge pixel, so 2% is generous for a handful of edges in 24 × 24.
 const PIXEL_FRACTION: f64 = 0.02;
 
-fn differs(a: glam::Vec3A, b: glam::Vec3A) -> bool {
-    (0..3).any(|k| (a[k] - b[k]).abs() > TOLERANCE * a[k].abs().max(1.0))
+/// With refraction (a material with `kt` and `max_depth` > 0) there is one more kind of place
+/// where the tolerance cannot hold: where a refracted ray meets an interface near the critical
+/// angle, dθ_t/dθ_i = cos θ_i/(η cos θ_t) grows without bound, so a 1e-6 change of the
+/// incident angle becomes any change of the transmitted one. Those places are curves on the
+/// image (a band about a pixel wide in 24 × 24, seen through curved glass, several of them
+/// after bounces), so up to [`REFRACTION_PIXEL_FRACTION`] of the pixels may differ by more
+/// than [`TOLERANCE`], and still at most [`PIXEL_FRACTION`] by more than
+/// [`REFRACTION_TOLERANCE`]. Measured over 3,000 cases: with refraction at most 19 of 576
+/// pixels (3.3%) beyond 1e-3 and 2 (0.35%) beyond 2e-2; without, at most 1 (0.17%).
+const REFRACTION_PIXEL_FRACTION: f64 = 0.06;
+/// See [`REFRACTION_PIXEL_FRACTION`].
+const REFRACTION_TOLERANCE: f32 = 2e-2;
+
+fn differs_by(a: glam::Vec3A, b: glam::Vec3A, tolerance: f32) -> bool {
+    (0..3).any(|k| (a[k] - b[k]).abs() > tolerance * a[k].abs().max(1.0))
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(96))]
+    #![proptest_config(ProptestConfig::with_cases(256))]
 
     #[test]
     fn valid_scenes_render_without_nan_or_infinity(s in spec(16)) {
@@ -471,7 +647,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(384))]
+    #![proptest_config(ProptestConfig::with_cases(1024))]
 
     #[test]
     fn invalid_scenes_give_an_error_never_a_panic(
@@ -501,7 +677,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(ProptestConfig::with_cases(128))]
 
     #[test]
     fn shading_is_invariant_under_a_rigid_motion(
@@ -517,13 +693,24 @@ proptest! {
         let moved = s.moved(r, Vec3::new(t.0, t.1, t.2));
         let a = render(&load(&s.toml()));
         let b = render(&load(&moved.toml()));
-        let off = a.pixels.iter().zip(&b.pixels).filter(|(p, q)| differs(**p, **q)).count();
-        let allowed = (PIXEL_FRACTION * a.pixels.len() as f64).floor() as usize;
-        prop_assert!(
-            off <= allowed,
-            "{off} of {} pixels differ beyond {TOLERANCE} (allowed {allowed}) in\n{}",
-            a.pixels.len(),
-            s.toml()
-        );
+        let refracts = s.max_depth > 0 && s.materials.iter().any(|m| m.kt > 0.0);
+        let count = |tolerance| {
+            a.pixels.iter().zip(&b.pixels).filter(|(p, q)| differs_by(**p, **q, tolerance)).count()
+        };
+        let n = a.pixels.len() as f64;
+        let checks = if refracts {
+            vec![(TOLERANCE, REFRACTION_PIXEL_FRACTION), (REFRACTION_TOLERANCE, PIXEL_FRACTION)]
+        } else {
+            vec![(TOLERANCE, PIXEL_FRACTION)]
+        };
+        for (tolerance, fraction) in checks {
+            let off = count(tolerance);
+            let allowed = (fraction * n).floor() as usize;
+            prop_assert!(
+                off <= allowed,
+                "{off} of {n} pixels differ beyond {tolerance} (allowed {allowed}) in\n{}",
+                s.toml()
+            );
+        }
     }
 }

@@ -38,7 +38,9 @@ fn replay(name: &str, data: &[u8]) {
     if name.starts_with("scene-") {
         let text = String::from_utf8_lossy(data);
         let base = Path::new("/nonexistent-illum-fuzz");
-        if let Ok(mut scene) = Scene::from_toml_with_limits("fuzz.toml", &text, base, &Limits::lab()) {
+        if let Ok(mut scene) =
+            Scene::from_toml_with_limits("fuzz.toml", &text, base, &Limits::lab())
+        {
             scene.image.width = scene.image.width.min(8);
             scene.image.height = scene.image.height.min(8);
             scene.image.samples = 1;
@@ -46,20 +48,30 @@ fn replay(name: &str, data: &[u8]) {
             let _ = render(&scene);
         }
     } else if name.starts_with("mtl-") {
-        if let Ok(materials) = illum::mesh::mtl::parse_mtl("fuzz.mtl", &String::from_utf8_lossy(data)) {
+        if let Ok(materials) =
+            illum::mesh::mtl::parse_mtl("fuzz.mtl", &String::from_utf8_lossy(data))
+        {
             for m in &materials {
                 let _ = illum::mesh::mtl_material(m);
             }
         }
     } else if name.starts_with("obj-") {
         let (obj, mtl) = match data.iter().position(|&b| b == 0) {
-            Some(i) => (&data[..i], Some(String::from_utf8_lossy(&data[i + 1..]).into_owned())),
+            Some(i) => (
+                &data[..i],
+                Some(String::from_utf8_lossy(&data[i + 1..]).into_owned()),
+            ),
             None => (data, None),
         };
         let mut loader = |name: &str| mtl.clone().map(|t| (name.to_owned(), t));
-        let limits = Limits { max_triangles: 100_000, ..Limits::lab() };
+        let limits = Limits {
+            max_triangles: 100_000,
+            ..Limits::lab()
+        };
         let text = String::from_utf8_lossy(obj);
-        let Ok(model) = illum::mesh::obj::parse_obj_with_limits("fuzz.obj", &text, &mut loader, &limits) else {
+        let Ok(model) =
+            illum::mesh::obj::parse_obj_with_limits("fuzz.obj", &text, &mut loader, &limits)
+        else {
             return;
         };
         if model.triangles.is_empty() {
@@ -68,9 +80,19 @@ fn replay(name: &str, data: &[u8]) {
         let faces: Vec<Face> = model
             .triangles
             .iter()
-            .map(|t| Face { v: t.v, n: t.n, material: 0 })
+            .map(|t| Face {
+                v: t.v,
+                n: t.n,
+                material: 0,
+            })
             .collect();
-        let mesh = Mesh::new(&model.positions, &model.normals, &faces, &Transform::default(), "fuzz.obj".into());
+        let mesh = Mesh::new(
+            &model.positions,
+            &model.normals,
+            &faces,
+            &Transform::default(),
+            "fuzz.obj".into(),
+        );
         let bounds = mesh.bounds;
         let mut scene = Scene::phong_grid();
         let center = (bounds.min + bounds.max) * 0.5;
@@ -80,7 +102,10 @@ fn replay(name: &str, data: &[u8]) {
         scene.image.width = 8;
         scene.image.height = 8;
         scene.shading.shadows = true;
-        scene.objects = vec![Object { shape: Shape::Mesh(Arc::new(mesh)), material: 0 }];
+        scene.objects = vec![Object {
+            shape: Shape::Mesh(Arc::new(mesh)),
+            material: 0,
+        }];
         let _ = render(&scene);
     } else {
         panic!("{name}: a .bin regression must start with the name of its fuzz target");
@@ -133,9 +158,16 @@ fn a_depth_cue_scale_near_the_f32_limit_interpolates_without_overflow() {
         color: glam::Vec3A::splat(0.5),
     };
     assert_eq!(cue.s0(40.0), 0.0);
-    assert!((cue.s0(24.0) / 1.7e38 - 1.0).abs() < 1e-6, "{}", cue.s0(24.0));
+    assert!(
+        (cue.s0(24.0) / 1.7e38 - 1.0).abs() < 1e-6,
+        "{}",
+        cue.s0(24.0)
+    );
     assert_eq!(cue.s0(8.0), 3.4e38);
-    assert_finite("huge-depth-cue-scale.toml", &render(&load("huge-depth-cue-scale.toml")));
+    assert_finite(
+        "huge-depth-cue-scale.toml",
+        &render(&load("huge-depth-cue-scale.toml")),
+    );
 }
 
 #[test]
@@ -144,9 +176,16 @@ fn a_grazing_shadow_ray_crosses_a_transparent_plane_once() {
     let film = render(&scene);
     // Every lit pixel sees plane 1 through plane 0 once: one flat green, k_t times the
     // unshadowed value, never k_t² of it.
-    let lit: Vec<f32> = film.pixels.iter().map(|c| c.y).filter(|&g| g > 0.0).collect();
+    let lit: Vec<f32> = film
+        .pixels
+        .iter()
+        .map(|c| c.y)
+        .filter(|&g| g > 0.0)
+        .collect();
     assert!(lit.len() > 100, "{} lit pixels", lit.len());
-    let (lo, hi) = lit.iter().fold((f32::MAX, 0.0f32), |(lo, hi), &g| (lo.min(g), hi.max(g)));
+    let (lo, hi) = lit
+        .iter()
+        .fold((f32::MAX, 0.0f32), |(lo, hi), &g| (lo.min(g), hi.max(g)));
     assert!(hi - lo < 1e-4 * hi, "lit pixels range over [{lo}, {hi}]");
     assert!((lo - 0.029_369).abs() < 1e-4, "{lo}");
 }

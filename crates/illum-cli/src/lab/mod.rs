@@ -89,9 +89,14 @@ pub(crate) fn lab_command(args: &LabArgs, quiet: bool) -> Result<(), Failure> {
         .build()
         .map_err(|e| Failure::failed(miette::miette!("cannot start the server: {e}")))?;
     runtime.block_on(async move {
-        let listener = tokio::net::TcpListener::bind(addr)
-            .await
-            .map_err(|e| Failure::failed(miette::miette!("cannot listen on {addr}: {e}")))?;
+        let listener = tokio::net::TcpListener::bind(addr).await.map_err(|e| {
+            let hint = if e.kind() == std::io::ErrorKind::AddrInUse {
+                " (another program has the port: choose one with --port, or --port 0 for any free one)"
+            } else {
+                ""
+            };
+            Failure::failed(miette::miette!("cannot listen on {addr}: {e}{hint}"))
+        })?;
         let bound = listener
             .local_addr()
             .map_err(|e| Failure::failed(miette::miette!("cannot listen on {addr}: {e}")))?;

@@ -398,6 +398,29 @@ async fn a_request_patches_only_what_it_names() {
     assert!(off.atmosphere.is_none());
 }
 
+/// A light's direction (zero for a point light).
+fn direction_of(l: &illum_shading::Light) -> illum_shading::Vec3A {
+    use illum_shading::LightKind;
+    match l.kind {
+        LightKind::Directional { direction } | LightKind::DirectionalSpot { direction, .. } => {
+            direction
+        }
+        LightKind::Spot { spot, .. } => spot.direction,
+        LightKind::Point { .. } => illum_shading::Vec3A::ZERO,
+    }
+}
+
+fn set_direction(l: &mut illum_shading::Light, d: illum_shading::Vec3A) {
+    use illum_shading::LightKind;
+    match &mut l.kind {
+        LightKind::Directional { direction } | LightKind::DirectionalSpot { direction, .. } => {
+            *direction = d;
+        }
+        LightKind::Spot { spot, .. } => spot.direction = d,
+        LightKind::Point { .. } => {}
+    }
+}
+
 #[tokio::test]
 async fn every_scene_is_described_and_its_description_sent_back_changes_nothing() {
     let lab = lab();
@@ -417,7 +440,7 @@ async fn every_scene_is_described_and_its_description_sent_back_changes_nothing(
         .collect();
     assert!(ids.len() >= 20, "{ids:?}");
     assert!(ids.contains(&"scenes/colored.toml".to_owned()));
-    for id in ids.iter().filter(|id| id.starts_with("figure:")) {
+    for id in &ids {
         let uri = format!("/api/scene?id={id}");
         let (status, _, bytes) = send(
             &lab,
@@ -445,9 +468,30 @@ async fn every_scene_is_described_and_its_description_sent_back_changes_nothing(
             // set_model leaves the materials' own models as they were: none.
             scene.shading.settings.model = base.shading.settings.model;
         }
+        // A direction is normalised again when read back: equal to within an ulp or two.
+        assert_eq!(scene.lights.len(), base.lights.len(), "{id}");
+        for (a, b) in scene.lights.iter_mut().zip(&base.lights) {
+            let (da, db) = (direction_of(a), direction_of(b));
+            assert!(
+                (da - db).abs().max_element() < 1e-6,
+                "{id}: {a:?} against {b:?}"
+            );
+            set_direction(a, db);
+            assert_eq!(a, b, "{id}");
+        }
         assert!(*base == scene, "{id}: the description does not round-trip");
         // Each lecture-form material's values, set by name, change nothing either.
-        for m in d["materials"].as_array().unwrap() {
+        let grey = |v: illum_shading::Vec3A| v.x == v.y && v.y == v.z;
+        for (m, b) in d["materials"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(&base.materials)
+        {
+            let k = &b.material;
+            if !(grey(k.k_a) && grey(k.k_d) && grey(k.k_s)) {
+                continue; // the colour form (MTL): the page shows its largest channel
+            }
             let set: serde_json::Map<String, Json> =
                 ["ka", "kd", "ks", "n", "color", "specular_color"]
                     .iter()
@@ -607,4 +651,30 @@ async fn a_real_listener_on_loopback_serves_the_page() {
         "{answer}"
     );
     server.abort();
+}
+
+#[tokio::test]
+async fn every_scene_of_the_picker_renders_and_explains() {
+    let lab = lab();
+    let ids: Vec<String> = lab
+        .catalog
+        .listing()
+        .scenes
+        .iter()
+        .map(|e| e.id.clone())
+        .collect();
+    for id in &ids {
+        let body = json!({"scene": id, "image": {"width": 40, "height": 30},
+                          "shading": {"interpolation": "gouraud"}});
+        let (rgba, _) = frame(&lab, &body).await;
+        let expected = illum::render(&scene_of(&lab, &body).await).to_rgb8(illum::Encoding::Linear);
+        assert_eq!(rgb_of(&rgba), expected, "{id}");
+        let (status, _, _) = post_json(
+            &lab,
+            "/api/explain",
+            &json!({"state": body, "x": 20, "y": 15}),
+        )
+        .await;
+        assert_eq!(status, StatusCode::OK, "{id}");
+    }
 }

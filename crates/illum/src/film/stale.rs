@@ -64,7 +64,10 @@ mod tests {
         super::super::write_atomically(&dest, b"new").unwrap();
         assert!(!dead.exists(), "the dead writer's temporary is removed");
         assert!(alive.exists(), "a live writer's temporary is left alone");
-        assert!(other.exists(), "another destination's temporary is left alone");
+        assert!(
+            other.exists(),
+            "another destination's temporary is left alone"
+        );
         assert_eq!(std::fs::read(&dest).unwrap(), b"new");
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -433,8 +433,14 @@ impl<'a> Tracer<'a> {
             // leaves a grazing ray within rounding of the surface, and it crossed the same
             // surface twice.)
             let p = ray.at(hit.t);
-            let normal = self.scene.objects[hit.object].shape.normal_at(p, &hit.shape);
-            let beyond = if normal.dot(ray.dir) < 0.0 { -normal } else { normal };
+            let normal = self.scene.objects[hit.object]
+                .shape
+                .normal_at(p, &hit.shape);
+            let beyond = if normal.dot(ray.dir) < 0.0 {
+                -normal
+            } else {
+                normal
+            };
             let origin = p + beyond * self.epsilon;
             let step = (origin - ray.origin).dot(ray.dir).max(hit.t);
             ray.origin = origin;

@@ -5,6 +5,7 @@
 mod auto;
 mod builtin;
 mod error;
+mod keypath;
 mod overrides;
 pub(crate) mod raw;
 mod sweep;

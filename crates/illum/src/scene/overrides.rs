@@ -501,7 +501,12 @@ fn attribute(o: &Override, e: SceneError) -> SceneError {
             } else {
                 o.value_span()
             };
-            SetError::error(&o.arg, span, inv.message)
+            // `--set KEY=VALUE` names the key already: drop the validator's `KEY`: prefix.
+            let message = match inv.message.split_once("`: ") {
+                Some((key, rest)) if key.starts_with('`') && !key.contains(' ') => rest.to_owned(),
+                _ => inv.message,
+            };
+            SetError::error(&o.arg, span, message)
         }
         other => other,
     }

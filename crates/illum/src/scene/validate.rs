@@ -162,7 +162,8 @@ pub(super) fn validate(
     };
     let raw: RawScene = toml::from_str(text).map_err(|e| {
         let span = e.span().unwrap_or(0..0);
-        cx.err(span, friendly_toml_message(e.message()))
+        let message = super::keypath::with_key(text, &span, friendly_toml_message(e.message()));
+        cx.err(span, message)
     })?;
     crate::limits::check_raw_scene(cx.limits, file, text, &raw)?;
 
