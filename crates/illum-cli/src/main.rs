@@ -266,18 +266,29 @@ fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
 
 /// The options that change a loaded scene (--width, --height, --model, --backend), in one
 /// place so that every way of rendering (plain, sweeps, regions) applies the same ones.
-fn apply_options(args: &RenderArgs, scene: &mut Scene) -> Result<(), Failure> {
-    if let Some(w) = args.width {
+/// `--width`, `--height` and `--model`, shared by the commands that take them.
+fn apply_size_and_model(
+    scene: &mut Scene,
+    width: Option<u32>,
+    height: Option<u32>,
+    model: Option<ModelArg>,
+) -> Result<(), Failure> {
+    if let Some(w) = width {
         scene.image.width = w;
     }
-    if let Some(h) = args.height {
+    if let Some(h) = height {
         scene.image.height = h;
     }
-    if let Some(m) = args.model {
+    if let Some(m) = model {
         scene
             .set_model(m.into())
             .map_err(|e| Failure::bad_input(miette::miette!("--model: {e}")))?;
     }
+    Ok(())
+}
+
+fn apply_options(args: &RenderArgs, scene: &mut Scene) -> Result<(), Failure> {
+    apply_size_and_model(scene, args.width, args.height, args.model)?;
     if let Some(b) = args.backend {
         scene.backend = match b {
             BackendArg::Raytrace => illum::scene::Backend::Raytrace,

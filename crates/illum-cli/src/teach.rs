@@ -99,17 +99,7 @@ pub fn explain_command(args: &ExplainArgs) -> Result<(), Failure> {
         Some(p) => Scene::load(p).map_err(Failure::bad_input)?,
         None => Scene::phong_grid(),
     };
-    if let Some(w) = args.width {
-        scene.image.width = w;
-    }
-    if let Some(h) = args.height {
-        scene.image.height = h;
-    }
-    if let Some(m) = args.model {
-        scene
-            .set_model(m.into())
-            .map_err(|e| Failure::bad_input(miette::miette!("--model: {e}")))?;
-    }
+    crate::apply_size_and_model(&mut scene, args.width, args.height, args.model)?;
     let (x, y) = args.pixel;
     if x >= scene.image.width || y >= scene.image.height {
         return Err(Failure::bad_input(miette::miette!(
