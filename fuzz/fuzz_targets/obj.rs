@@ -53,12 +53,15 @@ fuzz_target!(|data: &[u8]| {
     );
     let bounds = mesh.bounds;
     let mut scene = Scene::phong_grid();
-    // Look at the model from outside its bounds (NaN or infinite for absurd bounds: the
-    // renderer must cope with that too).
+    // Look at the model from outside its bounds.
     let center = (bounds.min + bounds.max) * 0.5;
     let size = (bounds.max - bounds.min).length().max(1.0);
-    scene.camera.look_at = center;
-    scene.camera.eye = center + Vec3A::new(0.3, 0.4, 1.0) * size;
+    // A camera the validator would accept (finite, eye ≠ look_at); else the default.
+    let eye = center + Vec3A::new(0.3, 0.4, 1.0) * size;
+    if eye.is_finite() && center.is_finite() && (eye - center).is_finite() && eye != center {
+        scene.camera.look_at = center;
+        scene.camera.eye = eye;
+    }
     scene.image.width = 8;
     scene.image.height = 8;
     scene.shading.shadows = true;
