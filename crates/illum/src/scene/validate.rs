@@ -254,19 +254,16 @@ pub(super) fn validate(
 }
 
 /// toml's and serde's messages, in the words of this format.
+/// serde's list of valid keys ("expected one of …") is kept: it is the most useful part.
 fn friendly_toml_message(message: &str) -> String {
-    let m = message.trim().replace("unknown field", "unknown key");
-    let m = m.replace("invalid type: ", "wrong type: found ");
-    let m = m
+    message
+        .trim()
+        .replace("unknown field", "unknown key")
+        .replace("invalid type: ", "wrong type: found ")
         .replace("expected i64", "expected an integer")
         .replace("expected f32", "expected a number")
         .replace("expected a sequence", "expected an array")
-        .replace("expected a boolean", "expected true or false");
-    match m.find(", expected one of") {
-        // serde lists the valid keys; keep the list, it is the most useful part.
-        Some(_) => m,
-        None => m,
-    }
+        .replace("expected a boolean", "expected true or false")
 }
 
 fn image(cx: &Cx, raw: &RawScene) -> Result<ImageSettings> {
