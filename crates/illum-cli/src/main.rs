@@ -12,6 +12,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 mod lab;
+mod mesh_report;
 mod scale;
 mod shade;
 mod signals;
@@ -320,8 +321,8 @@ fn obj_scene(path: &Path, dump: Option<&Path>) -> Result<Scene, Failure> {
 
 /// The text of [`obj_scene`], its model path absolute (and the dump, as there).
 fn obj_scene_text(path: &Path, dump: Option<&Path>) -> Result<String, Failure> {
-    let model =
-        illum::mesh::obj::load_obj(path).map_err(|e| Failure::bad_input(miette::miette!("{e}")))?;
+    let model = illum::mesh::obj::load_obj(path)
+        .map_err(|e| Failure::bad_input(mesh_report::mesh_report(e)))?;
     if model.triangles.is_empty() {
         return Err(Failure::bad_input(miette::miette!(
             "{}: no faces: expected a mesh with at least one triangle",

@@ -238,6 +238,28 @@ fn an_obj_alone_is_framed_lit_and_can_be_dumped_as_a_scene() {
     );
 }
 
+/// Whether `err` shows a miette source pointer like a scene file's: a header naming `at`, the
+/// line `line`, and under it a marker starting below `token`.
+fn assert_points_at(err: &str, at: &str, line: &str, token: &str) {
+    assert!(
+        err.contains(&format!("{at}]")),
+        "no pointer header `[{at}]`:\n{err}"
+    );
+    let lines: Vec<&str> = err.lines().collect();
+    let i = lines
+        .iter()
+        .position(|l| l.ends_with(line))
+        .unwrap_or_else(|| panic!("the line `{line}` is not shown:\n{err}"));
+    let column = lines[i].chars().count() - line.chars().count()
+        + line[..line.find(token).unwrap()].chars().count();
+    let marker: Vec<char> = lines[i + 1].chars().collect();
+    assert!(
+        marker.get(column).is_some_and(|c| !c.is_whitespace())
+            && marker.get(column - 1).is_some_and(|c| c.is_whitespace()),
+        "no marker under `{token}` of `{line}`:\n{err}"
+    );
+}
+
 #[test]
 fn a_broken_obj_exits_2_naming_file_and_line() {
     let d = temp_dir("badobj");
@@ -245,6 +267,33 @@ fn a_broken_obj_exits_2_naming_file_and_line() {
     let o = illum(&d, &["render", "bad.obj"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("bad.obj:2:7:"), "{}", stderr(&o));
+    assert_points_at(&stderr(&o), "bad.obj:2:7", "v 1 0 nan", "nan");
+    // So does a face error in a file with a byte-order mark and CRLF lines, and one in the
+    // OBJ edge cases (when the shared test data is there).
+    std::fs::write(
+        d.join("crlf.obj"),
+        "\u{feff}v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 0\r\n",
+    )
+    .unwrap();
+    let o = illum(&d, &["render", "crlf.obj"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_points_at(&stderr(&o), "crlf.obj:4:7", "f 1 2 0", "0");
+    let zero = std::env::var_os("ILLUM_TEST_DATA")
+        .map_or_else(
+            || Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
+            PathBuf::from,
+        )
+        .join("obj-edge-cases/issue-140-zero-face-idx.obj");
+    if zero.exists() {
+        let o = illum(&d, &["render", zero.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2));
+        assert_points_at(
+            &stderr(&o),
+            "issue-140-zero-face-idx.obj:16:3",
+            "f 0/0/0 1/1/0 3/3/0",
+            "0/0/0",
+        );
+    }
     std::fs::write(d.join("empty.obj"), "v 0 0 0\n").unwrap();
     let o = illum(&d, &["render", "empty.obj"]);
     assert_eq!(o.status.code(), Some(2));
