@@ -50,6 +50,7 @@
 
 mod ambient;
 mod attenuation;
+mod batch;
 mod blinn_phong;
 mod depth_cue;
 mod fog;
@@ -63,6 +64,7 @@ mod viewer;
 
 pub use ambient::ambient;
 pub use attenuation::{Attenuation, MIN_DENOMINATOR};
+pub use batch::{shade_batch, shade_batch_portable, PointBatch, Unshadowed, Visibility, LANES};
 pub use blinn_phong::{blinn_phong, halfway};
 pub use depth_cue::DepthCue;
 pub use fog::{Fog, FogMode};

@@ -1,0 +1,887 @@
+//! Shading many points at once: the same equation as [`shade`](crate::shade), evaluated
+//! sixteen points at a time over structure-of-arrays buffers.
+//!
+//! [`shade_batch`] gives, for every point of a [`PointBatch`], the colour
+//! [`shade`](crate::shade) gives for it — the same terms summed in the same order — so the
+//! renderer can shade a tile of hits in one call and `illum explain` can still show the
+//! scalar numbers. The two agree to a few units in the last place, not bit for bit: the batch
+//! normalises `L` by one reciprocal and three products where the scalar path divides, forms
+//! `R·V` and `N·H` from dot products without building `R` or `H` (see [`shade_batch`]), and
+//! raises to an integer power `n` by repeated squaring where the scalar path calls `powf`.
+//! `tests/batch.rs` holds the two paths together over random scenes.
+//!
+//! The kernel is written as loops over `[f32; 8]` lanes that the compiler turns into SIMD
+//! code. On x86-64 it is compiled twice, once for the baseline (SSE2, two 4-wide halves) and
+//! once with AVX2 (two 8-wide registers), and the AVX2 copy is chosen at run time when the CPU
+//! has it. No fused multiply-adds are formed (Rust never contracts `a * b + c`), so both copies
+//! give the same bits.
+
+// Lane loops index several arrays at once; iterators would hide that they are lanes.
+#![allow(clippy::needless_range_loop)]
+
+use crate::light::{Light, LightKind, LightSample};
+use crate::material::Material;
+use crate::model::{Model, Settings, SpecularWeight, SurfacePoint};
+use crate::optics::{schlick, schlick_f0};
+use glam::Vec3A;
+use std::ops::{Add, BitAnd, Div, Mul, Sub};
+
+/// Points per step of the kernel.
+pub const LANES: usize = 16;
+
+type Lanes = [f32; LANES];
+
+/// Exponents up to this are raised by repeated squaring; larger or fractional ones by `powf`.
+const MAX_SQUARING_EXPONENT: f32 = 4096.0;
+
+/// Points to shade, stored as structure of arrays in blocks of [`LANES`]: position, normal,
+/// view vector and a material index per point.
+///
+/// ```
+/// use illum_shading::{PointBatch, SurfacePoint, Vec3A};
+/// let mut batch = PointBatch::default();
+/// batch.push(&SurfacePoint::new(Vec3A::ZERO, Vec3A::Z, Vec3A::Z), 0);
+/// assert_eq!(batch.len(), 1);
+/// assert_eq!(batch.point(0).n, Vec3A::Z);
+/// ```
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PointBatch {
+    blocks: Vec<Block>,
+    len: usize,
+}
+
+/// Sixteen points in lanes. Lanes past the batch's end hold a harmless padding point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Block {
+    p: [Lanes; 3],
+    n: [Lanes; 3],
+    v: [Lanes; 3],
+    material: [u32; LANES],
+    /// Whether the lanes have different materials (padding lanes repeat lane 0's).
+    mixed: bool,
+}
+
+impl Block {
+    const PADDING: Block = Block {
+        p: [[0.0; LANES]; 3],
+        n: [[0.0; LANES], [0.0; LANES], [1.0; LANES]],
+        v: [[0.0; LANES], [0.0; LANES], [1.0; LANES]],
+        material: [0; LANES],
+        mixed: false,
+    };
+}
+
+impl PointBatch {
+    /// An empty batch with room for `capacity` points.
+    #[must_use]
+    pub fn with_capacity(capacity: usize) -> PointBatch {
+        PointBatch {
+            blocks: Vec::with_capacity(capacity.div_ceil(LANES)),
+            len: 0,
+        }
+    }
+
+    /// Add a point shaded with `materials[material]`.
+    #[inline]
+    pub fn push(&mut self, point: &SurfacePoint, material: u32) {
+        let k = self.len % LANES;
+        if k == 0 {
+            self.blocks.push(Block {
+                material: [material; LANES],
+                ..Block::PADDING
+            });
+        }
+        let b = self.blocks.last_mut().expect("a block was just pushed");
+        b.mixed |= material != b.material[0];
+        for (lanes, value) in [
+            (&mut b.p, point.p),
+            (&mut b.n, point.n),
+            (&mut b.v, point.v),
+        ] {
+            lanes[0][k] = value.x;
+            lanes[1][k] = value.y;
+            lanes[2][k] = value.z;
+        }
+        b.material[k] = material;
+        self.len += 1;
+    }
+
+    /// Number of points.
+    #[must_use]
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether the batch has no points.
+    #[must_use]
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Remove every point, keeping the memory.
+    pub fn clear(&mut self) {
+        self.blocks.clear();
+        self.len = 0;
+    }
+
+    /// The `i`-th point.
+    ///
+    /// # Panics
+    /// If `i >= self.len()`.
+    #[must_use]
+    pub fn point(&self, i: usize) -> SurfacePoint {
+        assert!(i < self.len, "point {i} of a batch of {}", self.len);
+        let (b, k) = (&self.blocks[i / LANES], i % LANES);
+        let at = |a: &[Lanes; 3]| Vec3A::new(a[0][k], a[1][k], a[2][k]);
+        SurfacePoint::new(at(&b.p), at(&b.n), at(&b.v))
+    }
+
+    /// The material index of the `i`-th point.
+    ///
+    /// # Panics
+    /// If `i >= self.len()`.
+    #[must_use]
+    pub fn material(&self, i: usize) -> u32 {
+        assert!(i < self.len, "point {i} of a batch of {}", self.len);
+        self.blocks[i / LANES].material[i % LANES]
+    }
+}
+
+/// A material's factors as the kernel reads them.
+#[derive(Clone, Copy)]
+struct Factors {
+    /// `E + k_a I_a O_d`.
+    base: Vec3A,
+    ka_od: Vec3A,
+    kd_od: Vec3A,
+    ks_os: Vec3A,
+    o_s: Vec3A,
+    n: f32,
+    /// `n` when it is a whole number that [`pow`] raises by repeated squaring.
+    exponent: Option<u32>,
+    f0: f32,
+}
+
+/// How much of each light arrives at each point: what [`shade_batch`] asks where
+/// [`shade`](crate::shade) would call its `visible`.
+///
+/// Any `FnMut(light, point, LightSample) -> f32` is one; [`Unshadowed`] is the constant 1,
+/// which lets the kernel skip the per-point questions altogether.
+pub trait Visibility {
+    /// `true` when [`Visibility::fraction`] is always 1 and need not be asked.
+    const ALWAYS_VISIBLE: bool = false;
+    /// The fraction of light `light` that reaches point `point` (1 unoccluded, 0 in shadow).
+    fn fraction(&mut self, light: usize, point: usize, sample: LightSample) -> f32;
+}
+
+impl<F: FnMut(usize, usize, LightSample) -> f32> Visibility for F {
+    #[inline(always)]
+    fn fraction(&mut self, light: usize, point: usize, sample: LightSample) -> f32 {
+        self(light, point, sample)
+    }
+}
+
+/// Every light reaches every point: no shadows.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Unshadowed;
+
+impl Visibility for Unshadowed {
+    const ALWAYS_VISIBLE: bool = true;
+    #[inline(always)]
+    fn fraction(&mut self, _: usize, _: usize, _: LightSample) -> f32 {
+        1.0
+    }
+}
+
+/// Shade every point of `batch`: `out[i]` is the colour [`shade`](crate::shade) gives for
+/// `batch.point(i)` with `materials[batch.material(i)]`, to within a few units in the last place.
+///
+/// `visible` is asked exactly where `shade`'s `visible` would be — for each light that can
+/// light point `i` directly — and its fraction scales that light's diffuse and specular terms;
+/// a closure `|light, i, sample| fraction` or [`Unshadowed`].
+///
+/// The kernel evaluates the lecture's terms in forms that cost fewer operations and mean the
+/// same: `R·V = 2(N·L)(N·V) − L·V` (no `R` is formed), `N·H = (N·L + N·V)/|L + V|`, and `H` once
+/// for all points when `L` and `V` are the same for all (a directional light seen by an
+/// infinite viewer, the case where the lecture says Blinn's form saves work).
+///
+/// ```
+/// use illum_shading::{shade_batch, Light, Material, Model, PointBatch, Settings, SurfacePoint,
+///     Unshadowed, Vec3A};
+/// // The lecture's Phong at one point, head-on light and viewer:
+/// // I = k_a I_a + I_p (k_d N·L + k_s (R·V)^n) = 0.1 + 0.5·1 + 0.3·1^10 = 0.9.
+/// let settings = Settings::new(Model::Phong, Vec3A::ONE);
+/// let m = Material::lecture(0.1, 0.5, 0.3, 10.0, Vec3A::ONE);
+/// let light = Light::directional(-Vec3A::Z, Vec3A::ONE);
+/// let mut batch = PointBatch::default();
+/// batch.push(&SurfacePoint::new(Vec3A::ZERO, Vec3A::Z, Vec3A::Z), 0);
+/// let mut out = [Vec3A::ZERO];
+/// shade_batch(&settings, &[m], &[light], &batch, Unshadowed, &mut out);
+/// assert!((out[0].x - 0.9).abs() < 1e-6);
+/// ```
+///
+/// # Panics
+/// If `out` is shorter than the batch or a material index is out of range.
+pub fn shade_batch<V: Visibility>(
+    settings: &Settings,
+    materials: &[Material],
+    lights: &[Light],
+    batch: &PointBatch,
+    mut visible: V,
+    out: &mut [Vec3A],
+) {
+    let factors = prepare(settings, materials, batch, out);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, the only feature the function enables.
+            unsafe { shade_avx2(settings, &factors, lights, batch, &mut visible, out) };
+            return;
+        }
+    }
+    shade_all::<Portable, V>(settings, &factors, lights, batch, &mut visible, out);
+}
+
+/// [`shade_batch`] with the kernel compiled for the baseline target whatever the CPU has: for
+/// tests that hold the two copies of the kernel to the same bits.
+#[doc(hidden)]
+pub fn shade_batch_portable<V: Visibility>(
+    settings: &Settings,
+    materials: &[Material],
+    lights: &[Light],
+    batch: &PointBatch,
+    mut visible: V,
+    out: &mut [Vec3A],
+) {
+    let factors = prepare(settings, materials, batch, out);
+    shade_all::<Portable, V>(settings, &factors, lights, batch, &mut visible, out);
+}
+
+fn prepare(
+    settings: &Settings,
+    materials: &[Material],
+    batch: &PointBatch,
+    out: &[Vec3A],
+) -> Vec<Factors> {
+    assert!(out.len() >= batch.len(), "output shorter than the batch");
+    assert!(
+        batch
+            .blocks
+            .iter()
+            .flat_map(|b| b.material)
+            .all(|m| (m as usize) < materials.len()),
+        "a material index is out of range"
+    );
+    materials
+        .iter()
+        .map(|m| Factors {
+            base: m.emission + crate::ambient::ambient(m.k_a, settings.ambient, m.o_d),
+            ka_od: m.k_a * m.o_d,
+            kd_od: m.k_d * m.o_d,
+            ks_os: m.k_s * m.o_s,
+            o_s: m.o_s,
+            n: m.n,
+            exponent: match Exponent::of([m.n; LANES]) {
+                Exponent::Uniform(bits) => Some(bits),
+                _ => None,
+            },
+            f0: schlick_f0(1.0, m.ior),
+        })
+        .collect()
+}
+
+/// The kernel compiled with AVX2.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn shade_avx2<V: Visibility>(
+    settings: &Settings,
+    factors: &[Factors],
+    lights: &[Light],
+    batch: &PointBatch,
+    visible: &mut V,
+    out: &mut [Vec3A],
+) {
+    shade_all::<avx2::F8, V>(settings, factors, lights, batch, visible, out);
+}
+
+#[inline(always)]
+fn shade_all<S: Simd, V: Visibility>(
+    settings: &Settings,
+    factors: &[Factors],
+    lights: &[Light],
+    batch: &PointBatch,
+    visible: &mut V,
+    out: &mut [Vec3A],
+) {
+    for (i, block) in batch.blocks.iter().enumerate() {
+        let start = i * LANES;
+        let count = (batch.len - start).min(LANES);
+        let color = shade_block::<S, V>(settings, factors, lights, block, start, count, visible);
+        let color = [
+            color[0].to_array(),
+            color[1].to_array(),
+            color[2].to_array(),
+        ];
+        for (k, o) in out[start..start + count].iter_mut().enumerate() {
+            *o = Vec3A::new(color[0][k], color[1][k], color[2][k]);
+        }
+    }
+}
+
+/// Sixteen `f32` lanes and the operations the kernel needs, each with the IEEE result of the
+/// scalar operation lane by lane (so every implementation gives the same bits).
+trait Simd:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self>
+{
+    /// Lanes past the end of a comparison.
+    type Mask: Copy + BitAnd<Output = Self::Mask>;
+    fn splat(x: f32) -> Self;
+    fn from_array(a: Lanes) -> Self;
+    fn to_array(self) -> Lanes;
+    fn sqrt(self) -> Self;
+    /// `if self > other { self } else { other }` (so a NaN `self` gives `other`).
+    fn max(self, other: Self) -> Self;
+    fn gt(self, other: Self) -> Self::Mask;
+    fn lt(self, other: Self) -> Self::Mask;
+    /// `if mask { a } else { b }` lane by lane.
+    fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
+}
+
+/// The portable lanes: plain arrays, which the compiler vectorises as it can.
+#[derive(Clone, Copy)]
+struct Portable(Lanes);
+
+macro_rules! portable_op {
+    ($trait:ident, $method:ident, $op:tt) => {
+        impl $trait for Portable {
+            type Output = Portable;
+            #[inline(always)]
+            fn $method(self, o: Portable) -> Portable {
+                let mut r = [0.0; LANES];
+                for k in 0..LANES {
+                    r[k] = self.0[k] $op o.0[k];
+                }
+                Portable(r)
+            }
+        }
+    };
+}
+portable_op!(Add, add, +);
+portable_op!(Sub, sub, -);
+portable_op!(Mul, mul, *);
+portable_op!(Div, div, /);
+
+/// A lane mask of the portable lanes.
+#[derive(Clone, Copy)]
+struct PortableMask([bool; LANES]);
+
+impl BitAnd for PortableMask {
+    type Output = PortableMask;
+    #[inline(always)]
+    fn bitand(self, o: PortableMask) -> PortableMask {
+        let mut r = [false; LANES];
+        for k in 0..LANES {
+            r[k] = self.0[k] & o.0[k];
+        }
+        PortableMask(r)
+    }
+}
+
+impl Simd for Portable {
+    type Mask = PortableMask;
+    #[inline(always)]
+    fn splat(x: f32) -> Portable {
+        Portable([x; LANES])
+    }
+    #[inline(always)]
+    fn from_array(a: Lanes) -> Portable {
+        Portable(a)
+    }
+    #[inline(always)]
+    fn to_array(self) -> Lanes {
+        self.0
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Portable {
+        Portable(self.0.map(f32::sqrt))
+    }
+    #[inline(always)]
+    fn max(self, o: Portable) -> Portable {
+        let mut r = [0.0; LANES];
+        for k in 0..LANES {
+            r[k] = if self.0[k] > o.0[k] {
+                self.0[k]
+            } else {
+                o.0[k]
+            };
+        }
+        Portable(r)
+    }
+    #[inline(always)]
+    fn gt(self, o: Portable) -> PortableMask {
+        let mut r = [false; LANES];
+        for k in 0..LANES {
+            r[k] = self.0[k] > o.0[k];
+        }
+        PortableMask(r)
+    }
+    #[inline(always)]
+    fn lt(self, o: Portable) -> PortableMask {
+        o.gt(self)
+    }
+    #[inline(always)]
+    fn select(mask: PortableMask, a: Portable, b: Portable) -> Portable {
+        let mut r = [0.0; LANES];
+        for k in 0..LANES {
+            r[k] = if mask.0[k] { a.0[k] } else { b.0[k] };
+        }
+        Portable(r)
+    }
+}
+
+/// AVX2 lanes: two 256-bit registers.
+///
+/// Only [`shade_avx2`], which runs after the CPU was found to have AVX2, makes these values;
+/// that is what makes the intrinsics below sound.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{Lanes, Simd, LANES};
+    use std::arch::x86_64::*;
+    use std::ops::{Add, BitAnd, Div, Mul, Sub};
+
+    /// Two registers: two independent chains of operations for the out-of-order core to
+    /// overlap (a light's square root, division and powers are long chains).
+    #[derive(Clone, Copy)]
+    pub(super) struct F8([__m256; 2]);
+
+    /// A lane mask: all ones or all zeros per lane.
+    #[derive(Clone, Copy)]
+    pub(super) struct M8([__m256; 2]);
+
+    const _: () = assert!(LANES == 16);
+
+    macro_rules! avx_op {
+        ($trait:ident, $method:ident, $intrinsic:ident) => {
+            impl $trait for F8 {
+                type Output = F8;
+                #[inline(always)]
+                fn $method(self, o: F8) -> F8 {
+                    // SAFETY: F8 exists only where AVX2 is available (see the type).
+                    unsafe { F8([$intrinsic(self.0[0], o.0[0]), $intrinsic(self.0[1], o.0[1])]) }
+                }
+            }
+        };
+    }
+    avx_op!(Add, add, _mm256_add_ps);
+    avx_op!(Sub, sub, _mm256_sub_ps);
+    avx_op!(Mul, mul, _mm256_mul_ps);
+    avx_op!(Div, div, _mm256_div_ps);
+
+    impl BitAnd for M8 {
+        type Output = M8;
+        #[inline(always)]
+        fn bitand(self, o: M8) -> M8 {
+            // SAFETY: as above.
+            unsafe {
+                M8([
+                    _mm256_and_ps(self.0[0], o.0[0]),
+                    _mm256_and_ps(self.0[1], o.0[1]),
+                ])
+            }
+        }
+    }
+
+    // SAFETY (every method): F8 exists only where AVX2 is available.
+    impl Simd for F8 {
+        type Mask = M8;
+        #[inline(always)]
+        fn splat(x: f32) -> F8 {
+            unsafe { F8([_mm256_set1_ps(x); 2]) }
+        }
+        #[inline(always)]
+        fn from_array(a: Lanes) -> F8 {
+            unsafe {
+                F8([
+                    _mm256_loadu_ps(a.as_ptr()),
+                    _mm256_loadu_ps(a.as_ptr().add(8)),
+                ])
+            }
+        }
+        #[inline(always)]
+        fn to_array(self) -> Lanes {
+            let mut a = [0.0; LANES];
+            unsafe {
+                _mm256_storeu_ps(a.as_mut_ptr(), self.0[0]);
+                _mm256_storeu_ps(a.as_mut_ptr().add(8), self.0[1]);
+            }
+            a
+        }
+        #[inline(always)]
+        fn sqrt(self) -> F8 {
+            unsafe { F8([_mm256_sqrt_ps(self.0[0]), _mm256_sqrt_ps(self.0[1])]) }
+        }
+        #[inline(always)]
+        fn max(self, o: F8) -> F8 {
+            // maxps returns its second operand unless the first is greater: the trait's rule.
+            unsafe {
+                F8([
+                    _mm256_max_ps(self.0[0], o.0[0]),
+                    _mm256_max_ps(self.0[1], o.0[1]),
+                ])
+            }
+        }
+        #[inline(always)]
+        fn gt(self, o: F8) -> M8 {
+            unsafe {
+                M8([
+                    _mm256_cmp_ps::<_CMP_GT_OQ>(self.0[0], o.0[0]),
+                    _mm256_cmp_ps::<_CMP_GT_OQ>(self.0[1], o.0[1]),
+                ])
+            }
+        }
+        #[inline(always)]
+        fn lt(self, o: F8) -> M8 {
+            unsafe {
+                M8([
+                    _mm256_cmp_ps::<_CMP_LT_OQ>(self.0[0], o.0[0]),
+                    _mm256_cmp_ps::<_CMP_LT_OQ>(self.0[1], o.0[1]),
+                ])
+            }
+        }
+        #[inline(always)]
+        fn select(mask: M8, a: F8, b: F8) -> F8 {
+            unsafe {
+                F8([
+                    _mm256_blendv_ps(b.0[0], a.0[0], mask.0[0]),
+                    _mm256_blendv_ps(b.0[1], a.0[1], mask.0[1]),
+                ])
+            }
+        }
+    }
+}
+
+/// Three lanes of vectors.
+type V3<S> = [S; 3];
+
+#[inline(always)]
+fn load3<S: Simd>(a: &[Lanes; 3]) -> V3<S> {
+    [
+        S::from_array(a[0]),
+        S::from_array(a[1]),
+        S::from_array(a[2]),
+    ]
+}
+
+#[inline(always)]
+fn splat3<S: Simd>(v: Vec3A) -> V3<S> {
+    [S::splat(v.x), S::splat(v.y), S::splat(v.z)]
+}
+
+#[inline(always)]
+fn dot<S: Simd>(a: &V3<S>, b: &V3<S>) -> S {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// One colour of each lane's material.
+#[inline(always)]
+fn gather<S: Simd>(
+    factors: &[Factors],
+    material: &[u32; LANES],
+    mixed: bool,
+    pick: impl Fn(&Factors) -> Vec3A,
+) -> V3<S> {
+    if !mixed {
+        return splat3(pick(&factors[material[0] as usize]));
+    }
+    let mut out = [[0.0; LANES]; 3];
+    for k in 0..LANES {
+        let c = pick(&factors[material[k] as usize]);
+        out[0][k] = c.x;
+        out[1][k] = c.y;
+        out[2][k] = c.z;
+    }
+    load3(&out)
+}
+
+/// The same value in every lane, if it is.
+#[inline(always)]
+fn uniform(a: &[Lanes; 3]) -> Option<Vec3A> {
+    let mut same = true;
+    for k in 1..LANES {
+        same &= a[0][k] == a[0][0] && a[1][k] == a[1][0] && a[2][k] == a[2][0];
+    }
+    same.then(|| Vec3A::new(a[0][0], a[1][0], a[2][0]))
+}
+
+#[inline(always)]
+fn shade_block<S: Simd, V: Visibility>(
+    settings: &Settings,
+    factors: &[Factors],
+    lights: &[Light],
+    block: &Block,
+    start: usize,
+    count: usize,
+    visible: &mut V,
+) -> V3<S> {
+    // Padding lanes use material 0 (the table is not empty when there is a point).
+    let material = &block.material;
+    let base = gather::<S>(factors, material, block.mixed, |f| f.base);
+    let kd_od = gather::<S>(factors, material, block.mixed, |f| f.kd_od);
+    let exponent = match factors[material[0] as usize].exponent {
+        Some(bits) if !block.mixed => Exponent::Uniform(bits),
+        _ => {
+            let mut n_exp = [0.0; LANES];
+            for k in 0..LANES {
+                n_exp[k] = factors[material[k] as usize].n;
+            }
+            Exponent::of(n_exp)
+        }
+    };
+    let has_specular = !matches!(settings.model, Model::Ambient | Model::Lambert);
+    let blinn = matches!(settings.model, Model::BlinnPhong | Model::Gl);
+    let fresnel = settings.specular_weight == SpecularWeight::Fresnel;
+    let lit_model = settings.model != Model::Ambient;
+    // k_s O_s, or O_s alone when W(θ) replaces k_s.
+    let spec_color = if fresnel {
+        gather::<S>(factors, material, block.mixed, |f| f.o_s)
+    } else {
+        gather::<S>(factors, material, block.mixed, |f| f.ks_os)
+    };
+    let p = load3::<S>(&block.p);
+    let n = load3::<S>(&block.n);
+    let v = load3::<S>(&block.v);
+    let n_dot_v = dot(&n, &v);
+    // A uniform V only matters to Blinn-Phong with a directional light (one H for all lanes).
+    let view = if blinn
+        && lights.iter().any(|l| {
+            matches!(
+                l.kind,
+                LightKind::Directional { .. } | LightKind::DirectionalSpot { .. }
+            )
+        }) {
+        uniform(&block.v)
+    } else {
+        None
+    };
+    let zero = S::splat(0.0);
+    let mut ambient = [zero; 3];
+    let mut diffuse = [zero; 3];
+    let mut specular = [zero; 3];
+
+    for (index, light) in lights.iter().enumerate() {
+        // L, d, f_att and the spot factor, as `Light::sample`.
+        let one = S::splat(1.0);
+        let (l, distance, f_att, spot, constant_l) = match light.kind {
+            LightKind::Directional { direction } => {
+                let d = S::splat(f32::INFINITY);
+                (splat3::<S>(-direction), d, one, one, Some(-direction))
+            }
+            LightKind::DirectionalSpot { direction, spot } => {
+                let (d, s) = (S::splat(f32::INFINITY), S::splat(spot.factor(-direction)));
+                (splat3::<S>(-direction), d, one, s, Some(-direction))
+            }
+            LightKind::Point { position } | LightKind::Spot { position, .. } => {
+                let to = [
+                    S::splat(position.x) - p[0],
+                    S::splat(position.y) - p[1],
+                    S::splat(position.z) - p[2],
+                ];
+                let d = dot(&to, &to).sqrt();
+                let finite = d.lt(S::splat(f32::INFINITY));
+                let ok = d.gt(zero) & finite;
+                let inv = one / d;
+                let l = [
+                    S::select(ok, to[0] * inv, zero),
+                    S::select(ok, to[1] * inv, zero),
+                    S::select(ok, to[2] * inv, one),
+                ];
+                // A point at the light or out of range: d, or f32::MAX for ∞ and NaN.
+                let distance = S::select(finite, d, S::splat(f32::MAX));
+                let mut f_att = one;
+                if light.attenuation != crate::Attenuation::None {
+                    let dl = distance.to_array();
+                    let mut fa = [0.0; LANES];
+                    for k in 0..LANES {
+                        fa[k] = light.attenuation.factor(dl[k]);
+                    }
+                    f_att = S::from_array(fa);
+                }
+                let mut spot = one;
+                if let LightKind::Spot { spot: s, .. } = light.kind {
+                    let ll = [l[0].to_array(), l[1].to_array(), l[2].to_array()];
+                    spot = S::from_array(std::array::from_fn(|k| {
+                        s.factor(Vec3A::new(ll[0][k], ll[1][k], ll[2][k]))
+                    }));
+                }
+                (l, distance, f_att, spot, None)
+            }
+        };
+        let scale = f_att * spot;
+        let n_dot_l = dot(&n, &l);
+        let facing = n_dot_l.gt(zero);
+
+        // R·V (Phong) or N·H (Blinn-Phong), then S = max(·, 0)^n where N·L > 0.
+        let mut spec = zero;
+        if has_specular {
+            let cos = match (blinn, constant_l.zip(view)) {
+                // One H for every lane.
+                (true, Some((l0, v0))) => dot(&n, &splat3((l0 + v0).normalize_or_zero())),
+                (true, None) => {
+                    // |L + V|² = 2 + 2 L·V for unit L and V.
+                    let len = (S::splat(2.0) + S::splat(2.0) * dot(&l, &v))
+                        .max(zero)
+                        .sqrt();
+                    S::select(len.gt(zero), (n_dot_l + n_dot_v) / len, zero)
+                }
+                (false, _) => S::splat(2.0) * n_dot_l * n_dot_v - dot(&l, &v),
+            };
+            let raised = pow::<S>(cos.max(zero), &exponent);
+            spec = S::select(facing, raised, zero);
+        }
+
+        // The fraction that arrives, asked only where the light can light the point.
+        let lit = facing & scale.gt(zero);
+        let mut direct = zero;
+        if lit_model {
+            if V::ALWAYS_VISIBLE {
+                direct = S::select(lit, scale, zero);
+            } else {
+                let (ll, dl, fl, spl) = (
+                    [l[0].to_array(), l[1].to_array(), l[2].to_array()],
+                    distance.to_array(),
+                    f_att.to_array(),
+                    spot.to_array(),
+                );
+                let (sl, ndl) = (scale.to_array(), n_dot_l.to_array());
+                let mut d = [0.0; LANES];
+                for k in 0..count {
+                    if ndl[k] > 0.0 && sl[k] > 0.0 {
+                        let sample = LightSample {
+                            l: Vec3A::new(ll[0][k], ll[1][k], ll[2][k]),
+                            distance: dl[k],
+                            f_att: fl[k],
+                            spot: spl[k],
+                        };
+                        d[k] = sl[k] * visible.fraction(index, start + k, sample);
+                    }
+                }
+                direct = S::from_array(d);
+            }
+        }
+
+        if light.ambient != Vec3A::ZERO {
+            let ka_od = gather::<S>(factors, material, block.mixed, |f| f.ka_od);
+            for ch in 0..3 {
+                ambient[ch] = ambient[ch] + scale * S::splat(light.ambient[ch]) * ka_od[ch];
+            }
+        }
+        if lit_model {
+            let dn = direct * n_dot_l.max(zero);
+            for ch in 0..3 {
+                diffuse[ch] = diffuse[ch] + dn * S::splat(light.diffuse[ch]) * kd_od[ch];
+            }
+        }
+        if has_specular {
+            let mut ds = direct * spec;
+            if fresnel {
+                let ndl = n_dot_l.to_array();
+                let w: Lanes =
+                    std::array::from_fn(|k| schlick(ndl[k], factors[material[k] as usize].f0));
+                ds = ds * S::from_array(w);
+            }
+            for ch in 0..3 {
+                specular[ch] = specular[ch] + ds * S::splat(light.specular[ch]) * spec_color[ch];
+            }
+        }
+    }
+
+    [
+        base[0] + ambient[0] + diffuse[0] + specular[0],
+        base[1] + ambient[1] + diffuse[1] + specular[1],
+        base[2] + ambient[2] + diffuse[2] + specular[2],
+    ]
+}
+
+/// The exponents `n` of a block's lanes, sorted by how they can be raised.
+enum Exponent {
+    /// One whole number for every lane (one material): repeated squaring, no selects.
+    Uniform(u32),
+    /// Whole numbers that differ: repeated squaring lane by lane.
+    Whole([u32; LANES]),
+    /// Some exponent is fractional or larger than [`MAX_SQUARING_EXPONENT`]: `powf`.
+    Real(Lanes),
+}
+
+impl Exponent {
+    #[inline(always)]
+    fn of(n: Lanes) -> Exponent {
+        let (mut whole, mut same) = (true, true);
+        for k in 0..LANES {
+            let e = n[k];
+            whole &= e.fract() == 0.0 && (0.0..=MAX_SQUARING_EXPONENT).contains(&e);
+            same &= e == n[0];
+        }
+        if !whole {
+            Exponent::Real(n)
+        } else if same {
+            Exponent::Uniform(n[0] as u32)
+        } else {
+            let mut bits = [0u32; LANES];
+            for k in 0..LANES {
+                bits[k] = n[k] as u32;
+            }
+            Exponent::Whole(bits)
+        }
+    }
+}
+
+/// `x^n` lane by lane for `x ≥ 0`: by repeated squaring when every `n` is a whole number up to
+/// [`MAX_SQUARING_EXPONENT`] (`x^0 = 1`, as `powf`), else by `powf`.
+#[inline(always)]
+fn pow<S: Simd>(x: S, n: &Exponent) -> S {
+    match n {
+        &Exponent::Uniform(mut bits) => {
+            let mut result = S::splat(1.0);
+            let mut power = x;
+            while bits != 0 {
+                if bits & 1 != 0 {
+                    result = result * power;
+                }
+                bits >>= 1;
+                if bits != 0 {
+                    power = power * power;
+                }
+            }
+            result
+        }
+        Exponent::Whole(bits) => {
+            let xs = x.to_array();
+            S::from_array(std::array::from_fn(|k| powi_by_squaring(xs[k], bits[k])))
+        }
+        Exponent::Real(n) => {
+            let xs = x.to_array();
+            S::from_array(std::array::from_fn(|k| xs[k].powf(n[k])))
+        }
+    }
+}
+
+/// `x^n` by the same squarings as the uniform path of [`pow`], one lane.
+#[inline(always)]
+fn powi_by_squaring(x: f32, mut bits: u32) -> f32 {
+    let (mut result, mut power) = (1.0, x);
+    while bits != 0 {
+        if bits & 1 != 0 {
+            result *= power;
+        }
+        bits >>= 1;
+        if bits != 0 {
+            power *= power;
+        }
+    }
+    result
+}
