@@ -50,7 +50,7 @@ pub struct PointBatch {
     len: usize,
 }
 
-/// Sixteen points in lanes. Lanes past the batch's end hold a harmless padding point.
+/// Sixteen points in lanes. Lanes past the batch's end repeat its block's first point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Block {
     p: [Lanes; 3],
@@ -59,16 +59,6 @@ struct Block {
     material: [u32; LANES],
     /// Whether the lanes have different materials (padding lanes repeat lane 0's).
     mixed: bool,
-}
-
-impl Block {
-    const PADDING: Block = Block {
-        p: [[0.0; LANES]; 3],
-        n: [[0.0; LANES], [0.0; LANES], [1.0; LANES]],
-        v: [[0.0; LANES], [0.0; LANES], [1.0; LANES]],
-        material: [0; LANES],
-        mixed: false,
-    };
 }
 
 impl PointBatch {
@@ -86,9 +76,15 @@ impl PointBatch {
     pub fn push(&mut self, point: &SurfacePoint, material: u32) {
         let k = self.len % LANES;
         if k == 0 {
+            // Padding lanes repeat the first point, so a partial block is uniform wherever a
+            // full one would be (the kernel's shortcuts then give every lane the same bits).
+            let lanes = |v: Vec3A| [[v.x; LANES], [v.y; LANES], [v.z; LANES]];
             self.blocks.push(Block {
+                p: lanes(point.p),
+                n: lanes(point.n),
+                v: lanes(point.v),
                 material: [material; LANES],
-                ..Block::PADDING
+                mixed: false,
             });
         }
         let b = self.blocks.last_mut().expect("a block was just pushed");

@@ -168,10 +168,27 @@ fn compare(
     assert_eq!(out, portable, "the AVX2 and baseline kernels differ");
     // The no-shadow fast path is the closure that always answers 1.
     let mut ones = vec![Vec3A::ZERO; points.len()];
-    shade_batch(settings, materials, lights, &batch, |_, _, _| 1.0, &mut ones);
+    shade_batch(
+        settings,
+        materials,
+        lights,
+        &batch,
+        |_, _, _| 1.0,
+        &mut ones,
+    );
     let mut unshadowed = vec![Vec3A::ZERO; points.len()];
-    shade_batch(settings, materials, lights, &batch, Unshadowed, &mut unshadowed);
-    assert_eq!(ones, unshadowed, "Unshadowed differs from a visibility of 1");
+    shade_batch(
+        settings,
+        materials,
+        lights,
+        &batch,
+        Unshadowed,
+        &mut unshadowed,
+    );
+    assert_eq!(
+        ones, unshadowed,
+        "Unshadowed differs from a visibility of 1"
+    );
     scalar
         .iter()
         .zip(&out)

@@ -2,7 +2,7 @@
 //! figure renders.
 
 use glam::Vec3A;
-use illum::render::{render_passes, Pass};
+use illum::render::{render_passes, Pass, Tracer};
 use illum::{render, RenderOptions, Scene};
 use std::path::Path;
 
@@ -27,11 +27,20 @@ fn passes_sum_to_the_beauty_image_for_every_example_scene() {
     for (name, scene) in example_scenes() {
         let additive: Vec<Pass> = Pass::ALL.into_iter().filter(|p| p.is_additive()).collect();
         let r = render_passes(&scene, &additive, &RenderOptions::default()).unwrap();
-        // The beauty is the render's film, bit for bit.
-        assert!(
-            r.beauty == render(&scene),
-            "{name}: beauty differs from render()"
-        );
+        // The beauty is the scalar path's, bit for bit, and the render's within rounding.
+        let tracer = Tracer::new(&scene);
+        let fast = render(&scene);
+        for y in 0..scene.image.height {
+            for x in 0..scene.image.width {
+                let b = r.beauty.get(x, y);
+                assert!(
+                    b == tracer.pixel(x, y),
+                    "{name}: beauty differs from Tracer::pixel"
+                );
+                let d = (b - fast.get(x, y)).abs().max_element();
+                assert!(d < 2e-5, "{name}: beauty differs from render() by {d}");
+            }
+        }
         for (i, beauty) in r.beauty.pixels.iter().enumerate() {
             let sum = r
                 .passes

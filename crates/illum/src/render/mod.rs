@@ -1,5 +1,6 @@
 //! Rendering: from a scene to a film.
 
+mod batched;
 mod clip;
 mod passes;
 mod raster;
@@ -7,13 +8,15 @@ mod raster_scene;
 mod raycast;
 mod region;
 
+pub use batched::ShadeScratch;
 pub use passes::{render_passes, Pass, Passes};
 pub use raster::{render_raster, Rasterizer, TILE};
 pub use raster_scene::{raster_scene, SPHERE_SLICES, SPHERE_STACKS};
-pub use raycast::{Hit, Sample, Tracer};
+pub use raycast::{Hit, Sample, Tracer, EPSILON_SCALE};
 pub use region::{crop, render_region, Region};
 
 use crate::film::Film;
+use crate::geometry::Ray;
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
@@ -54,22 +57,42 @@ pub fn render_with(scene: &Scene, options: &RenderOptions) -> Result<Film, Cance
     if scene.backend == crate::scene::Backend::Raster {
         return render_raster(scene, options);
     }
+    trace_rect(
+        scene,
+        Region::full(scene.image.width, scene.image.height),
+        options,
+    )
+}
+
+/// Ray-cast the pixels of `r` (the whole image or a `--region`): bands of [`RAY_TILE`] rows in
+/// parallel, each band in [`RAY_TILE`] × [`RAY_TILE`] tiles whose hits are shaded together
+/// ([`Tracer::shade_hits`]). A pixel's colour depends on nothing but its coordinates, so a
+/// region is exactly the crop of the full image.
+pub(crate) fn trace_rect(
+    scene: &Scene,
+    r: Region,
+    options: &RenderOptions,
+) -> Result<Film, Cancelled> {
     let tracer = Tracer::new(scene);
-    let (w, h) = (scene.image.width, scene.image.height);
-    let mut film = Film::new(w, h);
+    let w = r.width();
+    let mut film = Film::new(w, r.height());
     let done = AtomicU32::new(0);
     let cancelled = || options.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
+    let tile = RAY_TILE as usize;
     film.pixels
-        .par_chunks_mut(w as usize)
+        .par_chunks_mut(w as usize * tile)
         .enumerate()
-        .for_each(|(y, row)| {
+        .for_each_init(BandScratch::default, |scratch, (band, rows)| {
             if cancelled() {
                 return;
             }
-            for (x, px) in row.iter_mut().enumerate() {
-                *px = tracer.pixel(x as u32, y as u32);
+            let y0 = r.y0 + (band * tile) as u32;
+            let band_h = (rows.len() / w as usize) as u32;
+            for x0 in (r.x0..r.x1).step_by(tile) {
+                let tw = (r.x1 - x0).min(RAY_TILE);
+                tracer.render_tile(x0, y0, tw, band_h, rows, r, scratch);
             }
-            let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+            let n = done.fetch_add(band_h, Ordering::Relaxed) + band_h;
             if let Some(p) = options.progress {
                 p(n);
             }
@@ -78,4 +101,64 @@ pub fn render_with(scene: &Scene, options: &RenderOptions) -> Result<Film, Cance
         return Err(Cancelled);
     }
     Ok(film)
+}
+
+/// The side of the ray caster's tiles: 256 samples shaded together, small enough that a
+/// tile's hits and rays stay in the first-level cache, large enough for neighbouring shadow
+/// rays to share their blockers.
+pub const RAY_TILE: u32 = 16;
+
+/// A thread's buffers for [`Tracer::render_tile`].
+#[derive(Default)]
+struct BandScratch {
+    rays: Vec<Ray>,
+    hits: Vec<Option<Hit>>,
+    colors: Vec<glam::Vec3A>,
+    shade: ShadeScratch,
+}
+
+impl Tracer<'_> {
+    /// Render the `tw × th` pixels at (`x0`, `y0`) into `rows`, the band of rows of region `r`
+    /// starting at image row `y0`: every sample's ray, its closest hit, then all hits shaded at
+    /// once. Each pixel gets the mean of its samples in [`Tracer::sample_positions`]
+    /// order, as [`Tracer::pixel`] computes it.
+    #[allow(clippy::too_many_arguments)]
+    fn render_tile(
+        &self,
+        x0: u32,
+        y0: u32,
+        tw: u32,
+        th: u32,
+        rows: &mut [glam::Vec3A],
+        r: Region,
+        s: &mut BandScratch,
+    ) {
+        let n = self.scene.image.samples;
+        s.rays.clear();
+        s.hits.clear();
+        for y in y0..y0 + th {
+            for x in x0..x0 + tw {
+                for (sx, sy) in self.sample_positions(x, y) {
+                    let ray = self.frame.ray(sx, sy);
+                    s.hits.push(self.closest_hit(&ray, 0.0, f32::INFINITY));
+                    s.rays.push(ray);
+                }
+            }
+        }
+        s.colors.resize(s.rays.len(), glam::Vec3A::ZERO);
+        self.shade_hits(&s.rays, &s.hits, &mut s.colors, &mut s.shade);
+        let per_pixel = (n * n) as usize;
+        let mut samples = s.colors.chunks(per_pixel);
+        for y in 0..th {
+            for x in x0..x0 + tw {
+                let c = samples.next().expect("one chunk of samples per pixel");
+                let px = &mut rows[(y * r.width() + x - r.x0) as usize];
+                *px = if per_pixel == 1 {
+                    c[0]
+                } else {
+                    c.iter().fold(glam::Vec3A::ZERO, |a, &b| a + b) / per_pixel as f32
+                };
+            }
+        }
+    }
 }

@@ -107,7 +107,9 @@ pub struct Passes {
     pub passes: Vec<(Pass, Film)>,
 }
 
-/// Render the beauty image and `passes` in one go. The beauty equals [`crate::render`]'s film.
+/// Render the beauty image and `passes` in one go, one sample at a time by the scalar path that
+/// records every term: the beauty is [`Tracer::pixel`]'s, and [`crate::render`]'s film (the
+/// batched fast path) equals it within a few units in the last place (`tests/fast_path.rs`).
 ///
 /// # Errors
 /// [`Cancelled`] if the cancel flag was set.

@@ -48,22 +48,31 @@ pub struct Sample {
     pub color: Vec3A,
 }
 
+/// The offset of secondary-ray origins, relative to the scene's extent: ε = 1e-5 · max(1,
+/// extent). A hundred times f32's rounding of a hit point at that extent (2^-24 · extent · a
+/// few), and small enough that shadow and reflection edges move by well under a pixel: with
+/// 1e-4 the 1,000-sphere benchmark's shadow edges sat 0.2 px from POV-Ray's, which starts
+/// shadow rays at P itself and skips hits closer than 1e-3.
+pub const EPSILON_SCALE: f32 = 1e-5;
+
 /// Traces rays through one scene. Cheap to create; shared by all threads of a render.
 pub struct Tracer<'a> {
-    scene: &'a Scene,
-    frame: CameraFrame,
+    pub(super) scene: &'a Scene,
+    pub(super) frame: CameraFrame,
     /// `V` for an infinite viewer.
     v_infinite: Vec3A,
     /// Offset of secondary-ray origins along the normal, scaled to the scene.
-    epsilon: f32,
+    pub(super) epsilon: f32,
     /// Whether any material transmits light (then shadow rays pass through it, attenuated).
-    transparent: bool,
+    pub(super) transparent: bool,
     /// Objects without bounds (planes), tested one by one.
     unbounded: Vec<usize>,
     /// A BVH over the bounded objects (spheres, meshes)...
     objects: Bvh,
     /// ...whose leaf position `i` holds object `bounded[i]`.
     bounded: Vec<usize>,
+    /// The scene's materials, contiguous, as the batched shading reads them.
+    pub(super) materials: Vec<Material>,
 }
 
 impl<'a> Tracer<'a> {
@@ -93,18 +102,25 @@ impl<'a> Tracer<'a> {
             .map(|&k| bounded[k as usize])
             .collect();
         Tracer {
+            materials: scene.materials.iter().map(|m| m.material).collect(),
             unbounded,
             objects,
             bounded,
             scene,
             frame,
             v_infinite: -frame.forward,
-            epsilon: 1e-4 * extent.max(1.0),
+            epsilon: EPSILON_SCALE * extent.max(1.0),
             transparent: scene
                 .materials
                 .iter()
                 .any(|m| m.material.k_t != Vec3A::ZERO),
         }
+    }
+
+    /// ε, the offset of secondary-ray origins along the normal ([`EPSILON_SCALE`] · extent).
+    #[must_use]
+    pub fn epsilon(&self) -> f32 {
+        self.epsilon
     }
 
     /// The camera frame in use.
@@ -141,6 +157,40 @@ impl<'a> Tracer<'a> {
             Some(h.t)
         });
         best
+    }
+
+    /// Whether anything lies along `ray` with `t` in (0, `t_max`), trying the object in
+    /// `last` first and leaving there the object that blocked the ray, if one did. Neighbouring
+    /// shadow rays towards one light tend to be blocked by the same object (POV-Ray's light
+    /// buffer works on the same observation); the answer is the same as [`Tracer::occluded`]'s.
+    #[must_use]
+    #[inline]
+    pub fn occluded_from(&self, ray: &Ray, t_max: f32, last: &mut Option<u32>) -> bool {
+        let objects = &self.scene.objects;
+        if let Some(o) = *last {
+            if objects[o as usize].shape.occludes(ray, 0.0, t_max) {
+                return true;
+            }
+        }
+        let mut blocker = None;
+        let blocked = self.unbounded.iter().any(|&o| {
+            let hit = objects[o].shape.occludes(ray, 0.0, t_max);
+            if hit {
+                blocker = Some(o as u32);
+            }
+            hit
+        }) || self.objects.any(ray, 0.0, t_max, |i| {
+            let o = self.bounded[i as usize];
+            let hit = objects[o].shape.occludes(ray, 0.0, t_max);
+            if hit {
+                blocker = Some(o as u32);
+            }
+            hit
+        });
+        if blocked {
+            *last = blocker;
+        }
+        blocked
     }
 
     /// Whether anything lies along `ray` with `t` in (0, `t_max`).
@@ -335,7 +385,7 @@ impl<'a> Tracer<'a> {
     /// reflected ray. With Fresnel (MTL illum 5 and 7, or `shading.fresnel`), Schlick's F
     /// splits the energy: reflected `F (k_r + k_t)`, transmitted `(1 − F) k_t`.
     #[allow(clippy::too_many_arguments)]
-    fn secondary(
+    pub(super) fn secondary(
         &self,
         ray: &Ray,
         p: Vec3A,
@@ -417,7 +467,7 @@ impl<'a> Tracer<'a> {
     /// if an opaque surface is, and the product of the mean `k_t` of each transparent surface
     /// crossed otherwise — attenuated, not bent, as POV-Ray does. At most 16 surfaces are
     /// crossed; past that the ray counts as blocked.
-    fn transmittance(&self, mut ray: Ray, mut t_max: f32) -> f32 {
+    pub(super) fn transmittance(&self, mut ray: Ray, mut t_max: f32) -> f32 {
         let mut fraction = 1.0;
         for _ in 0..16 {
             let Some(hit) = self.closest_hit(&ray, 0.0, t_max) else {
@@ -453,7 +503,7 @@ impl<'a> Tracer<'a> {
     }
 
     /// Depth cue or fog on a camera ray's colour: the distance used, the scale, the result.
-    fn atmosphere(&self, p: Vec3A, c: Vec3A) -> (f32, f32, Vec3A) {
+    pub(super) fn atmosphere(&self, p: Vec3A, c: Vec3A) -> (f32, f32, Vec3A) {
         match &self.scene.atmosphere {
             None => (self.eye_plane_depth(p), 1.0, c),
             Some(Atmosphere::DepthCue(cue, distance)) => {
@@ -476,7 +526,7 @@ impl<'a> Tracer<'a> {
     /// perspective, the constant view direction in orthographic), the constant for an infinite one.
     /// For a secondary ray it is always back along that ray.
     #[inline]
-    fn view_at(&self, p: Vec3A, ray: &Ray, primary: bool) -> Vec3A {
+    pub(super) fn view_at(&self, p: Vec3A, ray: &Ray, primary: bool) -> Vec3A {
         match self.scene.shading.viewer {
             _ if !primary => -ray.dir,
             ViewerMode::Infinite => self.v_infinite,

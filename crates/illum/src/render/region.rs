@@ -4,11 +4,9 @@
 //! A pixel's colour depends only on the scene and the pixel's coordinates, so a region is
 //! exactly the crop of the full render at the same place, whatever the number of threads.
 
-use super::{render_with, Cancelled, RenderOptions, Tracer};
+use super::{render_with, Cancelled, RenderOptions};
 use crate::film::Film;
 use crate::scene::{Backend, Scene};
-use rayon::prelude::*;
-use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Columns `x0..x1` and rows `y0..y1` of an image (half-open, row 0 at the top).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -166,30 +164,7 @@ pub fn render_region(
 }
 
 fn trace_region(scene: &Scene, r: Region, options: &RenderOptions) -> Result<Film, Cancelled> {
-    let tracer = Tracer::new(scene);
-    let mut film = Film::new(r.width(), r.height());
-    let done = AtomicU32::new(0);
-    let cancelled = || options.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
-    film.pixels
-        .par_chunks_mut(r.width() as usize)
-        .enumerate()
-        .for_each(|(j, row)| {
-            if cancelled() {
-                return;
-            }
-            let y = r.y0 + j as u32;
-            for (i, px) in row.iter_mut().enumerate() {
-                *px = tracer.pixel(r.x0 + i as u32, y);
-            }
-            let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-            if let Some(p) = options.progress {
-                p(n);
-            }
-        });
-    if cancelled() {
-        return Err(Cancelled);
-    }
-    Ok(film)
+    super::trace_rect(scene, r, options)
 }
 
 /// The part of `film` inside `r`.

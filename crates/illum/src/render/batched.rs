@@ -1,0 +1,195 @@
+//! Shading many camera hits at once: the fast path of a render.
+//!
+//! [`Tracer::shade_hits`] gives every camera sample the colour [`Tracer::shade_hit`] gives it
+//! (within a few units in the last place: see `illum_shading::shade_batch`), but it first
+//! gathers the hits of a tile into structure-of-arrays batches, one per shading model, and
+//! evaluates the lecture's equation sixteen points at a time. Shadow rays, reflection,
+//! refraction and the atmosphere are the scalar path's own functions, called per hit.
+//! `explain` and `--passes` keep the scalar path, which records every term.
+
+use super::raycast::{Hit, Tracer};
+use crate::geometry::{Ray, Shape};
+use crate::scene::Interpolation;
+use illum_shading::{
+    shade_batch, LightSample, Material, Model, PointBatch, SurfacePoint, Unshadowed, Vec3A,
+};
+
+/// Reusable buffers for [`Tracer::shade_hits`]: one per thread, kept across tiles so the hot
+/// loop allocates nothing after the first tile.
+#[derive(Default)]
+pub struct ShadeScratch {
+    /// One group per shading model (indexed like `Model::ALL`).
+    groups: Vec<Group>,
+    /// Per light: the object that last blocked a shadow ray towards it.
+    last_occluder: Vec<Option<u32>>,
+}
+
+#[derive(Default)]
+struct Group {
+    batch: PointBatch,
+    entries: Vec<Entry>,
+    colors: Vec<Vec3A>,
+}
+
+/// What the colour of a batched hit needs besides the local model.
+struct Entry {
+    /// Index of the sample in the caller's slices.
+    sample: usize,
+    /// The hit point.
+    p: Vec3A,
+    /// The origin of shadow rays: `p` moved ε along the shading normal.
+    origin: Vec3A,
+    /// The geometric normal on the side the ray came from.
+    geometric: Vec3A,
+    /// The shape's outward geometric normal.
+    outward: Vec3A,
+    /// Index into the scene's materials.
+    material: usize,
+}
+
+impl Tracer<'_> {
+    /// The colours of camera samples: `out[i]` is `shade_hit(&rays[i], hits[i], 0, false).color`
+    /// to within a few units in the last place, the local model evaluated for all hits at once.
+    ///
+    /// # Panics
+    /// If the three slices differ in length.
+    pub fn shade_hits(
+        &self,
+        rays: &[Ray],
+        hits: &[Option<Hit>],
+        out: &mut [Vec3A],
+        scratch: &mut ShadeScratch,
+    ) {
+        assert!(rays.len() == hits.len() && hits.len() == out.len());
+        let scene = self.scene;
+        if scratch.groups.len() != Model::ALL.len() {
+            scratch.groups = (0..Model::ALL.len()).map(|_| Group::default()).collect();
+        }
+        scratch.last_occluder.resize(scene.lights.len(), None);
+        for g in &mut scratch.groups {
+            g.batch.clear();
+            g.entries.clear();
+        }
+        for (i, (ray, hit)) in rays.iter().zip(hits).enumerate() {
+            let Some(hit) = hit else {
+                out[i] = scene.image.background;
+                continue;
+            };
+            let object = &scene.objects[hit.object];
+            let flat_or_gouraud = matches!(
+                scene.shading.interpolation,
+                Interpolation::Flat | Interpolation::Gouraud
+            );
+            if flat_or_gouraud && matches!(object.shape, Shape::Mesh(_)) {
+                // Shaded at the centroid or the corners: the scalar path.
+                out[i] = self.shade_hit(ray, Some(*hit), 0, false).color;
+                continue;
+            }
+            let p = ray.at(hit.t);
+            let normal = object.shape.normal_at(p, &hit.shape);
+            let side = if normal.dot(ray.dir) > 0.0 { -1.0 } else { 1.0 };
+            let material = self.material_index(hit);
+            let model = scene.settings_for(material).model;
+            let facing = if model == Model::Gl { 1.0 } else { side };
+            let n = match &object.shape {
+                Shape::Mesh(mesh) => {
+                    facing * mesh.shading_normal(hit.shape.triangle, hit.shape.u, hit.shape.v)
+                }
+                _ => facing * normal,
+            };
+            let point = SurfacePoint::new(p, n, self.view_at(p, ray, true));
+            let g = &mut scratch.groups[model_index(model)];
+            g.batch.push(&point, material as u32);
+            g.entries.push(Entry {
+                sample: i,
+                p,
+                origin: p + n * self.epsilon,
+                geometric: side * normal,
+                outward: normal,
+                material,
+            });
+        }
+        for (k, g) in scratch.groups.iter_mut().enumerate() {
+            if g.batch.is_empty() {
+                continue;
+            }
+            let model = Model::ALL[k];
+            let mut settings = scene.shading.settings;
+            settings.model = model;
+            g.colors.resize(g.batch.len(), Vec3A::ZERO);
+            let materials: &[Material] = &self.materials;
+            if scene.shading.shadows && model != Model::Ambient {
+                let (entries, last) = (&g.entries, &mut scratch.last_occluder);
+                let visible = |light: usize, i: usize, s: LightSample| {
+                    self.shadow_fraction(entries[i].origin, &s, &mut last[light])
+                };
+                shade_batch(
+                    &settings,
+                    materials,
+                    &scene.lights,
+                    &g.batch,
+                    visible,
+                    &mut g.colors,
+                );
+            } else {
+                shade_batch(
+                    &settings,
+                    materials,
+                    &scene.lights,
+                    &g.batch,
+                    Unshadowed,
+                    &mut g.colors,
+                );
+            }
+            for (e, &c) in g.entries.iter().zip(&g.colors) {
+                let lit = if model == Model::Gl {
+                    c.clamp(Vec3A::ZERO, Vec3A::ONE)
+                } else {
+                    c
+                };
+                let named = &scene.materials[e.material];
+                let ray = &rays[e.sample];
+                let (reflected, transmitted) = if scene.shading.max_depth > 0 {
+                    self.secondary(
+                        ray,
+                        e.p,
+                        e.geometric,
+                        e.outward,
+                        &named.material,
+                        named.fresnel,
+                        0,
+                    )
+                } else {
+                    (Vec3A::ZERO, Vec3A::ZERO)
+                };
+                out[e.sample] = self.atmosphere(e.p, lit + reflected + transmitted).2;
+            }
+        }
+    }
+
+    /// The fraction of a light arriving at a point whose shadow rays start at `origin`, as
+    /// the scalar path's `evaluate` computes it.
+    #[inline]
+    fn shadow_fraction(&self, origin: Vec3A, s: &LightSample, last: &mut Option<u32>) -> f32 {
+        let t_max = if s.distance.is_finite() {
+            (s.distance - self.epsilon).max(0.0)
+        } else {
+            f32::INFINITY
+        };
+        let ray = Ray::new(origin, s.l);
+        if self.transparent {
+            self.transmittance(ray, t_max)
+        } else if self.occluded_from(&ray, t_max, last) {
+            0.0
+        } else {
+            1.0
+        }
+    }
+}
+
+fn model_index(model: Model) -> usize {
+    Model::ALL
+        .iter()
+        .position(|&m| m == model)
+        .expect("Model::ALL lists every model")
+}
