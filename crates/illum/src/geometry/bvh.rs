@@ -1,7 +1,8 @@
 //! A bounding volume hierarchy: binned SAH build, flattened depth-first nodes, ordered traversal.
 
 use super::{Aabb, Ray};
-use glam::Vec3A;
+use glam::{Vec3A, Vec4};
+use std::mem::MaybeUninit;
 
 /// Bins per axis in the SAH sweep.
 const BINS: usize = 16;
@@ -32,8 +33,41 @@ struct Node {
 /// keeps the primitives, ideally reordered by [`Bvh::order`] so leaves are contiguous in memory.
 #[derive(Clone, Debug, Default)]
 pub struct Bvh {
-    nodes: Vec<Node>,
+    nodes: Vec<Packed>,
     order: Vec<u32>,
+}
+
+/// A [`Node`] as traversal reads it: two aligned 16-byte loads give the box's corners, whose
+/// fourth lanes carry the offset and the count and axis.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
+struct Packed {
+    lo: [f32; 4],
+    hi: [f32; 4],
+}
+
+impl Packed {
+    fn new(n: &Node) -> Packed {
+        let [a, b, c] = n.min;
+        let [d, e, f] = n.max;
+        let meta = u32::from(n.count) | (u32::from(n.axis) << 16);
+        Packed {
+            lo: [a, b, c, f32::from_bits(n.offset)],
+            hi: [d, e, f, f32::from_bits(meta)],
+        }
+    }
+    #[inline(always)]
+    fn offset(&self) -> u32 {
+        self.lo[3].to_bits()
+    }
+    #[inline(always)]
+    fn count(&self) -> u32 {
+        self.hi[3].to_bits() & 0xffff
+    }
+    #[inline(always)]
+    fn axis(&self) -> usize {
+        (self.hi[3].to_bits() >> 16) as usize
+    }
 }
 
 struct Build<'a> {
@@ -57,7 +91,7 @@ impl Bvh {
         };
         b.node(&mut order, 0, 0);
         Bvh {
-            nodes: b.nodes,
+            nodes: b.nodes.iter().map(Packed::new).collect(),
             order,
         }
     }
@@ -90,21 +124,23 @@ impl Bvh {
         }
         let inv = ray.dir.recip();
         let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
-        let mut stack = [0u32; STACK];
+        // Slots below `sp` are written before they are read; nothing else is (no zeroing of
+        // the stack on every ray).
+        let mut stack = [MaybeUninit::<u32>::uninit(); STACK];
         let mut sp = 0usize;
         let mut at = 0u32;
         loop {
             let node = &self.nodes[at as usize];
-            if node.count > 0 {
-                for i in node.offset..node.offset + u32::from(node.count) {
+            if node.count() > 0 {
+                for i in node.offset()..node.offset() + node.count() {
                     if let Some(t) = test(i, t_max) {
                         t_max = t;
                     }
                 }
             } else {
                 let left = at + 1;
-                let right = node.offset;
-                let (near, far) = if neg[node.axis as usize] {
+                let right = node.offset();
+                let (near, far) = if neg[node.axis()] {
                     (right, left)
                 } else {
                     (left, right)
@@ -113,7 +149,7 @@ impl Bvh {
                 let hf = self.slab(far, ray.origin, inv, t_min, t_max);
                 match (hn, hf) {
                     (true, true) => {
-                        stack[sp] = far;
+                        stack[sp].write(far);
                         sp += 1;
                         at = near;
                         continue;
@@ -135,7 +171,8 @@ impl Bvh {
                     return t_max;
                 }
                 sp -= 1;
-                let n = stack[sp];
+                // SAFETY: slot `sp` was written when `sp` last moved past it.
+                let n = unsafe { stack[sp].assume_init() };
                 if self.slab(n, ray.origin, inv, t_min, t_max) {
                     at = n;
                     break;
@@ -158,22 +195,24 @@ impl Bvh {
             return false;
         }
         let inv = ray.dir.recip();
-        let mut stack = [0u32; STACK];
+        let mut stack = [MaybeUninit::<u32>::uninit(); STACK];
+        stack[0].write(0);
         let mut sp = 1usize;
         while sp > 0 {
             sp -= 1;
-            let at = stack[sp];
+            // SAFETY: slots below `sp` have been written (slot 0 above, the others below).
+            let at = unsafe { stack[sp].assume_init() };
             if !self.slab(at, ray.origin, inv, t_min, t_max) {
                 continue;
             }
             let node = &self.nodes[at as usize];
-            if node.count > 0 {
-                if (node.offset..node.offset + u32::from(node.count)).any(&mut test) {
+            if node.count() > 0 {
+                if (node.offset()..node.offset() + node.count()).any(&mut test) {
                     return true;
                 }
             } else {
-                stack[sp] = at + 1;
-                stack[sp + 1] = node.offset;
+                stack[sp].write(at + 1);
+                stack[sp + 1].write(node.offset());
                 sp += 2;
             }
         }
@@ -183,8 +222,8 @@ impl Bvh {
     #[inline]
     fn slab(&self, node: u32, origin: Vec3A, inv: Vec3A, t_min: f32, t_max: f32) -> bool {
         let n = &self.nodes[node as usize];
-        let t0 = (Vec3A::from_array(n.min) - origin) * inv;
-        let t1 = (Vec3A::from_array(n.max) - origin) * inv;
+        let t0 = (Vec3A::from_vec4(Vec4::from_array(n.lo)) - origin) * inv;
+        let t1 = (Vec3A::from_vec4(Vec4::from_array(n.hi)) - origin) * inv;
         let near = t0.min(t1).max_element().max(t_min);
         let far = t0.max(t1).min_element().min(t_max);
         near <= far
