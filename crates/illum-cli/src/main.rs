@@ -11,6 +11,7 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+mod bench;
 mod lab;
 mod mesh_report;
 mod scale;
@@ -53,6 +54,9 @@ enum Command {
     /// The lighting lab: a local web page with sliders for every term of the lecture's
     /// equation; the picture follows at once, and a click explains a pixel.
     Lab(lab::LabArgs),
+    /// Time the benchmark scenes (default: benches/scenes/*.toml): load, render, PNG encode and
+    /// write, in-process, the median of several runs each, as a table or JSON.
+    Bench(bench::BenchArgs),
 }
 
 #[derive(clap::Args)]
@@ -176,6 +180,7 @@ fn main() -> ExitCode {
         Command::Explain(args) => teach::explain_command(args),
         Command::Merge(args) => scale::merge_command(args, cli.quiet),
         Command::Lab(args) => lab::lab_command(args, cli.quiet),
+        Command::Bench(args) => bench::bench_command(args, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

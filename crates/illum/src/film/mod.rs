@@ -47,17 +47,62 @@ impl Film {
         self.pixels[y as usize * self.width as usize + x as usize]
     }
 
-    /// The 8-bit RGB bytes of the image, row-major.
+    /// The 8-bit RGB bytes of the image, row-major: [`encode_channel`] of every channel.
     #[must_use]
     pub fn to_rgb8(&self, encoding: Encoding) -> Vec<u8> {
-        let mut out = Vec::with_capacity(self.pixels.len() * 3);
-        for p in &self.pixels {
-            for c in p.to_array() {
-                out.push(encode_channel(c, encoding));
+        let mut out = vec![0; self.pixels.len() * 3];
+        match encoding {
+            // The common case in a loop of its own, which the compiler vectorizes.
+            Encoding::Linear => {
+                for (o, p) in out.chunks_exact_mut(3).zip(&self.pixels) {
+                    o[0] = linear_byte(p.x);
+                    o[1] = linear_byte(p.y);
+                    o[2] = linear_byte(p.z);
+                }
+            }
+            Encoding::Srgb => {
+                for (o, p) in out.chunks_exact_mut(3).zip(&self.pixels) {
+                    o[0] = encode_channel(p.x, encoding);
+                    o[1] = encode_channel(p.y, encoding);
+                    o[2] = encode_channel(p.z, encoding);
+                }
             }
         }
         out
     }
+}
+
+/// 2²³: from there up, `f32`s are the integers.
+const TWO_23: f32 = 8_388_608.0;
+
+/// `round(255 · c)`, half away from zero, for `c` in [0, 1] (or a little above, as the sRGB
+/// curve may give).
+///
+/// `f32::round` is a libm call on baseline x86-64 (no SSE4.1), about 5 ns a channel, and a
+/// saturating `as` cast compiles to compares and branches. Instead, with `x = 255 c` in [0, 256): the
+/// sum `z = x + 2²³` rounds to an integer, ties to even, exactly, so `t = z − 2²³` is
+/// round-half-even of `x` and the low byte of `z`'s bits is `t`. That differs from rounding
+/// half away from zero only at a tie above an even `t` (`x = t + ½`; `x − t` is exact), where
+/// we add one. All of it is branch-free and vectorizes. The tests compare it with `f32::round`
+/// over ties, thresholds and a dense sweep of [0, 1]; an ignored one takes every float there.
+#[inline]
+fn unit_to_byte(c: f32) -> u8 {
+    let x = 255.0 * c;
+    let z = x + TWO_23;
+    let t = z - TWO_23;
+    // The low 8 bits of z = 2²³ + t are t (t ≤ 255 for every c below 255.5/255 = 1.00196).
+    (z.to_bits() as u8).wrapping_add(u8::from(x - t == 0.5))
+}
+
+/// [`encode_channel`] for `Linear`, branch-free: `max` and `min` take NaN to 0 as `f32::max`
+/// returns the operand that is not NaN.
+#[inline]
+#[allow(
+    clippy::manual_clamp,
+    reason = "clamp keeps NaN; max and min make it 0"
+)]
+fn linear_byte(i: f32) -> u8 {
+    unit_to_byte(i.max(0.0).min(1.0))
 }
 
 /// One channel to a byte: `round(255 · clamp(I, 0, 1))`, half away from zero, after the sRGB
@@ -74,16 +119,135 @@ impl Film {
 #[must_use]
 #[inline]
 pub fn encode_channel(i: f32, encoding: Encoding) -> u8 {
-    let c = if i.is_nan() { 0.0 } else { i.clamp(0.0, 1.0) };
-    let c = match encoding {
-        Encoding::Linear => c,
+    match encoding {
+        Encoding::Linear => linear_byte(i),
         Encoding::Srgb => {
-            if c <= 0.003_130_8 {
+            let c = if i.is_nan() { 0.0 } else { i.clamp(0.0, 1.0) };
+            unit_to_byte(if c <= 0.003_130_8 {
                 12.92 * c
             } else {
                 1.055 * c.powf(1.0 / 2.4) - 0.055
+            })
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rayon::prelude::*;
+
+    /// `encode_channel` as it was written before the fast path: `f32::round`.
+    fn reference(i: f32, encoding: Encoding) -> u8 {
+        let c = if i.is_nan() { 0.0 } else { i.clamp(0.0, 1.0) };
+        let c = match encoding {
+            Encoding::Linear => c,
+            Encoding::Srgb => {
+                if c <= 0.003_130_8 {
+                    12.92 * c
+                } else {
+                    1.055 * c.powf(1.0 / 2.4) - 0.055
+                }
+            }
+        };
+        (255.0 * c).round() as u8
+    }
+
+    /// The floats that matter beyond [0, 1]: NaNs, infinities, negatives, zeros, > 1.
+    fn specials() -> Vec<f32> {
+        let mut v = vec![
+            f32::NAN,
+            -f32::NAN,
+            f32::from_bits(0x7f80_0001),
+            f32::from_bits(0xffc0_1234),
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            0.0,
+            -0.0,
+            f32::MIN_POSITIVE,
+            -f32::MIN_POSITIVE,
+            f32::from_bits(1),
+            -f32::from_bits(1),
+            f32::MAX,
+            f32::MIN,
+            -1.0,
+            -0.5,
+            1.0,
+            1.0 + f32::EPSILON,
+            1.7,
+            255.0,
+            1e30,
+        ];
+        // Ties (k + ½)/255 and the thresholds of every byte, with 4096 floats either side.
+        for k in 0..=255u32 {
+            for centre in [(k as f32 + 0.5) / 255.0, k as f32 / 255.0] {
+                let b = centre.to_bits();
+                v.extend((b.saturating_sub(4096)..=b + 4096).map(f32::from_bits));
             }
         }
-    };
-    (255.0 * c).round() as u8
+        v
+    }
+
+    fn check(values: impl ParallelIterator<Item = f32>) {
+        let bad = values
+            .flat_map_iter(|i| {
+                [Encoding::Linear, Encoding::Srgb]
+                    .into_iter()
+                    .filter(move |&e| encode_channel(i, e) != reference(i, e))
+                    .map(move |e| (i, e))
+            })
+            .take_any(10)
+            .collect::<Vec<_>>();
+        assert!(
+            bad.is_empty(),
+            "fast encode differs from f32::round at {:?}",
+            bad.iter()
+                .map(|&(i, e)| (i, i.to_bits(), e, encode_channel(i, e), reference(i, e)))
+                .collect::<Vec<_>>()
+        );
+    }
+
+    #[test]
+    fn fast_byte_equals_round_at_ties_thresholds_and_specials() {
+        check(specials().into_par_iter());
+    }
+
+    #[test]
+    fn fast_byte_equals_round_on_a_dense_sweep_of_the_unit_interval() {
+        // Every 61st float in [0, 1] (17 million), and the same sweep negated.
+        let one = 1.0f32.to_bits();
+        check(
+            (0..=one / 61)
+                .into_par_iter()
+                .flat_map_iter(|k| [f32::from_bits(k * 61), -f32::from_bits(k * 61)]),
+        );
+    }
+
+    #[test]
+    #[ignore = "every float in [0, 1] (1.07 billion), both encodings: 41 s on 2 cores"]
+    fn fast_byte_equals_round_on_every_float_of_the_unit_interval() {
+        check((0..=1.0f32.to_bits()).into_par_iter().map(f32::from_bits));
+    }
+
+    #[test]
+    fn to_rgb8_is_encode_channel_of_every_channel() {
+        let values = specials();
+        let pixels: Vec<Vec3A> = values
+            .chunks_exact(3)
+            .map(|c| Vec3A::new(c[0], c[1], c[2]))
+            .collect();
+        let film = Film {
+            width: pixels.len() as u32,
+            height: 1,
+            pixels,
+        };
+        for encoding in [Encoding::Linear, Encoding::Srgb] {
+            let expected: Vec<u8> = film
+                .pixels
+                .iter()
+                .flat_map(|p| p.to_array().map(|c| reference(c, encoding)))
+                .collect();
+            assert_eq!(film.to_rgb8(encoding), expected, "{encoding:?}");
+        }
+    }
 }
