@@ -219,6 +219,38 @@ impl Bvh {
         false
     }
 
+    /// Call `leaf(i)` for every primitive position `i` in the leaves whose every ancestor's
+    /// box (and their own) passes `keep(min, max)`: the primitives a bundle of rays can meet,
+    /// when `keep` is a conservative test against the bundle's bounds.
+    pub fn collect(&self, mut keep: impl FnMut(Vec3A, Vec3A) -> bool, mut leaf: impl FnMut(u32)) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        let mut stack = [MaybeUninit::<u32>::uninit(); STACK];
+        stack[0].write(0);
+        let mut sp = 1usize;
+        while sp > 0 {
+            sp -= 1;
+            // SAFETY: slots below `sp` have been written, as in `any`.
+            let at = unsafe { stack[sp].assume_init() };
+            let n = &self.nodes[at as usize];
+            let (lo, hi) = (
+                Vec3A::from_vec4(Vec4::from_array(n.lo)),
+                Vec3A::from_vec4(Vec4::from_array(n.hi)),
+            );
+            if !keep(lo, hi) {
+                continue;
+            }
+            if n.count() > 0 {
+                (n.offset()..n.offset() + n.count()).for_each(&mut leaf);
+            } else {
+                stack[sp].write(at + 1);
+                stack[sp + 1].write(n.offset());
+                sp += 2;
+            }
+        }
+    }
+
     #[inline]
     fn slab(&self, node: u32, origin: Vec3A, inv: Vec3A, t_min: f32, t_max: f32) -> bool {
         let n = &self.nodes[node as usize];

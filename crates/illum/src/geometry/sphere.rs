@@ -18,7 +18,10 @@ impl Sphere {
     /// Solves `|o + t d − c|² = r²` for unit `d`. The discriminant is computed as
     /// `r² − |f − (f·d)d|²` with `f = o − c` (the squared distance from the centre to the line),
     /// which stays accurate when the sphere is small and far away, and the smaller root as
-    /// `c/q` to avoid cancellation (Haines et al., *Ray Tracing Gems*, ch. 7).
+    /// `c/q` to avoid cancellation (Haines et al., *Ray Tracing Gems*, ch. 7). A ray exactly
+    /// tangent to the sphere (discriminant 0) misses it, as in POV-Ray: it touches a single point,
+    /// and counting it made an orthographic pixel centre on a silhouette depend on whether a
+    /// bounding box's slab test (which meets the same tangent as 0·∞) let the ray through.
     ///
     /// ```
     /// use illum::geometry::{Ray, Sphere};
@@ -35,7 +38,7 @@ impl Sphere {
         let perp = f + b * ray.dir;
         let r2 = self.radius * self.radius;
         let disc = r2 - perp.length_squared();
-        if disc < 0.0 {
+        if disc <= 0.0 {
             return None;
         }
         let c = f.length_squared() - r2;

@@ -11,7 +11,8 @@ use super::raycast::{Hit, Tracer};
 use crate::geometry::{Ray, Shape};
 use crate::scene::Interpolation;
 use illum_shading::{
-    shade_batch, LightSample, Material, Model, PointBatch, SurfacePoint, Unshadowed, Vec3A,
+    shade_batch, LightKind, LightSample, Material, Model, PointBatch, SurfacePoint, Unshadowed,
+    Vec3A, LANES,
 };
 
 /// Reusable buffers for [`Tracer::shade_hits`]: one per thread, kept across tiles so the hot
@@ -22,7 +23,29 @@ pub struct ShadeScratch {
     groups: Vec<Group>,
     /// Per light: the object that last blocked a shadow ray towards it.
     last_occluder: Vec<Option<u32>>,
+    /// Shadow-ray candidates per (block of [`LANES`] entries, light), built on first use.
+    bundles: Bundles,
 }
+
+/// The objects each bundle of shadow rays can meet: the rays of one block of [`LANES`]
+/// neighbouring hits towards one light.
+#[derive(Default)]
+struct Bundles {
+    /// Per (block, light): not built yet, the span of `objects` to test, or too many (use the BVH).
+    state: Vec<Bundle>,
+    objects: Vec<u32>,
+    scratch: Vec<u32>,
+}
+
+#[derive(Clone, Copy)]
+enum Bundle {
+    Unbuilt,
+    List(u32, u32),
+    TooMany,
+}
+
+/// Past this many candidates a bundle's rays use the BVH.
+const BUNDLE_LIMIT: usize = 48;
 
 #[derive(Default)]
 struct Group {
@@ -120,8 +143,33 @@ impl Tracer<'_> {
             let materials: &[Material] = &self.materials;
             if scene.shading.shadows && model != Model::Ambient {
                 let (entries, last) = (&g.entries, &mut scratch.last_occluder);
+                let lights = scene.lights.len();
+                let bundles = &mut scratch.bundles;
+                bundles.state.clear();
+                bundles
+                    .state
+                    .resize(entries.len().div_ceil(LANES) * lights, Bundle::Unbuilt);
+                bundles.objects.clear();
                 let visible = |light: usize, i: usize, s: LightSample| {
-                    self.shadow_fraction(entries[i].origin, &s, &mut last[light])
+                    if self.transparent {
+                        return self.shadow_fraction(entries[i].origin, &s, &mut last[light]);
+                    }
+                    let key = (i / LANES) * lights + light;
+                    if let Bundle::Unbuilt = bundles.state[key] {
+                        bundles.state[key] = self.bundle(entries, i / LANES, light, bundles);
+                    }
+                    match bundles.state[key] {
+                        Bundle::List(start, len) => {
+                            let list = &bundles.objects[start as usize..(start + len) as usize];
+                            let (ray, t_max) = self.shadow_ray(entries[i].origin, &s);
+                            if self.occluded_among(&ray, t_max, list, &mut last[light]) {
+                                0.0
+                            } else {
+                                1.0
+                            }
+                        }
+                        _ => self.shadow_fraction(entries[i].origin, &s, &mut last[light]),
+                    }
                 };
                 shade_batch(
                     &settings,
@@ -167,16 +215,57 @@ impl Tracer<'_> {
         }
     }
 
-    /// The fraction of a light arriving at a point whose shadow rays start at `origin`, as
-    /// the scalar path's `evaluate` computes it.
+    /// The shadow ray from `origin` towards a light and its reach, as the scalar path's
+    /// `evaluate` casts it.
     #[inline]
-    fn shadow_fraction(&self, origin: Vec3A, s: &LightSample, last: &mut Option<u32>) -> f32 {
+    fn shadow_ray(&self, origin: Vec3A, s: &LightSample) -> (Ray, f32) {
         let t_max = if s.distance.is_finite() {
             (s.distance - self.epsilon).max(0.0)
         } else {
             f32::INFINITY
         };
-        let ray = Ray::new(origin, s.l);
+        (Ray::new(origin, s.l), t_max)
+    }
+
+    /// The candidates of the shadow rays of entries `block·LANES ..` towards `light`.
+    fn bundle(&self, entries: &[Entry], block: usize, light: usize, b: &mut Bundles) -> Bundle {
+        let part = &entries[block * LANES..((block + 1) * LANES).min(entries.len())];
+        let (lo, hi) = part.iter().fold(
+            (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
+            |(lo, hi), e| (lo.min(e.origin), hi.max(e.origin)),
+        );
+        let center = (lo + hi) * 0.5;
+        // Every origin lies within the box's half-diagonal of its centre; a ray towards a point
+        // light ends within 2ε of the light (it aims from P, starts at P + εN, stops ε short).
+        let slack = 1e-5 * (center.abs().max_element() + 1.0);
+        let mut radius = (hi - lo).length() * 0.5 + slack;
+        let (dir, length) = match self.scene.lights[light].kind {
+            LightKind::Point { position } | LightKind::Spot { position, .. } => {
+                let to = position - center;
+                let length = to.length();
+                radius += 2.0 * self.epsilon + 1e-5 * length;
+                (to / length, length)
+            }
+            LightKind::Directional { direction } | LightKind::DirectionalSpot { direction, .. } => {
+                (-direction, f32::INFINITY)
+            }
+        };
+        let fits = radius.is_finite()
+            && dir.is_finite()
+            && self.bundle_candidates(center, radius, dir, length, BUNDLE_LIMIT, &mut b.scratch);
+        if !fits {
+            return Bundle::TooMany;
+        }
+        let start = b.objects.len() as u32;
+        b.objects.extend_from_slice(&b.scratch);
+        Bundle::List(start, b.scratch.len() as u32)
+    }
+
+    /// The fraction of a light arriving at a point whose shadow rays start at `origin`, as
+    /// the scalar path's `evaluate` computes it.
+    #[inline]
+    fn shadow_fraction(&self, origin: Vec3A, s: &LightSample, last: &mut Option<u32>) -> f32 {
+        let (ray, t_max) = self.shadow_ray(origin, s);
         if self.transparent {
             self.transmittance(ray, t_max)
         } else if self.occluded_from(&ray, t_max, last) {

@@ -12,7 +12,7 @@ pub use batched::ShadeScratch;
 pub use passes::{render_passes, Pass, Passes};
 pub use raster::{render_raster, Rasterizer, TILE};
 pub use raster_scene::{raster_scene, SPHERE_SLICES, SPHERE_STACKS};
-pub use raycast::{Hit, Sample, Tracer, EPSILON_SCALE};
+pub use raycast::{Candidate, Hit, Sample, Tracer, EPSILON_SCALE};
 pub use region::{crop, render_region, Region};
 
 use crate::film::Film;
@@ -108,9 +108,17 @@ pub(crate) fn trace_rect(
 /// rays to share their blockers.
 pub const RAY_TILE: u32 = 16;
 
+/// Camera rays are traced in blocks of this many pixels a side, sharing a candidate list.
+const BLOCK: usize = 4;
+
+/// Past this many candidates a block of camera rays uses the BVH.
+const CAMERA_LIMIT: usize = 64;
+
 /// A thread's buffers for [`Tracer::render_tile`].
 #[derive(Default)]
 struct BandScratch {
+    order: Vec<(u32, u32)>,
+    candidates: Vec<Candidate>,
     rays: Vec<Ray>,
     hits: Vec<Option<Hit>>,
     colors: Vec<glam::Vec3A>,
@@ -134,31 +142,44 @@ impl Tracer<'_> {
         s: &mut BandScratch,
     ) {
         let n = self.scene.image.samples;
+        let per_pixel = (n * n) as usize;
         s.rays.clear();
         s.hits.clear();
-        for y in y0..y0 + th {
-            for x in x0..x0 + tw {
-                for (sx, sy) in self.sample_positions(x, y) {
-                    let ray = self.frame.ray(sx, sy);
-                    s.hits.push(self.closest_hit(&ray, 0.0, f32::INFINITY));
-                    s.rays.push(ray);
+        s.order.clear();
+        // In blocks of BLOCK × BLOCK pixels, whose rays share one list of candidate objects
+        // (and whose hits are neighbours in the shading batches).
+        for by in (0..th).step_by(BLOCK) {
+            for bx in (0..tw).step_by(BLOCK) {
+                let first = s.rays.len();
+                for y in y0 + by..y0 + (by + BLOCK as u32).min(th) {
+                    for x in x0 + bx..x0 + (bx + BLOCK as u32).min(tw) {
+                        s.order.push((x, y));
+                        for (sx, sy) in self.sample_positions(x, y) {
+                            s.rays.push(self.frame.ray(sx, sy));
+                        }
+                    }
+                }
+                let rays = &s.rays[first..];
+                if self.camera_candidates(rays, CAMERA_LIMIT, &mut s.candidates) {
+                    for ray in rays {
+                        s.hits.push(self.closest_among(ray, &s.candidates));
+                    }
+                } else {
+                    for ray in rays {
+                        s.hits.push(self.closest_hit(ray, 0.0, f32::INFINITY));
+                    }
                 }
             }
         }
         s.colors.resize(s.rays.len(), glam::Vec3A::ZERO);
         self.shade_hits(&s.rays, &s.hits, &mut s.colors, &mut s.shade);
-        let per_pixel = (n * n) as usize;
-        let mut samples = s.colors.chunks(per_pixel);
-        for y in 0..th {
-            for x in x0..x0 + tw {
-                let c = samples.next().expect("one chunk of samples per pixel");
-                let px = &mut rows[(y * r.width() + x - r.x0) as usize];
-                *px = if per_pixel == 1 {
-                    c[0]
-                } else {
-                    c.iter().fold(glam::Vec3A::ZERO, |a, &b| a + b) / per_pixel as f32
-                };
-            }
+        for (&(x, y), c) in s.order.iter().zip(s.colors.chunks(per_pixel)) {
+            let px = &mut rows[((y - y0) * r.width() + x - r.x0) as usize];
+            *px = if per_pixel == 1 {
+                c[0]
+            } else {
+                c.iter().fold(glam::Vec3A::ZERO, |a, &b| a + b) / per_pixel as f32
+            };
         }
     }
 }

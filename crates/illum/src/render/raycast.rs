@@ -1,12 +1,23 @@
 //! The ray caster: closest hits, shadow rays, and the shading of what a ray sees.
 
 use crate::camera::CameraFrame;
-use crate::geometry::{Bvh, Ray, Shape, ShapeHit};
+use crate::geometry::{Bvh, Ray, Shape, ShapeHit, Sphere};
 use crate::scene::{Atmosphere, DepthDistance, Interpolation, Scene, ViewerMode};
 use illum_shading::{
     reflect_dir, refract, schlick, schlick_f0, shade_each, LightTerms, Material, Model, Settings,
     Shade, SurfacePoint, Vec3A,
 };
+
+/// An object a block of camera rays may hit (see [`Tracer::camera_candidates`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Candidate {
+    /// No ray of the block can hit the object before this `t`.
+    pub near: f32,
+    /// Index into [`Scene::objects`].
+    pub object: u32,
+    /// The object itself when it is a sphere, tested inline.
+    pub sphere: Option<Sphere>,
+}
 
 /// The closest intersection of a ray with the scene.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -191,6 +202,205 @@ impl<'a> Tracer<'a> {
             *last = blocker;
         }
         blocked
+    }
+
+    /// The bounded objects a bundle of shadow rays can meet, into `out` (object indices): every
+    /// ray of the bundle starts within `radius` of `center` and runs along `dir` for at most
+    /// `length` (∞ for a directional light), ending within `radius` of `center + length·dir`.
+    /// Such rays stay inside the capsule of that radius around the axis segment, so any object
+    /// whose box, grown by `radius`, the axis misses is out of their reach. Returns `false`
+    /// (and leaves `out` unspecified) past `limit` objects, where a list no longer pays.
+    pub fn bundle_candidates(
+        &self,
+        center: Vec3A,
+        radius: f32,
+        dir: Vec3A,
+        length: f32,
+        limit: usize,
+        out: &mut Vec<u32>,
+    ) -> bool {
+        out.clear();
+        let inv = dir.recip();
+        let grow = Vec3A::splat(radius);
+        let over = std::cell::Cell::new(false);
+        self.objects.collect(
+            |lo, hi| {
+                if over.get() {
+                    return false;
+                }
+                let t0 = (lo - grow - center) * inv;
+                let t1 = (hi + grow - center) * inv;
+                // A zero direction component with the centre on a slab's face gives 0·∞ = NaN;
+                // the comparison is then false and keeps the node, which is the safe answer.
+                let near = t0.min(t1).max_element().max(0.0);
+                let far = t0.max(t1).min_element().min(length);
+                near.partial_cmp(&far) != Some(std::cmp::Ordering::Greater)
+            },
+            |i| {
+                if out.len() >= limit {
+                    over.set(true);
+                } else {
+                    out.push(self.bounded[i as usize] as u32);
+                }
+            },
+        );
+        !over.get()
+    }
+
+    /// The objects the camera rays `rays` (a small block of neighbouring samples) can hit,
+    /// into `out`, nearest possible hit first; `false` past `limit` objects (then use
+    /// [`Tracer::closest_hit`]). In perspective the rays leave the eye inside a cone around
+    /// their mean direction; in orthographic they run parallel from inside a disc. A BVH node is
+    /// kept when its bounding sphere reaches into that cone or cylinder.
+    pub fn camera_candidates(&self, rays: &[Ray], limit: usize, out: &mut Vec<Candidate>) -> bool {
+        out.clear();
+        if rays.is_empty() {
+            return true;
+        }
+        let objects = &self.scene.objects;
+        let mean_dir = rays
+            .iter()
+            .fold(Vec3A::ZERO, |a, r| a + r.dir)
+            .normalize_or_zero();
+        let eye = self.frame.eye;
+        let forward = self.frame.forward;
+        // Reach: (apex or disc centre, axis, sin α and cos α of the cone, disc radius).
+        let (apex, axis, sin_a, cos_a, rho) = if self.frame.orthographic {
+            let centre = rays.iter().fold(Vec3A::ZERO, |a, r| a + r.origin) / rays.len() as f32;
+            let rho = rays
+                .iter()
+                .map(|r| (r.origin - centre).length())
+                .fold(0.0, f32::max);
+            (
+                centre,
+                forward,
+                0.0,
+                1.0,
+                rho * 1.0001 + 1e-5 * (centre.abs().max_element() + 1.0),
+            )
+        } else {
+            let cos = rays.iter().map(|r| r.dir.dot(mean_dir)).fold(1.0, f32::min);
+            // A little wider than the widest ray, for rounding.
+            let angle = cos.clamp(-1.0, 1.0).acos() + 1e-4;
+            if mean_dir == Vec3A::ZERO || angle >= 1.4 {
+                return false;
+            }
+            (eye, mean_dir, angle.sin(), angle.cos(), 0.0)
+        };
+        let reaches = |c: Vec3A, r: f32| {
+            let v = c - apex;
+            let t = v.dot(axis);
+            let q = (v.length_squared() - t * t).max(0.0).sqrt();
+            // q·cos α − t·sin α is at most the distance from c to the cone (or cylinder, with
+            // α = 0 and the disc's radius added); behind the eye plane nothing can be hit.
+            q * cos_a - t * sin_a <= r + rho && t + r >= 0.0
+        };
+        let over = std::cell::Cell::new(false);
+        self.objects.collect(
+            |lo, hi| !over.get() && reaches((lo + hi) * 0.5, (hi - lo).length() * 0.5),
+            |i| {
+                if out.len() >= limit {
+                    over.set(true);
+                    return;
+                }
+                let object = self.bounded[i as usize];
+                let (sphere, near) = match &objects[object].shape {
+                    Shape::Sphere(sp) => {
+                        if !reaches(sp.center, sp.radius) {
+                            return;
+                        }
+                        // A hit lies beyond the sphere's nearest point, along any of the rays.
+                        let near = if self.frame.orthographic {
+                            (sp.center - eye).dot(forward) - sp.radius
+                        } else {
+                            (sp.center - eye).length() - sp.radius
+                        };
+                        (Some(*sp), near)
+                    }
+                    _ => (None, f32::NEG_INFINITY),
+                };
+                out.push(Candidate {
+                    near: near - 1e-4 * (near.abs() + 1.0),
+                    object: object as u32,
+                    sphere,
+                });
+            },
+        );
+        if over.get() {
+            return false;
+        }
+        out.sort_by(|a, b| a.near.total_cmp(&b.near).then(a.object.cmp(&b.object)));
+        true
+    }
+
+    /// [`Tracer::closest_hit`] for a camera ray from t = 0 whose reachable bounded objects are
+    /// `candidates` (from [`Tracer::camera_candidates`], nearest first): the same hit.
+    #[must_use]
+    #[inline]
+    pub fn closest_among(&self, ray: &Ray, candidates: &[Candidate]) -> Option<Hit> {
+        let objects = &self.scene.objects;
+        let mut best: Option<Hit> = None;
+        let mut t_far = f32::INFINITY;
+        for &object in &self.unbounded {
+            if let Some(h) = objects[object].shape.intersect(ray, 0.0, t_far) {
+                t_far = h.t;
+                best = Some(Hit {
+                    t: h.t,
+                    object,
+                    shape: h,
+                });
+            }
+        }
+        for c in candidates {
+            if c.near >= t_far {
+                break;
+            }
+            let h = match &c.sphere {
+                Some(sp) => sp.intersect(ray, 0.0, t_far).map(|t| ShapeHit {
+                    t,
+                    triangle: 0,
+                    u: 0.0,
+                    v: 0.0,
+                }),
+                None => objects[c.object as usize].shape.intersect(ray, 0.0, t_far),
+            };
+            if let Some(h) = h {
+                t_far = h.t;
+                best = Some(Hit {
+                    t: h.t,
+                    object: c.object as usize,
+                    shape: h,
+                });
+            }
+        }
+        best
+    }
+
+    /// [`Tracer::occluded_from`] for a ray of a bundle whose bounded objects within reach are
+    /// `candidates` (from [`Tracer::bundle_candidates`]): the same answer, testing only those.
+    #[must_use]
+    #[inline]
+    pub fn occluded_among(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        candidates: &[u32],
+        last: &mut Option<u32>,
+    ) -> bool {
+        let objects = &self.scene.objects;
+        if let Some(o) = *last {
+            if objects[o as usize].shape.occludes(ray, 0.0, t_max) {
+                return true;
+            }
+        }
+        let unbounded = self.unbounded.iter().map(|&o| o as u32);
+        for o in unbounded.chain(candidates.iter().copied()) {
+            if objects[o as usize].shape.occludes(ray, 0.0, t_max) {
+                *last = Some(o);
+                return true;
+            }
+        }
+        false
     }
 
     /// Whether anything lies along `ray` with `t` in (0, `t_max`).
