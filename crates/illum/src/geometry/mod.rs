@@ -70,7 +70,7 @@ impl Shape {
 
     /// Whether the shape lies along the ray within (`t_min`, `t_max`).
     #[must_use]
-    #[inline]
+    #[inline(always)]
     pub fn occludes(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
         match self {
             Shape::Sphere(s) => s.intersect(ray, t_min, t_max).is_some(),

@@ -7,7 +7,7 @@
 //! refraction and the atmosphere are the scalar path's own functions, called per hit.
 //! `explain` and `--passes` keep the scalar path, which records every term.
 
-use super::raycast::{Hit, Tracer};
+use super::raycast::{Candidate, Hit, SphereQuad, Tracer};
 use crate::geometry::{Ray, Shape};
 use crate::scene::Interpolation;
 use illum_shading::{
@@ -33,14 +33,16 @@ pub struct ShadeScratch {
 struct Bundles {
     /// Per (block, light): not built yet, the span of `objects` to test, or too many (use the BVH).
     state: Vec<Bundle>,
-    objects: Vec<u32>,
-    scratch: Vec<u32>,
+    quads: Vec<SphereQuad>,
+    objects: Vec<Candidate>,
+    scratch: Vec<Candidate>,
 }
 
 #[derive(Clone, Copy)]
 enum Bundle {
     Unbuilt,
-    List(u32, u32),
+    /// Spans of `quads` and of `objects`.
+    List(u32, u32, u32, u32),
     TooMany,
 }
 
@@ -150,6 +152,7 @@ impl Tracer<'_> {
                     .state
                     .resize(entries.len().div_ceil(LANES) * lights, Bundle::Unbuilt);
                 bundles.objects.clear();
+                bundles.quads.clear();
                 let visible = |light: usize, i: usize, s: LightSample| {
                     if self.transparent {
                         return self.shadow_fraction(entries[i].origin, &s, &mut last[light]);
@@ -159,10 +162,11 @@ impl Tracer<'_> {
                         bundles.state[key] = self.bundle(entries, i / LANES, light, bundles);
                     }
                     match bundles.state[key] {
-                        Bundle::List(start, len) => {
-                            let list = &bundles.objects[start as usize..(start + len) as usize];
+                        Bundle::List(qs, ql, os, ol) => {
+                            let quads = &bundles.quads[qs as usize..(qs + ql) as usize];
+                            let others = &bundles.objects[os as usize..(os + ol) as usize];
                             let (ray, t_max) = self.shadow_ray(entries[i].origin, &s);
-                            if self.occluded_among(&ray, t_max, list, &mut last[light]) {
+                            if self.occluded_among(&ray, t_max, quads, others, &mut last[light]) {
                                 0.0
                             } else {
                                 1.0
@@ -256,9 +260,14 @@ impl Tracer<'_> {
         if !fits {
             return Bundle::TooMany;
         }
-        let start = b.objects.len() as u32;
-        b.objects.extend_from_slice(&b.scratch);
-        Bundle::List(start, b.scratch.len() as u32)
+        let (qs, os) = (b.quads.len() as u32, b.objects.len() as u32);
+        SphereQuad::pack(&b.scratch, &mut b.quads, &mut b.objects);
+        Bundle::List(
+            qs,
+            b.quads.len() as u32 - qs,
+            os,
+            b.objects.len() as u32 - os,
+        )
     }
 
     /// The fraction of a light arriving at a point whose shadow rays start at `origin`, as

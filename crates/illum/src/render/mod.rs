@@ -12,7 +12,7 @@ pub use batched::ShadeScratch;
 pub use passes::{render_passes, Pass, Passes};
 pub use raster::{render_raster, Rasterizer, TILE};
 pub use raster_scene::{raster_scene, SPHERE_SLICES, SPHERE_STACKS};
-pub use raycast::{Candidate, Hit, Sample, Tracer, EPSILON_SCALE};
+pub use raycast::{Candidate, Hit, Sample, SphereQuad, Tracer, EPSILON_SCALE};
 pub use region::{crop, render_region, Region};
 
 use crate::film::Film;
@@ -111,14 +111,18 @@ pub const RAY_TILE: u32 = 16;
 /// Camera rays are traced in blocks of this many pixels a side, sharing a candidate list.
 const BLOCK: usize = 4;
 
-/// Past this many candidates a block of camera rays uses the BVH.
+/// Past this many candidates a block of camera rays uses the BVH...
 const CAMERA_LIMIT: usize = 64;
+
+/// ...and a tile's list is not kept (its blocks collect their own).
+const TILE_LIMIT: usize = 512;
 
 /// A thread's buffers for [`Tracer::render_tile`].
 #[derive(Default)]
 struct BandScratch {
     order: Vec<(u32, u32)>,
     candidates: Vec<Candidate>,
+    tile_candidates: Vec<Candidate>,
     rays: Vec<Ray>,
     hits: Vec<Option<Hit>>,
     colors: Vec<glam::Vec3A>,
@@ -146,8 +150,12 @@ impl Tracer<'_> {
         s.rays.clear();
         s.hits.clear();
         s.order.clear();
-        // In blocks of BLOCK × BLOCK pixels, whose rays share one list of candidate objects
-        // (and whose hits are neighbours in the shading batches).
+        // The tile's candidates, from the rays through its corners (which bound all its rays);
+        // then, in blocks of BLOCK × BLOCK pixels, the part of them each block can meet, shared
+        // by the block's rays (whose hits are also neighbours in the shading batches).
+        let corners = [(x0, y0), (x0 + tw, y0), (x0, y0 + th), (x0 + tw, y0 + th)]
+            .map(|(x, y)| self.frame.ray(x as f32, y as f32));
+        let tile_listed = self.camera_candidates(&corners, TILE_LIMIT, &mut s.tile_candidates);
         for by in (0..th).step_by(BLOCK) {
             for bx in (0..tw).step_by(BLOCK) {
                 let first = s.rays.len();
@@ -160,7 +168,13 @@ impl Tracer<'_> {
                     }
                 }
                 let rays = &s.rays[first..];
-                if self.camera_candidates(rays, CAMERA_LIMIT, &mut s.candidates) {
+                let listed = if tile_listed {
+                    self.camera_candidates_within(rays, &s.tile_candidates, &mut s.candidates);
+                    s.candidates.len() <= CAMERA_LIMIT
+                } else {
+                    self.camera_candidates(rays, CAMERA_LIMIT, &mut s.candidates)
+                };
+                if listed {
                     for ray in rays {
                         s.hits.push(self.closest_among(ray, &s.candidates));
                     }

@@ -3,6 +3,7 @@
 use crate::camera::CameraFrame;
 use crate::geometry::{Bvh, Ray, Shape, ShapeHit, Sphere};
 use crate::scene::{Atmosphere, DepthDistance, Interpolation, Scene, ViewerMode};
+use glam::Vec4;
 use illum_shading::{
     reflect_dir, refract, schlick, schlick_f0, shade_each, LightTerms, Material, Model, Settings,
     Shade, SurfacePoint, Vec3A,
@@ -17,6 +18,103 @@ pub struct Candidate {
     pub object: u32,
     /// The object itself when it is a sphere, tested inline.
     pub sphere: Option<Sphere>,
+}
+
+/// Four candidate spheres as structure of arrays, for a shadow ray to reject at once: the
+/// discriminant of [`Sphere::intersect`] is computed for all four with the same operations in
+/// the same order, so the lanes it rules out (≤ 0) are exactly the spheres the ray misses, and
+/// only the others go through the scalar test. Padding lanes have radius 0.
+#[derive(Clone, Copy, Debug)]
+pub struct SphereQuad {
+    cx: Vec4,
+    cy: Vec4,
+    cz: Vec4,
+    r: Vec4,
+    objects: [u32; 4],
+}
+
+impl SphereQuad {
+    /// Pack the spheres among `candidates` four at a time into `quads`; the others (meshes)
+    /// go to `others`.
+    pub fn pack(
+        candidates: &[Candidate],
+        quads: &mut Vec<SphereQuad>,
+        others: &mut Vec<Candidate>,
+    ) {
+        let mut lane = 4;
+        for c in candidates {
+            let Some(sp) = c.sphere else {
+                others.push(*c);
+                continue;
+            };
+            if lane == 4 {
+                quads.push(SphereQuad {
+                    cx: Vec4::ZERO,
+                    cy: Vec4::ZERO,
+                    cz: Vec4::ZERO,
+                    r: Vec4::ZERO,
+                    objects: [u32::MAX; 4],
+                });
+                lane = 0;
+            }
+            let q = quads.last_mut().expect("a quad was just pushed");
+            q.cx[lane] = sp.center.x;
+            q.cy[lane] = sp.center.y;
+            q.cz[lane] = sp.center.z;
+            q.r[lane] = sp.radius;
+            q.objects[lane] = c.object;
+            lane += 1;
+        }
+    }
+
+    /// The first of the four spheres the ray meets within (0, `t_max`), if any.
+    #[inline]
+    fn blocker(&self, ray: &Ray, t_max: f32) -> Option<u32> {
+        let (o, d) = (ray.origin, ray.dir);
+        // As Sphere::intersect: f = o − c, b = −f·d, perp = f + b d, disc = r² − |perp|².
+        let fx = Vec4::splat(o.x) - self.cx;
+        let fy = Vec4::splat(o.y) - self.cy;
+        let fz = Vec4::splat(o.z) - self.cz;
+        let (dx, dy, dz) = (Vec4::splat(d.x), Vec4::splat(d.y), Vec4::splat(d.z));
+        let b = -(fx * dx + fy * dy + fz * dz);
+        let (px, py, pz) = (fx + b * dx, fy + b * dy, fz + b * dz);
+        let disc = self.r * self.r - (px * px + py * py + pz * pz);
+        let mut maybe = disc.cmpgt(Vec4::ZERO).bitmask();
+        while maybe != 0 {
+            let k = maybe.trailing_zeros() as usize;
+            maybe &= maybe - 1;
+            let sphere = Sphere {
+                center: Vec3A::new(self.cx[k], self.cy[k], self.cz[k]),
+                radius: self.r[k],
+            };
+            if sphere.intersect(ray, 0.0, t_max).is_some() {
+                return Some(self.objects[k]);
+            }
+        }
+        None
+    }
+}
+
+/// The cone (or, orthographic, cylinder) holding a bundle of camera rays.
+struct Reach {
+    apex: Vec3A,
+    axis: Vec3A,
+    sin_a: f32,
+    cos_a: f32,
+    rho: f32,
+}
+
+impl Reach {
+    /// Whether the sphere (`c`, `r`) may meet a ray of the bundle. `q·cos α − t·sin α` is at
+    /// most the distance from `c` to the cone (or cylinder, with α = 0 and the disc's radius
+    /// added); behind the apex nothing can be hit.
+    #[inline]
+    fn reaches(&self, c: Vec3A, r: f32) -> bool {
+        let v = c - self.apex;
+        let t = v.dot(self.axis);
+        let q = (v.length_squared() - t * t).max(0.0).sqrt();
+        q * self.cos_a - t * self.sin_a <= r + self.rho && t + r >= 0.0
+    }
 }
 
 /// The closest intersection of a ray with the scene.
@@ -217,12 +315,13 @@ impl<'a> Tracer<'a> {
         dir: Vec3A,
         length: f32,
         limit: usize,
-        out: &mut Vec<u32>,
+        out: &mut Vec<Candidate>,
     ) -> bool {
         out.clear();
         let inv = dir.recip();
         let grow = Vec3A::splat(radius);
         let over = std::cell::Cell::new(false);
+        let objects = &self.scene.objects;
         self.objects.collect(
             |lo, hi| {
                 if over.get() {
@@ -239,91 +338,105 @@ impl<'a> Tracer<'a> {
             |i| {
                 if out.len() >= limit {
                     over.set(true);
-                } else {
-                    out.push(self.bounded[i as usize] as u32);
+                    return;
                 }
+                let object = self.bounded[i as usize];
+                out.push(Candidate {
+                    near: 0.0,
+                    object: object as u32,
+                    sphere: match &objects[object].shape {
+                        Shape::Sphere(sp) => Some(*sp),
+                        _ => None,
+                    },
+                });
             },
         );
         !over.get()
     }
 
-    /// The objects the camera rays `rays` (a small block of neighbouring samples) can hit,
-    /// into `out`, nearest possible hit first; `false` past `limit` objects (then use
-    /// [`Tracer::closest_hit`]). In perspective the rays leave the eye inside a cone around
-    /// their mean direction; in orthographic they run parallel from inside a disc. A BVH node is
-    /// kept when its bounding sphere reaches into that cone or cylinder.
-    pub fn camera_candidates(&self, rays: &[Ray], limit: usize, out: &mut Vec<Candidate>) -> bool {
-        out.clear();
-        if rays.is_empty() {
-            return true;
-        }
-        let objects = &self.scene.objects;
-        let mean_dir = rays
-            .iter()
-            .fold(Vec3A::ZERO, |a, r| a + r.dir)
-            .normalize_or_zero();
-        let eye = self.frame.eye;
+    /// Where camera rays `rays` (a block of neighbouring samples, or a tile's corner rays) can
+    /// go: in perspective they leave the eye inside a cone around their mean direction, in
+    /// orthographic they run parallel from inside a disc. `None` for a cone too wide to help.
+    fn camera_reach(&self, rays: &[Ray]) -> Option<Reach> {
+        let first = rays.first()?;
         let forward = self.frame.forward;
-        // Reach: (apex or disc centre, axis, sin α and cos α of the cone, disc radius).
-        let (apex, axis, sin_a, cos_a, rho) = if self.frame.orthographic {
+        if self.frame.orthographic {
             let centre = rays.iter().fold(Vec3A::ZERO, |a, r| a + r.origin) / rays.len() as f32;
             let rho = rays
                 .iter()
                 .map(|r| (r.origin - centre).length())
                 .fold(0.0, f32::max);
-            (
-                centre,
-                forward,
-                0.0,
-                1.0,
-                rho * 1.0001 + 1e-5 * (centre.abs().max_element() + 1.0),
-            )
-        } else {
-            let cos = rays.iter().map(|r| r.dir.dot(mean_dir)).fold(1.0, f32::min);
-            // A little wider than the widest ray, for rounding.
-            let angle = cos.clamp(-1.0, 1.0).acos() + 1e-4;
-            if mean_dir == Vec3A::ZERO || angle >= 1.4 {
-                return false;
+            let slack = 1e-5 * (centre.abs().max_element() + 1.0);
+            return Some(Reach {
+                apex: centre,
+                axis: forward,
+                sin_a: 0.0,
+                cos_a: 1.0,
+                rho: rho * 1.0001 + slack,
+            });
+        }
+        let mean = rays
+            .iter()
+            .fold(Vec3A::ZERO, |a, r| a + r.dir)
+            .normalize_or_zero();
+        let cos = rays.iter().map(|r| r.dir.dot(mean)).fold(1.0, f32::min);
+        // A little wider than the widest ray, for rounding.
+        let angle = cos.clamp(-1.0, 1.0).acos() + 1e-4;
+        if mean == Vec3A::ZERO || angle >= 1.4 {
+            return None;
+        }
+        Some(Reach {
+            apex: first.origin,
+            axis: mean,
+            sin_a: angle.sin(),
+            cos_a: angle.cos(),
+            rho: 0.0,
+        })
+    }
+
+    /// The candidate entry for bounded object `object`, if `reach` can meet it.
+    fn candidate(&self, object: usize, reach: &Reach) -> Option<Candidate> {
+        let (eye, forward) = (self.frame.eye, self.frame.forward);
+        let (sphere, near) = match &self.scene.objects[object].shape {
+            Shape::Sphere(sp) => {
+                if !reach.reaches(sp.center, sp.radius) {
+                    return None;
+                }
+                // A hit lies beyond the sphere's nearest point, along any of the rays.
+                let near = if self.frame.orthographic {
+                    (sp.center - eye).dot(forward) - sp.radius
+                } else {
+                    (sp.center - eye).length() - sp.radius
+                };
+                (Some(*sp), near - 1e-4 * (near.abs() + 1.0))
             }
-            (eye, mean_dir, angle.sin(), angle.cos(), 0.0)
+            _ => (None, f32::NEG_INFINITY),
         };
-        let reaches = |c: Vec3A, r: f32| {
-            let v = c - apex;
-            let t = v.dot(axis);
-            let q = (v.length_squared() - t * t).max(0.0).sqrt();
-            // q·cos α − t·sin α is at most the distance from c to the cone (or cylinder, with
-            // α = 0 and the disc's radius added); behind the eye plane nothing can be hit.
-            q * cos_a - t * sin_a <= r + rho && t + r >= 0.0
+        Some(Candidate {
+            near,
+            object: object as u32,
+            sphere,
+        })
+    }
+
+    /// The objects the camera rays `rays` (a block of neighbouring samples, or a tile's
+    /// corner rays, which bound all of its rays) can hit, into `out`, nearest possible hit
+    /// first; `false` past `limit` objects (then use [`Tracer::closest_hit`]). A BVH node is
+    /// kept when its bounding sphere reaches into the rays' cone or cylinder.
+    pub fn camera_candidates(&self, rays: &[Ray], limit: usize, out: &mut Vec<Candidate>) -> bool {
+        out.clear();
+        let Some(reach) = self.camera_reach(rays) else {
+            return false;
         };
         let over = std::cell::Cell::new(false);
         self.objects.collect(
-            |lo, hi| !over.get() && reaches((lo + hi) * 0.5, (hi - lo).length() * 0.5),
+            |lo, hi| !over.get() && reach.reaches((lo + hi) * 0.5, (hi - lo).length() * 0.5),
             |i| {
                 if out.len() >= limit {
                     over.set(true);
-                    return;
+                } else if let Some(c) = self.candidate(self.bounded[i as usize], &reach) {
+                    out.push(c);
                 }
-                let object = self.bounded[i as usize];
-                let (sphere, near) = match &objects[object].shape {
-                    Shape::Sphere(sp) => {
-                        if !reaches(sp.center, sp.radius) {
-                            return;
-                        }
-                        // A hit lies beyond the sphere's nearest point, along any of the rays.
-                        let near = if self.frame.orthographic {
-                            (sp.center - eye).dot(forward) - sp.radius
-                        } else {
-                            (sp.center - eye).length() - sp.radius
-                        };
-                        (Some(*sp), near)
-                    }
-                    _ => (None, f32::NEG_INFINITY),
-                };
-                out.push(Candidate {
-                    near: near - 1e-4 * (near.abs() + 1.0),
-                    object: object as u32,
-                    sphere,
-                });
             },
         );
         if over.get() {
@@ -331,6 +444,25 @@ impl<'a> Tracer<'a> {
         }
         out.sort_by(|a, b| a.near.total_cmp(&b.near).then(a.object.cmp(&b.object)));
         true
+    }
+
+    /// [`Tracer::camera_candidates`] for rays inside the reach of a larger bundle whose
+    /// candidates are `parent` (a block within a tile): those of `parent` the rays can meet,
+    /// still nearest first.
+    pub fn camera_candidates_within(
+        &self,
+        rays: &[Ray],
+        parent: &[Candidate],
+        out: &mut Vec<Candidate>,
+    ) {
+        out.clear();
+        match self.camera_reach(rays) {
+            Some(reach) => out.extend(parent.iter().filter(|c| match &c.sphere {
+                Some(sp) => reach.reaches(sp.center, sp.radius),
+                None => true,
+            })),
+            None => out.extend_from_slice(parent),
+        }
     }
 
     /// [`Tracer::closest_hit`] for a camera ray from t = 0 whose reachable bounded objects are
@@ -377,26 +509,36 @@ impl<'a> Tracer<'a> {
     }
 
     /// [`Tracer::occluded_from`] for a ray of a bundle whose bounded objects within reach are
-    /// `candidates` (from [`Tracer::bundle_candidates`]): the same answer, testing only those.
+    /// the spheres of `quads` and the `others` (from [`Tracer::bundle_candidates`], packed by
+    /// [`SphereQuad::pack`]): the same answer, testing only those.
     #[must_use]
     #[inline]
     pub fn occluded_among(
         &self,
         ray: &Ray,
         t_max: f32,
-        candidates: &[u32],
+        quads: &[SphereQuad],
+        others: &[Candidate],
         last: &mut Option<u32>,
     ) -> bool {
+        // No separate test of `last` first: the blocker is among the quads, which reject four
+        // spheres in about the time one full test takes, and most shadow rays are unblocked.
         let objects = &self.scene.objects;
-        if let Some(o) = *last {
-            if objects[o as usize].shape.occludes(ray, 0.0, t_max) {
+        for &o in &self.unbounded {
+            if objects[o].shape.occludes(ray, 0.0, t_max) {
+                *last = Some(o as u32);
                 return true;
             }
         }
-        let unbounded = self.unbounded.iter().map(|&o| o as u32);
-        for o in unbounded.chain(candidates.iter().copied()) {
-            if objects[o as usize].shape.occludes(ray, 0.0, t_max) {
+        for q in quads {
+            if let Some(o) = q.blocker(ray, t_max) {
                 *last = Some(o);
+                return true;
+            }
+        }
+        for c in others {
+            if objects[c.object as usize].shape.occludes(ray, 0.0, t_max) {
+                *last = Some(c.object);
                 return true;
             }
         }
