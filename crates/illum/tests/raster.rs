@@ -366,15 +366,26 @@ fn compare(scene: &Scene) -> Agreement {
     let mut ray_scene = derived.clone();
     ray_scene.backend = Backend::Raytrace;
     let ray_film = render(&ray_scene);
-    // The rasterizer's film is exactly its hits, shaded.
+    // The rasterizer's film is exactly its hits, shaded by the batched path (whatever the
+    // batches), and within rounding what the scalar path gives them.
+    let rays: Vec<_> = (0..w * h)
+        .map(|k| {
+            tracer
+                .frame()
+                .ray((k % w) as f32 + 0.5, (k / w) as f32 + 0.5)
+        })
+        .collect();
+    let mut shaded = vec![glam::Vec3A::ZERO; w * h];
+    tracer.shade_hits(
+        &rays,
+        &raster_hits,
+        &mut shaded,
+        &mut illum::render::ShadeScratch::default(),
+    );
+    assert_eq!(shaded, raster_film.pixels);
     for (k, hit) in raster_hits.iter().enumerate() {
-        let ray = tracer
-            .frame()
-            .ray((k % w) as f32 + 0.5, (k / w) as f32 + 0.5);
-        assert_eq!(
-            tracer.shade_hit(&ray, *hit, 0, false).color,
-            raster_film.pixels[k]
-        );
+        let scalar = tracer.shade_hit(&rays[k], *hit, 0, false).color;
+        assert!((scalar - raster_film.pixels[k]).abs().max_element() < 2e-5);
     }
     let same = |a: &Option<Hit>, b: &Option<Hit>| match (a, b) {
         (None, None) => true,

@@ -7,7 +7,8 @@
 //! says so). Scenes rendered by the rasterizer, or too large to keep, are rendered whole.
 
 use illum::film::{encode_channel, encode_png, Compression};
-use illum::render::{render_with, Hit, RenderOptions, Tracer};
+use illum::geometry::Ray;
+use illum::render::{render_with, Hit, RenderOptions, ShadeScratch, Tracer};
 use illum::{Film, Scene};
 use illum_shading::Vec3A;
 use rayon::prelude::*;
@@ -160,20 +161,39 @@ fn find_hits(base: &Arc<Scene>, scene: &Scene, cancel: &AtomicBool) -> Option<Hi
     })
 }
 
-/// Pixel (`x`, `y`) from its samples' kept hits: [`Tracer::pixel`] with the closest-hit
-/// search already done, in the same order of operations.
-#[inline]
-fn pixel(tracer: &Tracer, n: u32, x: u32, y: u32, hits: &[Option<Hit>]) -> Vec3A {
-    if n == 1 {
-        let ray = tracer.frame().ray(x as f32 + 0.5, y as f32 + 0.5);
-        return tracer.shade_hit(&ray, hits[0], 0, false).color;
+/// Row `y`'s pixels from its samples' kept hits: [`Tracer::pixel`]'s values with the
+/// closest-hit search already done, shaded together as `render` shades a tile's hits
+/// ([`Tracer::shade_hits`]), so a frame has the bytes of `illum render`.
+fn shade_row(
+    tracer: &Tracer,
+    n: u32,
+    y: u32,
+    row_hits: &[Option<Hit>],
+    scratch: &mut (Vec<Ray>, Vec<Vec3A>, ShadeScratch),
+    mut put: impl FnMut(usize, Vec3A),
+) {
+    let (rays, colors, shade) = scratch;
+    let per_pixel = (n * n) as usize;
+    rays.clear();
+    for x in 0..(row_hits.len() / per_pixel) as u32 {
+        rays.extend(
+            tracer
+                .sample_positions(x, y)
+                .map(|(sx, sy)| tracer.frame().ray(sx, sy)),
+        );
     }
-    let mut sum = Vec3A::ZERO;
-    for ((sx, sy), hit) in tracer.sample_positions(x, y).zip(hits) {
-        let ray = tracer.frame().ray(sx, sy);
-        sum += tracer.shade_hit(&ray, *hit, 0, false).color;
+    colors.resize(rays.len(), Vec3A::ZERO);
+    tracer.shade_hits(rays, row_hits, colors, shade);
+    for (x, c) in colors.chunks(per_pixel).enumerate() {
+        put(
+            x,
+            if per_pixel == 1 {
+                c[0]
+            } else {
+                c.iter().fold(Vec3A::ZERO, |a, &b| a + b) / per_pixel as f32
+            },
+        );
     }
-    sum / (n * n) as f32
 }
 
 /// Shade the kept hits into a film.
@@ -186,17 +206,11 @@ fn shade(scene: &Scene, hits: &[Option<Hit>], cancel: &AtomicBool) -> Option<Fil
         .par_chunks_mut(w as usize)
         .zip(hits.par_chunks(w as usize * per_pixel))
         .enumerate()
-        .for_each(|(y, (row, row_hits))| {
+        .for_each_init(Default::default, |scratch, (y, (row, row_hits))| {
             if cancel.load(Ordering::Relaxed) {
                 return;
             }
-            for (x, (px, mine)) in row
-                .iter_mut()
-                .zip(row_hits.chunks_exact(per_pixel))
-                .enumerate()
-            {
-                *px = pixel(&tracer, n, x as u32, y as u32, mine);
-            }
+            shade_row(&tracer, n, y as u32, row_hits, scratch, |x, c| row[x] = c);
         });
     (!cancel.load(Ordering::Relaxed)).then_some(film)
 }
@@ -211,20 +225,15 @@ fn shade_rgba(scene: &Scene, hits: &[Option<Hit>], cancel: &AtomicBool) -> Optio
     out.par_chunks_mut(w as usize * 4)
         .zip(hits.par_chunks(w as usize * per_pixel))
         .enumerate()
-        .for_each(|(y, (row, row_hits))| {
+        .for_each_init(Default::default, |scratch, (y, (row, row_hits))| {
             if cancel.load(Ordering::Relaxed) {
                 return;
             }
-            for (x, (px, mine)) in row
-                .chunks_exact_mut(4)
-                .zip(row_hits.chunks_exact(per_pixel))
-                .enumerate()
-            {
-                let c = pixel(&tracer, n, x as u32, y as u32, mine);
-                px[0] = encode_channel(c.x, encoding);
-                px[1] = encode_channel(c.y, encoding);
-                px[2] = encode_channel(c.z, encoding);
-            }
+            shade_row(&tracer, n, y as u32, row_hits, scratch, |x, c| {
+                row[4 * x] = encode_channel(c.x, encoding);
+                row[4 * x + 1] = encode_channel(c.y, encoding);
+                row[4 * x + 2] = encode_channel(c.z, encoding);
+            });
         });
     (!cancel.load(Ordering::Relaxed)).then_some(out)
 }

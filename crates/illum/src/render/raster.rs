@@ -27,7 +27,7 @@
 //! refraction are the ray caster's secondary rays, cast in the same scene.
 
 use super::clip::{ClipVertex, Clipper, Polygon};
-use super::{Cancelled, Hit, RenderOptions, Tracer};
+use super::{Cancelled, Hit, RenderOptions, ShadeScratch, Tracer};
 use crate::camera::CameraFrame;
 use crate::film::Film;
 use crate::geometry::{Shape, ShapeHit};
@@ -600,8 +600,8 @@ impl<'a> Rasterizer<'a> {
         out
     }
 
-    /// Render the image: visibility per tile, then each sample shaded by the ray caster's
-    /// [`Tracer::shade_hit`] over the same scene, and the `N × N` samples of a pixel averaged as
+    /// Render the image: visibility per tile, then the tile's samples shaded together by the
+    /// ray caster's [`Tracer::shade_hits`] over the same scene, and the `N × N` samples of a pixel averaged as
     /// the ray caster averages them (same positions, same order).
     ///
     /// # Errors
@@ -615,8 +615,11 @@ impl<'a> Rasterizer<'a> {
         let tiles: Vec<(TileRect, Vec<Vec3A>)> = (0..self.bins.len())
             .into_par_iter()
             .map_init(
-                || (Vec::new(), Vec::new()),
-                |(depth, ids), t| {
+                || {
+                    let shading = (Vec::new(), Vec::new(), Vec::new(), ShadeScratch::default());
+                    (Vec::new(), Vec::new(), shading)
+                },
+                |(depth, ids, (rays, hits, shaded, scratch)), t| {
                     if cancelled() {
                         return (self.tile_rect(t), Vec::new());
                     }
@@ -624,10 +627,10 @@ impl<'a> Rasterizer<'a> {
                     let stride = tile.width();
                     let (px0, py0) = (tile.x0 / n, tile.y0 / n);
                     let (px1, py1) = (tile.x1 / n, tile.y1 / n);
-                    let mut colors = Vec::with_capacity(((px1 - px0) * (py1 - py0)) as usize);
+                    rays.clear();
+                    hits.clear();
                     for py in py0..py1 {
                         for px in px0..px1 {
-                            let mut sum = Vec3A::ZERO;
                             for b in 0..n {
                                 for a in 0..n {
                                     let (sx, sy) = (px * n + a, py * n + b);
@@ -635,17 +638,29 @@ impl<'a> Rasterizer<'a> {
                                     let ray = self.frame.ray(x, y);
                                     let i =
                                         (sy - tile.y0) as usize * stride + (sx - tile.x0) as usize;
-                                    let hit = match ids[i] {
+                                    hits.push(match ids[i] {
                                         NONE => None,
                                         id => self.hit(id, sx, sy, &ray),
-                                    };
-                                    sum += tracer.shade_hit(&ray, hit, 0, false).color;
+                                    });
+                                    rays.push(ray);
                                 }
                             }
-                            // As `Tracer::pixel`: the sample itself when N = 1.
-                            colors.push(if n == 1 { sum } else { sum / (n * n) as f32 });
                         }
                     }
+                    shaded.resize(rays.len(), Vec3A::ZERO);
+                    tracer.shade_hits(rays, hits, shaded, scratch);
+                    let per_pixel = (n * n) as usize;
+                    let colors: Vec<Vec3A> = shaded
+                        .chunks(per_pixel)
+                        .map(|c| {
+                            // As `Tracer::pixel`: the sample itself when N = 1.
+                            if n == 1 {
+                                c[0]
+                            } else {
+                                c.iter().fold(Vec3A::ZERO, |a, &b| a + b) / per_pixel as f32
+                            }
+                        })
+                        .collect();
                     let pixels = u64::from(px1 - px0) * u64::from(py1 - py0);
                     let finished = done.fetch_add(pixels, Ordering::Relaxed) + pixels;
                     if let Some(p) = options.progress {
