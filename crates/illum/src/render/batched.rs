@@ -33,6 +33,10 @@ pub struct ShadeScratch {
 struct Bundles {
     /// Per (block, light): not built yet, the span of `objects` to test, or too many (use the BVH).
     state: Vec<Bundle>,
+    /// Per light: the span of `tile_objects` every ray of the group can meet, once built
+    /// (`Some(None)`: too many).
+    tile: Vec<Option<Option<(u32, u32)>>>,
+    tile_objects: Vec<Candidate>,
     quads: Vec<SphereQuad>,
     objects: Vec<Candidate>,
     scratch: Vec<Candidate>,
@@ -46,8 +50,66 @@ enum Bundle {
     TooMany,
 }
 
-/// Past this many candidates a bundle's rays use the BVH.
+/// Past this many candidates a bundle's rays use the BVH...
 const BUNDLE_LIMIT: usize = 48;
+
+/// ...and a tile's list towards a light is not kept (its blocks walk the BVH themselves).
+const TILE_BUNDLE_LIMIT: usize = 512;
+
+/// The capsule holding the shadow rays of some hits towards one light: every ray starts within
+/// `radius` of `center`, runs along `dir` for at most `length` (∞ for a directional light) and
+/// ends within `radius` of `center + length·dir`, so it stays inside the capsule around that
+/// axis segment.
+struct Capsule {
+    center: Vec3A,
+    radius: f32,
+    dir: Vec3A,
+    length: f32,
+}
+
+impl Capsule {
+    /// The capsule of the shadow rays from `entries` towards light `light`; `None` if it is
+    /// not finite.
+    fn around(tracer: &Tracer, entries: &[Entry], light: usize) -> Option<Capsule> {
+        let (lo, hi) = entries.iter().fold(
+            (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
+            |(lo, hi), e| (lo.min(e.origin), hi.max(e.origin)),
+        );
+        let center = (lo + hi) * 0.5;
+        // Every origin lies within the box's half-diagonal of its centre; a ray towards a point
+        // light ends within 2ε of the light (it aims from P, starts at P + εN, stops ε short).
+        let slack = 1e-5 * (center.abs().max_element() + 1.0);
+        let mut radius = (hi - lo).length() * 0.5 + slack;
+        let (dir, length) = match tracer.scene.lights[light].kind {
+            LightKind::Point { position } | LightKind::Spot { position, .. } => {
+                let to = position - center;
+                let length = to.length();
+                radius += 2.0 * tracer.epsilon + 1e-5 * length;
+                (to / length, length)
+            }
+            LightKind::Directional { direction } | LightKind::DirectionalSpot { direction, .. } => {
+                (-direction, f32::INFINITY)
+            }
+        };
+        (radius.is_finite() && dir.is_finite()).then_some(Capsule {
+            center,
+            radius,
+            dir,
+            length,
+        })
+    }
+
+    /// Whether the sphere (`c`, `r`) comes within the capsule: its centre within `r + radius`
+    /// of the axis segment.
+    #[inline]
+    fn reaches(&self, c: Vec3A, r: f32) -> bool {
+        let v = c - self.center;
+        let t = v.dot(self.dir).clamp(0.0, self.length);
+        let reach = r + self.radius;
+        // A little slack for the rounding of the distance (the test must not miss).
+        (v - t * self.dir).length_squared() <= reach * reach * 1.0001 + 1e-12
+    }
+}
 
 #[derive(Default)]
 struct Group {
@@ -153,6 +215,8 @@ impl Tracer<'_> {
                     .resize(entries.len().div_ceil(LANES) * lights, Bundle::Unbuilt);
                 bundles.objects.clear();
                 bundles.quads.clear();
+                bundles.tile.clear();
+                bundles.tile_objects.clear();
                 let visible = |light: usize, i: usize, s: LightSample| {
                     if self.transparent {
                         return self.shadow_fraction(entries[i].origin, &s, &mut last[light]);
@@ -233,32 +297,57 @@ impl Tracer<'_> {
 
     /// The candidates of the shadow rays of entries `block·LANES ..` towards `light`.
     fn bundle(&self, entries: &[Entry], block: usize, light: usize, b: &mut Bundles) -> Bundle {
+        // First the whole group's (a tile's) candidates towards this light, once; then the
+        // block's, filtered from them by its own, narrower capsule.
+        if b.tile.len() <= light {
+            b.tile.resize(light + 1, None);
+        }
+        if b.tile[light].is_none() {
+            let fits = Capsule::around(self, entries, light).is_some_and(|c| {
+                self.bundle_candidates(
+                    c.center,
+                    c.radius,
+                    c.dir,
+                    c.length,
+                    TILE_BUNDLE_LIMIT,
+                    &mut b.scratch,
+                )
+            });
+            let start = b.tile_objects.len() as u32;
+            if fits {
+                b.tile_objects.extend_from_slice(&b.scratch);
+            }
+            b.tile[light] = Some(fits.then(|| (start, b.scratch.len() as u32)));
+        }
         let part = &entries[block * LANES..((block + 1) * LANES).min(entries.len())];
-        let (lo, hi) = part.iter().fold(
-            (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
-            |(lo, hi), e| (lo.min(e.origin), hi.max(e.origin)),
-        );
-        let center = (lo + hi) * 0.5;
-        // Every origin lies within the box's half-diagonal of its centre; a ray towards a point
-        // light ends within 2ε of the light (it aims from P, starts at P + εN, stops ε short).
-        let slack = 1e-5 * (center.abs().max_element() + 1.0);
-        let mut radius = (hi - lo).length() * 0.5 + slack;
-        let (dir, length) = match self.scene.lights[light].kind {
-            LightKind::Point { position } | LightKind::Spot { position, .. } => {
-                let to = position - center;
-                let length = to.length();
-                radius += 2.0 * self.epsilon + 1e-5 * length;
-                (to / length, length)
-            }
-            LightKind::Directional { direction } | LightKind::DirectionalSpot { direction, .. } => {
-                (-direction, f32::INFINITY)
-            }
-        };
-        let fits = radius.is_finite()
-            && dir.is_finite()
-            && self.bundle_candidates(center, radius, dir, length, BUNDLE_LIMIT, &mut b.scratch);
-        if !fits {
+        let Some(capsule) = Capsule::around(self, part, light) else {
             return Bundle::TooMany;
+        };
+        b.scratch.clear();
+        match b.tile[light].flatten() {
+            Some((start, len)) => {
+                let tile = &b.tile_objects[start as usize..(start + len) as usize];
+                b.scratch.extend(tile.iter().filter(|c| match &c.sphere {
+                    Some(sp) => capsule.reaches(sp.center, sp.radius),
+                    None => true,
+                }));
+                if b.scratch.len() > BUNDLE_LIMIT {
+                    return Bundle::TooMany;
+                }
+            }
+            None => {
+                let fits = self.bundle_candidates(
+                    capsule.center,
+                    capsule.radius,
+                    capsule.dir,
+                    capsule.length,
+                    BUNDLE_LIMIT,
+                    &mut b.scratch,
+                );
+                if !fits {
+                    return Bundle::TooMany;
+                }
+            }
         }
         let (qs, os) = (b.quads.len() as u32, b.objects.len() as u32);
         SphereQuad::pack(&b.scratch, &mut b.quads, &mut b.objects);

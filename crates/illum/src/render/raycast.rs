@@ -78,8 +78,14 @@ impl SphereQuad {
         let (dx, dy, dz) = (Vec4::splat(d.x), Vec4::splat(d.y), Vec4::splat(d.z));
         let b = -(fx * dx + fy * dy + fz * dz);
         let (px, py, pz) = (fx + b * dx, fy + b * dy, fz + b * dz);
-        let disc = self.r * self.r - (px * px + py * py + pz * pz);
-        let mut maybe = disc.cmpgt(Vec4::ZERO).bitmask();
+        let r2 = self.r * self.r;
+        let disc = r2 - (px * px + py * py + pz * pz);
+        // Sphere::intersect also misses when the origin is outside (c = |f|² − r² > 0) and the
+        // sphere lies behind it (b < 0): then q = b − √disc < 0, so t1 = q and t0 = c/q are
+        // both negative, in floats as well. That is the sphere a shadow ray leaves from.
+        let c = (fx * fx + fy * fy + fz * fz) - r2;
+        let behind = c.cmpgt(Vec4::ZERO) & b.cmplt(Vec4::ZERO);
+        let mut maybe = disc.cmpgt(Vec4::ZERO).bitmask() & !behind.bitmask();
         while maybe != 0 {
             let k = maybe.trailing_zeros() as usize;
             maybe &= maybe - 1;
