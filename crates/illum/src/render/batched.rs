@@ -317,7 +317,7 @@ impl Tracer<'_> {
             if fits {
                 b.tile_objects.extend_from_slice(&b.scratch);
             }
-            b.tile[light] = Some(fits.then(|| (start, b.scratch.len() as u32)));
+            b.tile[light] = Some(fits.then_some((start, b.scratch.len() as u32)));
         }
         let part = &entries[block * LANES..((block + 1) * LANES).min(entries.len())];
         let Some(capsule) = Capsule::around(self, part, light) else {
