@@ -20,6 +20,11 @@ Default scenes: benches/scenes/spheres-1000-peer.toml, benches/scenes/spheres-10
 benches/scenes/phong-grid-1080p.toml (scenes/phong-grid.toml at 1920x1080 if that file is absent).
 Also prints POV-Ray's fixed cost per command (an empty 1x1 scene): its front end idles about
 0.7 s, which is part of the whole command and of the ratio.
+Then the bunny with four lights (benches/scenes/bunny-4lights-1080p.toml) against Mesa's
+llvmpipe drawing the same view through OSMesa (tools/bench/llvmpipe_bunny.py, LP_NUM_THREADS
+= --threads): llvmpipe's draw (clear + draw + glFinish) and draw + readback against illum's
+"rendered in" (visibility and shading, the rasterizer backend and the ray caster), and both
+whole commands. --no-llvmpipe skips it.
 Exit status: 0, or 1 if any render failed. Image disagreement is reported, not fatal (the known
 differences are described in tools/bench/to_pov.py).
 """
@@ -70,6 +75,7 @@ def main():
     ap.add_argument("--keep", action="store_true", help="keep the temporary directory")
     ap.add_argument("--no-build", action="store_true", help="do not run cargo build")
     ap.add_argument("--povray", default="povray")
+    ap.add_argument("--no-llvmpipe", action="store_true", help="skip the llvmpipe comparison")
     a = ap.parse_args()
 
     if not a.no_build:
@@ -164,11 +170,52 @@ def main():
     print("|---|---|---|---|---|---|---|")
     for name, w, h, mi, mp, pct, md in rows:
         print(f"| {name} | {w}x{h} | {mi:.3f} | {mp:.3f} | {mp / mi:.2f} | {pct:.3f}% | {md}/255 |")
+    if not a.no_llvmpipe:
+        failed |= llvmpipe(illum, a, tmp)
     if a.keep:
         print(f"kept {tmp}")
     else:
         shutil.rmtree(tmp)
     sys.exit(1 if failed else 0)
+
+
+def llvmpipe(illum, a, tmp):
+    """The bunny: illum's render time and whole command against llvmpipe's draw. True on failure."""
+    import re
+    try:
+        import llvmpipe_bunny
+    except Exception as e:  # PyOpenGL or OSMesa missing
+        print(f"llvmpipe: cannot run ({e})")
+        return True
+    scene = os.path.join(ROOT, "benches", "scenes", "bunny-4lights-1080p.toml")
+    out = os.path.join(tmp, "bunny-llvmpipe.png")
+    m = llvmpipe_bunny.measure(scene, runs=11, threads=a.threads, wall_runs=3, output=out)
+    rows = {}
+    for backend in ["raster", "raytrace"]:
+        rendered, walls = [], []
+        for i in range(a.runs):
+            t0 = time.perf_counter()
+            p = subprocess.run([illum, "render", scene, "--backend", backend, "-o",
+                                os.path.join(tmp, f"bunny-{backend}.png"), "--threads",
+                                str(a.threads)], capture_output=True, text=True)
+            walls.append(time.perf_counter() - t0)
+            if p.returncode != 0:
+                print(f"illum failed: {p.stderr}")
+                return True
+            rendered.append(float(re.search(r"rendered in (\d+) ms", p.stderr).group(1)) / 1e3)
+        rows[backend] = (statistics.median(rendered), statistics.median(walls))
+    r = compare_images.compare(os.path.join(tmp, "bunny-raster.png"), out, 2, None)
+    print(f"\nllvmpipe ({m['renderer']}, {m['version']}, LP_NUM_THREADS={a.threads}): draw "
+          f"{m['draw_s'] * 1e3:.1f} ms, draw + readback {m['draw_readback_s'] * 1e3:.1f} ms, whole "
+          f"process {m['whole_process_s']:.3f} s (Python start-up and OBJ parsing included); "
+          f"images: {r['within_pct']:.3f}% of pixels within 2/255")
+    print("\n| bunny, 4 lights, 1920x1080 | illum rendered in (ms) | llvmpipe draw + readback (ms) "
+          "| llvmpipe / illum | illum whole command (s) | llvmpipe whole process (s) |")
+    print("|---|---|---|---|---|---|")
+    for backend, (rend, wall) in rows.items():
+        print(f"| illum --backend {backend} | {rend * 1e3:.1f} | {m['draw_readback_s'] * 1e3:.1f} | "
+              f"{m['draw_readback_s'] / rend:.2f} | {wall:.3f} | {m['whole_process_s']:.3f} |")
+    return False
 
 
 if __name__ == "__main__":

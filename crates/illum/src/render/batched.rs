@@ -218,9 +218,6 @@ impl Tracer<'_> {
                 bundles.tile.clear();
                 bundles.tile_objects.clear();
                 let visible = |light: usize, i: usize, s: LightSample| {
-                    if self.transparent {
-                        return self.shadow_fraction(entries[i].origin, &s, &mut last[light]);
-                    }
                     let key = (i / LANES) * lights + light;
                     if let Bundle::Unbuilt = bundles.state[key] {
                         bundles.state[key] = self.bundle(entries, i / LANES, light, bundles);
@@ -230,10 +227,13 @@ impl Tracer<'_> {
                             let quads = &bundles.quads[qs as usize..(qs + ql) as usize];
                             let others = &bundles.objects[os as usize..(os + ol) as usize];
                             let (ray, t_max) = self.shadow_ray(entries[i].origin, &s);
-                            if self.occluded_among(&ray, t_max, quads, others, &mut last[light]) {
-                                0.0
-                            } else {
+                            if !self.occluded_among(&ray, t_max, quads, others, &mut last[light]) {
                                 1.0
+                            } else if self.transparent {
+                                // Something is in the way: which surfaces, and how clear.
+                                self.transmittance(ray, t_max)
+                            } else {
+                                0.0
                             }
                         }
                         _ => self.shadow_fraction(entries[i].origin, &s, &mut last[light]),
@@ -364,12 +364,14 @@ impl Tracer<'_> {
     #[inline]
     fn shadow_fraction(&self, origin: Vec3A, s: &LightSample, last: &mut Option<u32>) -> f32 {
         let (ray, t_max) = self.shadow_ray(origin, s);
-        if self.transparent {
-            self.transmittance(ray, t_max)
-        } else if self.occluded_from(&ray, t_max, last) {
-            0.0
-        } else {
+        if !self.occluded_from(&ray, t_max, last) {
+            // Nothing in the way (what transmittance would find first, by the cheaper
+            // any-hit search).
             1.0
+        } else if self.transparent {
+            self.transmittance(ray, t_max)
+        } else {
+            0.0
         }
     }
 }

@@ -922,12 +922,14 @@ impl<'a> Tracer<'a> {
                     f32::INFINITY
                 };
                 let ray = Ray::new(origin, s.l);
-                if self.transparent {
-                    self.transmittance(ray, t_max)
-                } else if self.occluded(&ray, t_max) {
-                    0.0
-                } else {
+                // Unoccluded rays (most) need only the any-hit search; with transparent
+                // surfaces an occluded one then finds how much gets through.
+                if !self.occluded(&ray, t_max) {
                     1.0
+                } else if self.transparent {
+                    self.transmittance(ray, t_max)
+                } else {
+                    0.0
                 }
             },
             |t| {
