@@ -25,21 +25,9 @@ if [ "$seed" = 20240611 ]; then
   exit 2
 fi
 
-as_root() {
-  if [ "$(id -u)" = 0 ]; then
-    "$@"
-  elif command -v sudo >/dev/null 2>&1; then
-    sudo -n "$@"
-  else
-    echo "gl-mesa: need root to run: $*" >&2
-    return 1
-  fi
-}
-
-apt_install() {
-  as_root apt-get update -q
-  as_root apt-get install -y -q "$@"
-}
+CHECK=gl-mesa
+# shellcheck source=../lib.sh
+. .ci/lib.sh
 
 have_osmesa() {
   { ldconfig -p 2>/dev/null || /sbin/ldconfig -p 2>/dev/null || true; } | grep -q 'libOSMesa\.so'

@@ -14,25 +14,9 @@ root=$(pwd)
 exec </dev/null
 export DEBIAN_FRONTEND=noninteractive PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm_config_fund=false npm_config_audit=false
 
-as_root() {
-  if [ "$(id -u)" = 0 ]; then
-    "$@"
-  elif command -v sudo >/dev/null 2>&1; then
-    sudo -n "$@"
-  else
-    echo "lab-browser: need root to run: $*" >&2
-    return 1
-  fi
-}
-
-apt_updated=
-apt_install() {
-  if [ -z "$apt_updated" ]; then
-    as_root apt-get update -q
-    apt_updated=1
-  fi
-  as_root apt-get install -y -q "$@"
-}
+CHECK=lab-browser
+# shellcheck source=../lib.sh
+. .ci/lib.sh
 
 chromium_bin=${CHROMIUM:-/usr/bin/chromium}
 if [ ! -x "$chromium_bin" ]; then

@@ -20,21 +20,13 @@ root=$(pwd)
 exec </dev/null
 export DEBIAN_FRONTEND=noninteractive
 
-as_root() {
-  if [ "$(id -u)" = 0 ]; then
-    "$@"
-  elif command -v sudo >/dev/null 2>&1; then
-    sudo -n "$@"
-  else
-    echo "povray: need root to run: $*" >&2
-    return 1
-  fi
-}
+CHECK=povray
+# shellcheck source=../lib.sh
+. .ci/lib.sh
 
 if ! command -v povray >/dev/null 2>&1; then
   echo "povray: installing povray"
-  as_root apt-get update -q
-  as_root apt-get install -y -q povray
+  apt_install povray
 fi
 povray --version 2>&1 | grep -m1 'POV-Ray 3\.7' || { echo "povray: need POV-Ray 3.7" >&2; exit 1; }
 
