@@ -282,3 +282,41 @@ fn no_nan_for_grazing_rays_and_rays_on_surfaces() {
     let film = render(&scene(&text));
     assert!(film.pixels.iter().all(|p| p.is_finite()));
 }
+
+/// A plane seen at a grazing angle is hit about 10⁴ units away, where a hit point's f32
+/// coordinates are only good to about 1e-3: the shadow-ray offset must grow with |P| or the
+/// plane shadows itself in a salt-and-pepper pattern (found by the rigid-motion property test,
+/// proptest seed 5e54a747…). Every pixel here sees the lit plane: the same value, the plane's
+/// Lambert term I_p k_d N·L with N·L = n_z/|n| = 0.55632824/1.0862 = 0.512029, under the light
+/// (0, 0, 0.9395072): 0.9395072 · 0.8 · 0.512029 = 0.384844 → byte 98 in blue.
+#[test]
+fn a_plane_hit_far_away_does_not_shadow_itself() {
+    let s = scene(
+        r#"
+[image]
+width = 24
+height = 24
+[camera]
+projection = "orthographic"
+height = 2.5
+eye = [1.5361266, -1.3219696, 2.2119474]
+look_at = [0, 0, 0]
+[shading]
+model = "lambert"
+ambient = 0.0
+shadows = true
+[[light]]
+kind = "directional"
+direction = [0, 0, -0.33624136]
+intensity = [0, 0, 0.9395072]
+[[object]]
+kind = "plane"
+point = [14.380336, 0, 0]
+normal = [-0.9222198, -0.14327419, 0.55632824]
+"#,
+    );
+    let film = render(&s);
+    for (i, p) in film.pixels.iter().enumerate() {
+        assert!((p.z - 0.384844).abs() < 2e-5, "pixel {i}: {p}");
+    }
+}

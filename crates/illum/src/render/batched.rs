@@ -71,20 +71,25 @@ impl Capsule {
     /// The capsule of the shadow rays from `entries` towards light `light`; `None` if it is
     /// not finite.
     fn around(tracer: &Tracer, entries: &[Entry], light: usize) -> Option<Capsule> {
-        let (lo, hi) = entries.iter().fold(
-            (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
-            |(lo, hi), e| (lo.min(e.origin), hi.max(e.origin)),
+        let (lo, hi, offset) = entries.iter().fold(
+            (
+                Vec3A::splat(f32::INFINITY),
+                Vec3A::splat(f32::NEG_INFINITY),
+                0.0f32,
+            ),
+            |(lo, hi, o), e| (lo.min(e.origin), hi.max(e.origin), o.max(e.offset)),
         );
         let center = (lo + hi) * 0.5;
         // Every origin lies within the box's half-diagonal of its centre; a ray towards a point
-        // light ends within 2ε of the light (it aims from P, starts at P + εN, stops ε short).
+        // light ends within offset + ε of the light (it aims from P, starts at P + offset·N,
+        // stops ε short).
         let slack = 1e-5 * (center.abs().max_element() + 1.0);
         let mut radius = (hi - lo).length() * 0.5 + slack;
         let (dir, length) = match tracer.scene.lights[light].kind {
             LightKind::Point { position } | LightKind::Spot { position, .. } => {
                 let to = position - center;
                 let length = to.length();
-                radius += 2.0 * tracer.epsilon + 1e-5 * length;
+                radius += offset + tracer.epsilon + 1e-5 * length;
                 (to / length, length)
             }
             LightKind::Directional { direction } | LightKind::DirectionalSpot { direction, .. } => {
@@ -124,8 +129,10 @@ struct Entry {
     sample: usize,
     /// The hit point.
     p: Vec3A,
-    /// The origin of shadow rays: `p` moved ε along the shading normal.
+    /// The origin of shadow rays: `p` moved ε (`Tracer::offset_at`) along the shading normal.
     origin: Vec3A,
+    /// That offset.
+    offset: f32,
     /// The geometric normal on the side the ray came from.
     geometric: Vec3A,
     /// The shape's outward geometric normal.
@@ -190,7 +197,8 @@ impl Tracer<'_> {
             g.entries.push(Entry {
                 sample: i,
                 p,
-                origin: p + n * self.epsilon,
+                origin: p + n * self.offset_at(p),
+                offset: self.offset_at(p),
                 geometric: side * normal,
                 outward: normal,
                 material,

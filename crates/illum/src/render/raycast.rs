@@ -170,6 +170,10 @@ pub struct Sample {
 /// shadow rays at P itself and skips hits closer than 1e-3.
 pub const EPSILON_SCALE: f32 = 1e-5;
 
+/// The part of a secondary ray's offset that grows with the distance of its origin from the
+/// world's origin: 32 units in the last place of an f32 (2⁻²³ each), see [`Tracer::offset_at`].
+pub const OFFSET_PER_UNIT: f32 = 32.0 / 8_388_608.0;
+
 /// Traces rays through one scene. Cheap to create; shared by all threads of a render.
 pub struct Tracer<'a> {
     pub(super) scene: &'a Scene,
@@ -236,6 +240,16 @@ impl<'a> Tracer<'a> {
     #[must_use]
     pub fn epsilon(&self) -> f32 {
         self.epsilon
+    }
+
+    /// The offset of secondary-ray origins at `p`: ε, or more far from the origin, where the
+    /// rounding of `p` itself grows past ε (`OFFSET_PER_UNIT` · |p|, 32 units in the last place
+    /// of p's largest coordinate). A plane seen at a grazing angle is hit 10⁴ units away, where
+    /// p is only good to about 1e-3; with ε alone its shadow rays started below it.
+    #[must_use]
+    #[inline]
+    pub fn offset_at(&self, p: Vec3A) -> f32 {
+        self.epsilon.max(p.abs().max_element() * OFFSET_PER_UNIT)
     }
 
     /// The camera frame in use.
@@ -798,12 +812,15 @@ impl<'a> Tracer<'a> {
         let reflected = if w_r == Vec3A::ZERO {
             Vec3A::ZERO
         } else {
-            let r = Ray::new(p + n * self.epsilon, reflect_dir(ray.dir, n).normalize());
+            let r = Ray::new(
+                p + n * self.offset_at(p),
+                reflect_dir(ray.dir, n).normalize(),
+            );
             w_r * self.trace_at(&r, depth + 1, false).color
         };
         let transmitted = match refracted {
             Some(t) if w_t != Vec3A::ZERO => {
-                let r = Ray::new(p - n * self.epsilon, t);
+                let r = Ray::new(p - n * self.offset_at(p), t);
                 w_t * self.trace_at(&r, depth + 1, false).color
             }
             _ => Vec3A::ZERO,
@@ -849,7 +866,7 @@ impl<'a> Tracer<'a> {
             } else {
                 normal
             };
-            let origin = p + beyond * self.epsilon;
+            let origin = p + beyond * self.offset_at(p);
             let step = (origin - ray.origin).dot(ray.dir).max(hit.t);
             ray.origin = origin;
             t_max -= step;
@@ -904,7 +921,7 @@ impl<'a> Tracer<'a> {
         record: Option<&mut Vec<LightTerms>>,
     ) -> (Shade, Vec3A) {
         let scene = self.scene;
-        let origin = point.p + point.n * self.epsilon;
+        let origin = point.p + point.n * self.offset_at(point.p);
         let shadows = scene.shading.shadows;
         let mut record = record;
         let shade = shade_each(
