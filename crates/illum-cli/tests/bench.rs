@@ -1,22 +1,9 @@
 //! `illum bench`: the table, the JSON, the PNGs it writes, and its errors.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn illum(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_illum"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("cannot run illum")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("illum-bench-test-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use common::{illum, temp_dir};
+use std::path::PathBuf;
 
 const SMALL: &str = r#"
 [image]

@@ -1,22 +1,10 @@
 //! The `illum` binary as a user runs it: outputs, exit codes, messages.
 
+mod common;
+
+use common::{illum, temp_dir};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn illum(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_illum"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("cannot run illum")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("illum-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use std::process::Output;
 
 fn png_size(path: &Path) -> (u32, u32) {
     let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());

@@ -1,16 +1,10 @@
 //! Scale-out as a scheduler runs it: each region and each frame its own `illum` process, then
 //! `illum merge`; the bytes must be those of one full render.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn illum(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_illum"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("cannot run illum")
-}
+use common::{illum, temp_dir};
+use std::path::{Path, PathBuf};
 
 fn ok(dir: &Path, args: &[&str]) {
     let o = illum(dir, args);
@@ -30,13 +24,6 @@ fn bad(dir: &Path, args: &[&str]) -> String {
         .filter(|w| *w != "│")
         .collect::<Vec<_>>()
         .join(" ")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("illum-scale-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 fn scenes() -> Vec<PathBuf> {
