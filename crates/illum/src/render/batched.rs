@@ -164,44 +164,36 @@ impl Tracer<'_> {
             g.batch.clear();
             g.entries.clear();
         }
+        // Flat and Gouraud shade a mesh at its centroid or corners: the scalar path.
+        let at_the_point = !matches!(
+            scene.shading.interpolation,
+            Interpolation::Flat | Interpolation::Gouraud
+        );
         for (i, (ray, hit)) in rays.iter().zip(hits).enumerate() {
             let Some(hit) = hit else {
                 out[i] = scene.image.background;
                 continue;
             };
-            let object = &scene.objects[hit.object];
-            let flat_or_gouraud = matches!(
-                scene.shading.interpolation,
-                Interpolation::Flat | Interpolation::Gouraud
-            );
-            if flat_or_gouraud && matches!(object.shape, Shape::Mesh(_)) {
-                // Shaded at the centroid or the corners: the scalar path.
+            let shape = &scene.objects[hit.object].shape;
+            if !at_the_point && matches!(shape, Shape::Mesh(_)) {
                 out[i] = self.shade_hit(ray, Some(*hit), 0, false).color;
                 continue;
             }
-            let p = ray.at(hit.t);
-            let normal = object.shape.normal_at(p, &hit.shape);
-            let side = if normal.dot(ray.dir) > 0.0 { -1.0 } else { 1.0 };
-            let material = self.material_index(hit);
-            let model = scene.settings_for(material).model;
-            let facing = if model == Model::Gl { 1.0 } else { side };
-            let n = match &object.shape {
-                Shape::Mesh(mesh) => {
-                    facing * mesh.shading_normal(hit.shape.triangle, hit.shape.u, hit.shape.v)
-                }
-                _ => facing * normal,
-            };
+            let sf = self.surface(ray, hit);
+            let (p, model) = (sf.p, sf.settings.model);
+            let n = self.smooth_normal(shape, hit, sf.facing, sf.normal);
             let point = SurfacePoint::new(p, n, self.view_at(p, ray, true));
             let g = &mut scratch.groups[model_index(model)];
-            g.batch.push(&point, material as u32);
+            g.batch.push(&point, sf.material as u32);
+            let offset = self.offset_at(p);
             g.entries.push(Entry {
                 sample: i,
                 p,
-                origin: p + n * self.offset_at(p),
-                offset: self.offset_at(p),
-                geometric: side * normal,
-                outward: normal,
-                material,
+                origin: p + n * offset,
+                offset,
+                geometric: sf.side * sf.normal,
+                outward: sf.normal,
+                material: sf.material,
             });
         }
         for (k, g) in scratch.groups.iter_mut().enumerate() {

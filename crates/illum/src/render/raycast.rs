@@ -9,6 +9,16 @@ use illum_shading::{
     Shade, SurfacePoint, Vec3A,
 };
 
+/// What [`Tracer::surface`] finds at a hit.
+pub(super) struct Surface {
+    pub(super) p: Vec3A,
+    pub(super) normal: Vec3A,
+    pub(super) side: f32,
+    pub(super) material: usize,
+    pub(super) settings: Settings,
+    pub(super) facing: f32,
+}
+
 /// An object a block of camera rays may hit (see [`Tracer::camera_candidates`]).
 #[derive(Clone, Copy, Debug)]
 pub struct Candidate {
@@ -660,18 +670,14 @@ impl<'a> Tracer<'a> {
         };
         let primary = depth == 0;
         let object = &scene.objects[hit.object];
-        let p = ray.at(hit.t);
-        let normal = object.shape.normal_at(p, &hit.shape);
-        // Which side the ray came from; the shading normal is turned to it (outside `gl`,
-        // whose one-sided lighting shades a back face with its front normal, as OpenGL does).
-        let side = if normal.dot(ray.dir) > 0.0 { -1.0 } else { 1.0 };
-        let material_index = self.material_index(&hit);
-        let settings = scene.settings_for(material_index);
-        let facing = if settings.model == Model::Gl {
-            1.0
-        } else {
-            side
-        };
+        let Surface {
+            p,
+            normal,
+            side,
+            material: material_index,
+            settings,
+            facing,
+        } = self.surface(ray, &hit);
         let named = &scene.materials[material_index];
         let material = &named.material;
         let mut lights = Vec::new();
@@ -710,12 +716,7 @@ impl<'a> Tracer<'a> {
                 )
             }
             (shape, _) => {
-                let n = match shape {
-                    Shape::Mesh(mesh) => {
-                        facing * mesh.shading_normal(hit.shape.triangle, hit.shape.u, hit.shape.v)
-                    }
-                    _ => facing * normal,
-                };
+                let n = self.smooth_normal(shape, &hit, facing, normal);
                 let point = SurfacePoint::new(p, n, self.view_at(p, ray, primary));
                 let (shade, lit) = self.evaluate(&settings, material, &point, record_lights);
                 (point, shade, lit)
@@ -747,6 +748,51 @@ impl<'a> Tracer<'a> {
             reflected,
             transmitted,
             color,
+        }
+    }
+
+    /// The surface a ray's hit shades: the point, the outward normal, the side the ray came
+    /// from (±1), the material and its settings, and `facing`, the sign the shading normal gets:
+    /// turned to the ray, outside `gl`, whose one-sided lighting shades a back face with its
+    /// front normal as OpenGL does. [`Tracer::shade_hit`] and `shade_hits` both start here.
+    #[inline]
+    pub(super) fn surface(&self, ray: &Ray, hit: &Hit) -> Surface {
+        let shape = &self.scene.objects[hit.object].shape;
+        let p = ray.at(hit.t);
+        let normal = shape.normal_at(p, &hit.shape);
+        let side = if normal.dot(ray.dir) > 0.0 { -1.0 } else { 1.0 };
+        let material = self.material_index(hit);
+        let settings = self.scene.settings_for(material);
+        let facing = if settings.model == Model::Gl {
+            1.0
+        } else {
+            side
+        };
+        Surface {
+            p,
+            normal,
+            side,
+            material,
+            settings,
+            facing,
+        }
+    }
+
+    /// The shading normal of a hit shaded at its own point (not flat or Gouraud): a mesh's
+    /// interpolated normal, another shape's `normal`, times `facing`.
+    #[inline]
+    pub(super) fn smooth_normal(
+        &self,
+        shape: &Shape,
+        hit: &Hit,
+        facing: f32,
+        normal: Vec3A,
+    ) -> Vec3A {
+        match shape {
+            Shape::Mesh(mesh) => {
+                facing * mesh.shading_normal(hit.shape.triangle, hit.shape.u, hit.shape.v)
+            }
+            _ => facing * normal,
         }
     }
 
