@@ -189,12 +189,39 @@ impl Bvh {
         ray: &Ray,
         t_min: f32,
         t_max: f32,
-        mut test: impl FnMut(u32) -> bool,
+        test: impl FnMut(u32) -> bool,
     ) -> bool {
+        let inv = ray.dir.recip();
+        self.walk(|at| self.slab(at, ray.origin, inv, t_min, t_max), test)
+    }
+
+    /// Call `leaf(i)` for every primitive position `i` in the leaves whose every ancestor's
+    /// box (and their own) passes `keep(min, max)`: the primitives a bundle of rays can meet,
+    /// when `keep` is a conservative test against the bundle's bounds.
+    pub fn collect(&self, mut keep: impl FnMut(Vec3A, Vec3A) -> bool, mut leaf: impl FnMut(u32)) {
+        self.walk(
+            |at| {
+                let n = &self.nodes[at as usize];
+                keep(
+                    Vec3A::from_vec4(Vec4::from_array(n.lo)),
+                    Vec3A::from_vec4(Vec4::from_array(n.hi)),
+                )
+            },
+            |i| {
+                leaf(i);
+                false
+            },
+        );
+    }
+
+    /// Depth first, in no particular order: the subtrees of the nodes that pass `keep(node)`,
+    /// calling `stop(i)` for each primitive position `i` in their leaves until it says `true`
+    /// (then `true`). The traversal of [`Bvh::any`] and [`Bvh::collect`].
+    #[inline]
+    fn walk(&self, mut keep: impl FnMut(u32) -> bool, mut stop: impl FnMut(u32) -> bool) -> bool {
         if self.nodes.is_empty() {
             return false;
         }
-        let inv = ray.dir.recip();
         let mut stack = [MaybeUninit::<u32>::uninit(); STACK];
         stack[0].write(0);
         let mut sp = 1usize;
@@ -202,12 +229,12 @@ impl Bvh {
             sp -= 1;
             // SAFETY: slots below `sp` have been written (slot 0 above, the others below).
             let at = unsafe { stack[sp].assume_init() };
-            if !self.slab(at, ray.origin, inv, t_min, t_max) {
+            if !keep(at) {
                 continue;
             }
             let node = &self.nodes[at as usize];
             if node.count() > 0 {
-                if (node.offset()..node.offset() + node.count()).any(&mut test) {
+                if (node.offset()..node.offset() + node.count()).any(&mut stop) {
                     return true;
                 }
             } else {
@@ -217,38 +244,6 @@ impl Bvh {
             }
         }
         false
-    }
-
-    /// Call `leaf(i)` for every primitive position `i` in the leaves whose every ancestor's
-    /// box (and their own) passes `keep(min, max)`: the primitives a bundle of rays can meet,
-    /// when `keep` is a conservative test against the bundle's bounds.
-    pub fn collect(&self, mut keep: impl FnMut(Vec3A, Vec3A) -> bool, mut leaf: impl FnMut(u32)) {
-        if self.nodes.is_empty() {
-            return;
-        }
-        let mut stack = [MaybeUninit::<u32>::uninit(); STACK];
-        stack[0].write(0);
-        let mut sp = 1usize;
-        while sp > 0 {
-            sp -= 1;
-            // SAFETY: slots below `sp` have been written, as in `any`.
-            let at = unsafe { stack[sp].assume_init() };
-            let n = &self.nodes[at as usize];
-            let (lo, hi) = (
-                Vec3A::from_vec4(Vec4::from_array(n.lo)),
-                Vec3A::from_vec4(Vec4::from_array(n.hi)),
-            );
-            if !keep(lo, hi) {
-                continue;
-            }
-            if n.count() > 0 {
-                (n.offset()..n.offset() + n.count()).for_each(&mut leaf);
-            } else {
-                stack[sp].write(at + 1);
-                stack[sp + 1].write(n.offset());
-                sp += 2;
-            }
-        }
     }
 
     #[inline]
