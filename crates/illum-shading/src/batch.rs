@@ -343,7 +343,11 @@ trait Simd:
     /// `if self > other { self } else { other }` (so a NaN `self` gives `other`).
     fn max(self, other: Self) -> Self;
     fn gt(self, other: Self) -> Self::Mask;
-    fn lt(self, other: Self) -> Self::Mask;
+    /// `self < other`: `other > self`, the same ordered comparison.
+    #[inline(always)]
+    fn lt(self, other: Self) -> Self::Mask {
+        other.gt(self)
+    }
     /// `if mask { a } else { b }` lane by lane.
     fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
 }
@@ -425,10 +429,6 @@ impl Simd for Portable {
             r[k] = self.0[k] > o.0[k];
         }
         PortableMask(r)
-    }
-    #[inline(always)]
-    fn lt(self, o: Portable) -> PortableMask {
-        o.gt(self)
     }
     #[inline(always)]
     fn select(mask: PortableMask, a: Portable, b: Portable) -> Portable {
@@ -537,15 +537,6 @@ mod avx2 {
                 M8([
                     _mm256_cmp_ps::<_CMP_GT_OQ>(self.0[0], o.0[0]),
                     _mm256_cmp_ps::<_CMP_GT_OQ>(self.0[1], o.0[1]),
-                ])
-            }
-        }
-        #[inline(always)]
-        fn lt(self, o: F8) -> M8 {
-            unsafe {
-                M8([
-                    _mm256_cmp_ps::<_CMP_LT_OQ>(self.0[0], o.0[0]),
-                    _mm256_cmp_ps::<_CMP_LT_OQ>(self.0[1], o.0[1]),
                 ])
             }
         }
@@ -665,6 +656,12 @@ fn shade_block<S: Simd, V: Visibility>(
         None
     };
     let zero = S::splat(0.0);
+    // k_a O_d for the lights' own ambient, gathered once for all lights that have one.
+    let ka_od = if lights.iter().any(|l| l.ambient != Vec3A::ZERO) {
+        gather::<S>(factors, material, block.mixed, |f| f.ka_od)
+    } else {
+        [zero; 3]
+    };
     let mut ambient = [zero; 3];
     let mut diffuse = [zero; 3];
     let mut specular = [zero; 3];
@@ -771,7 +768,6 @@ fn shade_block<S: Simd, V: Visibility>(
         }
 
         if light.ambient != Vec3A::ZERO {
-            let ka_od = gather::<S>(factors, material, block.mixed, |f| f.ka_od);
             for ch in 0..3 {
                 ambient[ch] = ambient[ch] + scale * S::splat(light.ambient[ch]) * ka_od[ch];
             }

@@ -184,13 +184,7 @@ impl Bvh {
     /// Whether `test(i)` holds for any primitive in a leaf the ray reaches within (`t_min`,
     /// `t_max`); stops at the first.
     #[inline]
-    pub fn any(
-        &self,
-        ray: &Ray,
-        t_min: f32,
-        t_max: f32,
-        test: impl FnMut(u32) -> bool,
-    ) -> bool {
+    pub fn any(&self, ray: &Ray, t_min: f32, t_max: f32, test: impl FnMut(u32) -> bool) -> bool {
         let inv = ray.dir.recip();
         self.walk(|at| self.slab(at, ray.origin, inv, t_min, t_max), test)
     }
