@@ -7,8 +7,9 @@
 //! refraction and the atmosphere are the scalar path's own functions, called per hit.
 //! `explain` and `--passes` keep the scalar path, which records every term.
 
+use super::packet::{ShadowPacket, PACKET};
 use super::raycast::{Candidate, Hit, SphereQuad, Tracer};
-use crate::geometry::{Ray, Shape};
+use crate::geometry::{Ray, Shape, Sphere};
 use crate::scene::Interpolation;
 use illum_shading::{
     shade_batch, LightKind, LightSample, Material, Model, PointBatch, SurfacePoint, Unshadowed,
@@ -21,40 +22,59 @@ use illum_shading::{
 pub struct ShadeScratch {
     /// One group per shading model (indexed like `Model::ALL`).
     groups: Vec<Group>,
-    /// Per light: the object that last blocked a shadow ray towards it.
+    /// Per light: the object that last blocked a shadow ray towards it (for the rays that
+    /// fall back to one-by-one tests).
     last_occluder: Vec<Option<u32>>,
-    /// Shadow-ray candidates per (block of [`LANES`] entries, light), built on first use.
-    bundles: Bundles,
+    /// Shadow-ray answers per (block of [`LANES`] entries, light), found on first use.
+    shadows: Shadows,
 }
 
-/// The objects each bundle of shadow rays can meet: the rays of one block of [`LANES`]
-/// neighbouring hits towards one light.
+/// The shadow rays of a group's hits, tested in packets: one per block of [`LANES`]
+/// neighbouring hits and light, against the objects the block's capsule can meet.
 #[derive(Default)]
-struct Bundles {
-    /// Per (block, light): not built yet, the span of `objects` to test, or too many (use the BVH).
-    state: Vec<Bundle>,
-    /// Per light: the span of `tile_objects` every ray of the group can meet, once built
-    /// (`Some(None)`: too many).
-    tile: Vec<Option<Option<(u32, u32)>>>,
-    tile_objects: Vec<Candidate>,
+struct Shadows {
+    /// Per (block, light): not tested yet, or which lanes were tested and which are blocked.
+    state: Vec<Answer>,
+    /// Per light: the spans of `quads` and `others` holding every object the group's (a
+    /// tile's) rays towards it can meet, once found (`Some(None)`: too many; then each block
+    /// walks the BVH).
+    tile: Vec<Option<Option<TileList>>>,
     quads: Vec<SphereQuad>,
-    objects: Vec<Candidate>,
+    others: Vec<Candidate>,
     scratch: Vec<Candidate>,
+    /// The spheres of a tile's list within a block's reach.
+    near: Vec<Sphere>,
 }
+
+/// The spans of [`Shadows::quads`] and [`Shadows::others`] (start, length, start, length)
+/// holding a tile's candidates towards one light.
+type TileList = (u32, u32, u32, u32);
 
 #[derive(Clone, Copy)]
-enum Bundle {
-    Unbuilt,
-    /// Spans of `quads` and of `objects`.
-    List(u32, u32, u32, u32),
-    TooMany,
+enum Answer {
+    Untested,
+    /// Bit masks over the block's lanes: the rays cast, and those found blocked. A lane
+    /// without a ray (its light was behind the surface, or its capsule was not finite) is
+    /// answered by a ray of its own if the kernel asks.
+    Tested {
+        rays: u16,
+        blocked: u16,
+    },
 }
 
-/// Past this many candidates a bundle's rays use the BVH...
-const BUNDLE_LIMIT: usize = 48;
+/// Past this many objects within a block's reach its rays are cast one by one, through the
+/// BVH (a packet tests every ray against every object; the BVH stops each at its first
+/// blocker and skips what it cannot meet)...
+const PACKET_LIMIT: usize = 32;
 
-/// ...and a tile's list towards a light is not kept (its blocks walk the BVH themselves).
-const TILE_BUNDLE_LIMIT: usize = 512;
+/// ...and past this many a tile's list towards a light is not kept (its blocks walk the
+/// BVH themselves).
+const TILE_BUNDLE_LIMIT: usize = 128;
+
+const _: () = assert!(
+    PACKET == LANES,
+    "a packet holds one block of the shading batch"
+);
 
 /// The capsule holding the shadow rays of some hits towards one light: every ray starts within
 /// `radius` of `center`, runs along `dir` for at most `length` (∞ for a directional light) and
@@ -103,17 +123,6 @@ impl Capsule {
             length,
         })
     }
-
-    /// Whether the sphere (`c`, `r`) comes within the capsule: its centre within `r + radius`
-    /// of the axis segment.
-    #[inline]
-    fn reaches(&self, c: Vec3A, r: f32) -> bool {
-        let v = c - self.center;
-        let t = v.dot(self.dir).clamp(0.0, self.length);
-        let reach = r + self.radius;
-        // A little slack for the rounding of the distance (the test must not miss).
-        (v - t * self.dir).length_squared() <= reach * reach * 1.0001 + 1e-12
-    }
 }
 
 #[derive(Default)]
@@ -133,6 +142,8 @@ struct Entry {
     origin: Vec3A,
     /// That offset.
     offset: f32,
+    /// The shading normal.
+    n: Vec3A,
     /// The geometric normal on the side the ray came from.
     geometric: Vec3A,
     /// The shape's outward geometric normal.
@@ -191,6 +202,7 @@ impl Tracer<'_> {
                 p,
                 origin: p + n * offset,
                 offset,
+                n,
                 geometric: sf.side * sf.normal,
                 outward: sf.normal,
                 material: sf.material,
@@ -208,35 +220,36 @@ impl Tracer<'_> {
             if scene.shading.shadows && model != Model::Ambient {
                 let (entries, last) = (&g.entries, &mut scratch.last_occluder);
                 let lights = scene.lights.len();
-                let bundles = &mut scratch.bundles;
-                bundles.state.clear();
-                bundles
+                let shadows = &mut scratch.shadows;
+                shadows.state.clear();
+                shadows
                     .state
-                    .resize(entries.len().div_ceil(LANES) * lights, Bundle::Unbuilt);
-                bundles.objects.clear();
-                bundles.quads.clear();
-                bundles.tile.clear();
-                bundles.tile_objects.clear();
+                    .resize(entries.len().div_ceil(LANES) * lights, Answer::Untested);
+                shadows.quads.clear();
+                shadows.others.clear();
+                shadows.tile.clear();
                 let visible = |light: usize, i: usize, s: LightSample| {
                     let key = (i / LANES) * lights + light;
-                    if let Bundle::Unbuilt = bundles.state[key] {
-                        bundles.state[key] = self.bundle(entries, i / LANES, light, bundles);
+                    if let Answer::Untested = shadows.state[key] {
+                        shadows.state[key] = self.shadow_packet(entries, i / LANES, light, shadows);
                     }
-                    match bundles.state[key] {
-                        Bundle::List(qs, ql, os, ol) => {
-                            let quads = &bundles.quads[qs as usize..(qs + ql) as usize];
-                            let others = &bundles.objects[os as usize..(os + ol) as usize];
-                            let (ray, t_max) = self.shadow_ray(entries[i].origin, &s);
-                            if !self.occluded_among(&ray, t_max, quads, others, &mut last[light]) {
-                                1.0
-                            } else if self.transparent {
-                                // Something is in the way: which surfaces, and how clear.
-                                self.transmittance(ray, t_max)
-                            } else {
-                                0.0
-                            }
-                        }
-                        _ => self.shadow_fraction(entries[i].origin, &s, &mut last[light]),
+                    let Answer::Tested { rays, blocked } = shadows.state[key] else {
+                        unreachable!("the block was just tested")
+                    };
+                    let bit = 1 << (i % LANES);
+                    if rays & bit == 0 {
+                        self.shadow_fraction(entries[i].origin, &s, &mut last[light])
+                    } else if blocked & bit == 0 {
+                        1.0
+                    } else if self.transparent {
+                        // Something is in the way: which surfaces, and how clear (along the
+                        // ray the packet cast).
+                        let e = &entries[i];
+                        let s = scene.lights[light].sample(e.p);
+                        let (ray, t_max) = self.shadow_ray(e.origin, &s);
+                        self.transmittance(ray, t_max)
+                    } else {
+                        0.0
                     }
                 };
                 shade_batch(
@@ -295,68 +308,130 @@ impl Tracer<'_> {
         (Ray::new(origin, s.l), t_max)
     }
 
-    /// The candidates of the shadow rays of entries `block·LANES ..` towards `light`.
-    fn bundle(&self, entries: &[Entry], block: usize, light: usize, b: &mut Bundles) -> Bundle {
-        // First the whole group's (a tile's) candidates towards this light, once; then the
-        // block's, filtered from them by its own, narrower capsule.
-        if b.tile.len() <= light {
-            b.tile.resize(light + 1, None);
-        }
-        if b.tile[light].is_none() {
-            let fits = Capsule::around(self, entries, light).is_some_and(|c| {
-                self.bundle_candidates(
-                    c.center,
-                    c.radius,
-                    c.dir,
-                    c.length,
-                    TILE_BUNDLE_LIMIT,
-                    &mut b.scratch,
-                )
-            });
-            let start = b.tile_objects.len() as u32;
-            if fits {
-                b.tile_objects.extend_from_slice(&b.scratch);
-            }
-            b.tile[light] = Some(fits.then_some((start, b.scratch.len() as u32)));
-        }
-        let part = &entries[block * LANES..((block + 1) * LANES).min(entries.len())];
-        let Some(capsule) = Capsule::around(self, part, light) else {
-            return Bundle::TooMany;
+    /// The shadow rays of entries `block·LANES ..` towards `light`, cast as one packet: the
+    /// rays the scalar path would cast (from each hit's `origin` along `Light::sample(p)`), for
+    /// the hits the light is in front of, and which of them something blocks.
+    fn shadow_packet(
+        &self,
+        entries: &[Entry],
+        block: usize,
+        light: usize,
+        sh: &mut Shadows,
+    ) -> Answer {
+        let untested = Answer::Tested {
+            rays: 0,
+            blocked: 0,
         };
-        b.scratch.clear();
-        match b.tile[light].flatten() {
-            Some((start, len)) => {
-                let tile = &b.tile_objects[start as usize..(start + len) as usize];
-                b.scratch.extend(tile.iter().filter(|c| match &c.sphere {
-                    Some(sp) => capsule.reaches(sp.center, sp.radius),
-                    None => true,
-                }));
-                if b.scratch.len() > BUNDLE_LIMIT {
-                    return Bundle::TooMany;
-                }
-            }
-            None => {
-                let fits = self.bundle_candidates(
-                    capsule.center,
-                    capsule.radius,
-                    capsule.dir,
-                    capsule.length,
-                    BUNDLE_LIMIT,
-                    &mut b.scratch,
-                );
-                if !fits {
-                    return Bundle::TooMany;
+        let part = &entries[block * LANES..((block + 1) * LANES).min(entries.len())];
+        let mut packet = ShadowPacket::default();
+        let source = &self.scene.lights[light];
+        if let LightKind::Point { position } = source.kind {
+            packet.aim_at_point(position, self.epsilon, part.len(), |k| {
+                (part[k].p, part[k].n, part[k].origin)
+            });
+        } else {
+            for (k, e) in part.iter().enumerate() {
+                let s = source.sample(e.p);
+                if e.n.dot(s.l) > 0.0 && s.spot > 0.0 {
+                    let (ray, t_max) = self.shadow_ray(e.origin, &s);
+                    packet.set(k, &ray, t_max);
                 }
             }
         }
-        let (qs, os) = (b.quads.len() as u32, b.objects.len() as u32);
-        SphereQuad::pack(&b.scratch, &mut b.quads, &mut b.objects);
-        Bundle::List(
-            qs,
-            b.quads.len() as u32 - qs,
-            os,
-            b.objects.len() as u32 - os,
-        )
+        if packet.rays() == 0 {
+            return untested;
+        }
+        for shape in self.unbounded() {
+            packet.shape(shape);
+        }
+        if packet.live() != 0 {
+            // First the whole group's (a tile's) candidates towards this light, once; then
+            // those of them the block's own, narrower capsule reaches.
+            if sh.tile.len() <= light {
+                sh.tile.resize(light + 1, None);
+            }
+            if sh.tile[light].is_none() {
+                let fits = Capsule::around(self, entries, light).is_some_and(|c| {
+                    self.bundle_candidates(
+                        c.center,
+                        c.radius,
+                        c.dir,
+                        c.length,
+                        TILE_BUNDLE_LIMIT,
+                        &mut sh.scratch,
+                    )
+                });
+                let (qs, os) = (sh.quads.len() as u32, sh.others.len() as u32);
+                if fits {
+                    SphereQuad::pack(&sh.scratch, &mut sh.quads, &mut sh.others);
+                }
+                sh.tile[light] = Some(fits.then(|| {
+                    (
+                        qs,
+                        sh.quads.len() as u32 - qs,
+                        os,
+                        sh.others.len() as u32 - os,
+                    )
+                }));
+            }
+            let Some(c) = Capsule::around(self, part, light) else {
+                return untested;
+            };
+            match sh.tile[light].flatten() {
+                Some((qs, ql, os, ol)) => {
+                    // The spheres within the block's reach, then the others.
+                    sh.near.clear();
+                    for q in &sh.quads[qs as usize..(qs + ql) as usize] {
+                        let mut near = q.near_segment(c.center, c.radius, c.dir, c.length);
+                        while near != 0 {
+                            let k = near.trailing_zeros() as usize;
+                            near &= near - 1;
+                            sh.near.push(q.sphere(k));
+                        }
+                    }
+                    if sh.near.len() > PACKET_LIMIT {
+                        return untested;
+                    }
+                    for sphere in &sh.near {
+                        packet.sphere(sphere);
+                        if packet.live() == 0 {
+                            break;
+                        }
+                    }
+                    for o in &sh.others[os as usize..(os + ol) as usize] {
+                        if packet.live() == 0 {
+                            break;
+                        }
+                        packet.shape(&self.scene.objects[o.object as usize].shape);
+                    }
+                }
+                None => {
+                    if !self.bundle_candidates(
+                        c.center,
+                        c.radius,
+                        c.dir,
+                        c.length,
+                        PACKET_LIMIT,
+                        &mut sh.scratch,
+                    ) {
+                        return untested;
+                    }
+                    for o in &sh.scratch {
+                        if packet.live() == 0 {
+                            break;
+                        }
+                        match &o.sphere {
+                            Some(sphere) => packet.sphere(sphere),
+                            None => packet.shape(&self.scene.objects[o.object as usize].shape),
+                        }
+                    }
+                }
+            }
+        }
+        Answer::Tested {
+            rays: packet.rays(),
+            blocked: packet.blocked(),
+        }
     }
 
     /// The fraction of a light arriving at a point whose shadow rays start at `origin`, as

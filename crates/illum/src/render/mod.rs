@@ -2,6 +2,7 @@
 
 mod batched;
 mod clip;
+mod packet;
 mod passes;
 mod raster;
 mod raster_scene;

@@ -30,17 +30,17 @@ pub struct Candidate {
     pub sphere: Option<Sphere>,
 }
 
-/// Four candidate spheres as structure of arrays, for a shadow ray to reject at once: the
-/// discriminant of [`Sphere::intersect`] is computed for all four with the same operations in
-/// the same order, so the lanes it rules out (≤ 0) are exactly the spheres the ray misses, and
-/// only the others go through the scalar test. Padding lanes have radius 0.
+/// Four candidate spheres as structure of arrays, for a bundle of shadow rays to sort out at
+/// once: [`SphereQuad::near_segment`] tells which of them a capsule of rays can meet. Padding
+/// lanes have radius 0 and are never reported.
 #[derive(Clone, Copy, Debug)]
 pub struct SphereQuad {
     cx: Vec4,
     cy: Vec4,
     cz: Vec4,
     r: Vec4,
-    objects: [u32; 4],
+    /// The lanes holding a sphere (a bit mask).
+    filled: u32,
 }
 
 impl SphereQuad {
@@ -63,7 +63,7 @@ impl SphereQuad {
                     cy: Vec4::ZERO,
                     cz: Vec4::ZERO,
                     r: Vec4::ZERO,
-                    objects: [u32::MAX; 4],
+                    filled: 0,
                 });
                 lane = 0;
             }
@@ -72,42 +72,60 @@ impl SphereQuad {
             q.cy[lane] = sp.center.y;
             q.cz[lane] = sp.center.z;
             q.r[lane] = sp.radius;
-            q.objects[lane] = c.object;
+            q.filled |= 1 << lane;
             lane += 1;
         }
     }
 
-    /// The first of the four spheres the ray meets within (0, `t_max`), if any.
+    /// The lanes (a bit mask) whose sphere comes within `radius` of the segment from `center`
+    /// along `dir` for `length`: those a capsule of shadow rays can meet. Conservative: a
+    /// little slack covers the rounding of the distance.
     #[inline]
-    fn blocker(&self, ray: &Ray, t_max: f32) -> Option<u32> {
-        let (o, d) = (ray.origin, ray.dir);
-        // As Sphere::intersect: f = o − c, b = −f·d, perp = f + b d, disc = r² − |perp|².
-        let fx = Vec4::splat(o.x) - self.cx;
-        let fy = Vec4::splat(o.y) - self.cy;
-        let fz = Vec4::splat(o.z) - self.cz;
-        let (dx, dy, dz) = (Vec4::splat(d.x), Vec4::splat(d.y), Vec4::splat(d.z));
-        let b = -(fx * dx + fy * dy + fz * dz);
-        let (px, py, pz) = (fx + b * dx, fy + b * dy, fz + b * dz);
-        let r2 = self.r * self.r;
-        let disc = r2 - (px * px + py * py + pz * pz);
-        // Sphere::intersect also misses when the origin is outside (c = |f|² − r² > 0) and the
-        // sphere lies behind it (b < 0): then q = b − √disc < 0, so t1 = q and t0 = c/q are
-        // both negative, in floats as well. That is the sphere a shadow ray leaves from.
-        let c = (fx * fx + fy * fy + fz * fz) - r2;
-        let behind = c.cmpgt(Vec4::ZERO) & b.cmplt(Vec4::ZERO);
-        let mut maybe = disc.cmpgt(Vec4::ZERO).bitmask() & !behind.bitmask();
-        while maybe != 0 {
-            let k = maybe.trailing_zeros() as usize;
-            maybe &= maybe - 1;
-            let sphere = Sphere {
-                center: Vec3A::new(self.cx[k], self.cy[k], self.cz[k]),
-                radius: self.r[k],
-            };
-            if sphere.intersect(ray, 0.0, t_max).is_some() {
-                return Some(self.objects[k]);
-            }
+    pub(super) fn near_segment(&self, center: Vec3A, radius: f32, dir: Vec3A, length: f32) -> u32 {
+        let vx = self.cx - Vec4::splat(center.x);
+        let vy = self.cy - Vec4::splat(center.y);
+        let vz = self.cz - Vec4::splat(center.z);
+        let (dx, dy, dz) = (Vec4::splat(dir.x), Vec4::splat(dir.y), Vec4::splat(dir.z));
+        let t = (vx * dx + vy * dy + vz * dz)
+            .max(Vec4::ZERO)
+            .min(Vec4::splat(length));
+        let (wx, wy, wz) = (vx - t * dx, vy - t * dy, vz - t * dz);
+        let reach = self.r + Vec4::splat(radius);
+        let d2 = wx * wx + wy * wy + wz * wz;
+        let near = d2.cmple(reach * reach * 1.0001 + Vec4::splat(1e-12));
+        near.bitmask() & self.filled
+    }
+
+    /// The sphere in lane `k`.
+    #[inline]
+    pub(super) fn sphere(&self, k: usize) -> Sphere {
+        Sphere {
+            center: Vec3A::new(self.cx[k], self.cy[k], self.cz[k]),
+            radius: self.r[k],
         }
-        None
+    }
+}
+
+/// Whether a box (`lo`, `hi`) grown by `radius` meets the segment from `center` along `dir`
+/// for `length`: a conservative test of the box against the capsule of that radius around the
+/// segment (which holds a bundle of shadow rays).
+#[inline]
+fn capsule_reaches(
+    center: Vec3A,
+    radius: f32,
+    dir: Vec3A,
+    length: f32,
+) -> impl Fn(Vec3A, Vec3A) -> bool {
+    let inv = dir.recip();
+    let grow = Vec3A::splat(radius);
+    move |lo, hi| {
+        let t0 = (lo - grow - center) * inv;
+        let t1 = (hi + grow - center) * inv;
+        // A zero direction component with the centre on a slab's face gives 0·∞ = NaN;
+        // the comparison is then false and keeps the node, which is the safe answer.
+        let near = t0.min(t1).max_element().max(0.0);
+        let far = t0.max(t1).min_element().min(length);
+        near.partial_cmp(&far) != Some(std::cmp::Ordering::Greater)
     }
 }
 
@@ -348,23 +366,11 @@ impl<'a> Tracer<'a> {
         out: &mut Vec<Candidate>,
     ) -> bool {
         out.clear();
-        let inv = dir.recip();
-        let grow = Vec3A::splat(radius);
         let over = std::cell::Cell::new(false);
         let objects = &self.scene.objects;
+        let reaches = capsule_reaches(center, radius, dir, length);
         self.objects.collect(
-            |lo, hi| {
-                if over.get() {
-                    return false;
-                }
-                let t0 = (lo - grow - center) * inv;
-                let t1 = (hi + grow - center) * inv;
-                // A zero direction component with the centre on a slab's face gives 0·∞ = NaN;
-                // the comparison is then false and keeps the node, which is the safe answer.
-                let near = t0.min(t1).max_element().max(0.0);
-                let far = t0.max(t1).min_element().min(length);
-                near.partial_cmp(&far) != Some(std::cmp::Ordering::Greater)
-            },
+            |lo, hi| !over.get() && reaches(lo, hi),
             |i| {
                 if out.len() >= limit {
                     over.set(true);
@@ -382,6 +388,11 @@ impl<'a> Tracer<'a> {
             },
         );
         !over.get()
+    }
+
+    /// The unbounded objects (planes), tested one by one.
+    pub(super) fn unbounded(&self) -> impl Iterator<Item = &Shape> {
+        self.unbounded.iter().map(|&o| &self.scene.objects[o].shape)
     }
 
     /// Where camera rays `rays` (a block of neighbouring samples, or a tile's corner rays) can
@@ -536,43 +547,6 @@ impl<'a> Tracer<'a> {
             }
         }
         best
-    }
-
-    /// [`Tracer::occluded_from`] for a ray of a bundle whose bounded objects within reach are
-    /// the spheres of `quads` and the `others` (from [`Tracer::bundle_candidates`], packed by
-    /// [`SphereQuad::pack`]): the same answer, testing only those.
-    #[must_use]
-    #[inline]
-    pub fn occluded_among(
-        &self,
-        ray: &Ray,
-        t_max: f32,
-        quads: &[SphereQuad],
-        others: &[Candidate],
-        last: &mut Option<u32>,
-    ) -> bool {
-        // No separate test of `last` first: the blocker is among the quads, which reject four
-        // spheres in about the time one full test takes, and most shadow rays are unblocked.
-        let objects = &self.scene.objects;
-        for &o in &self.unbounded {
-            if objects[o].shape.occludes(ray, 0.0, t_max) {
-                *last = Some(o as u32);
-                return true;
-            }
-        }
-        for q in quads {
-            if let Some(o) = q.blocker(ray, t_max) {
-                *last = Some(o);
-                return true;
-            }
-        }
-        for c in others {
-            if objects[c.object as usize].shape.occludes(ray, 0.0, t_max) {
-                *last = Some(c.object);
-                return true;
-            }
-        }
-        false
     }
 
     /// Whether anything lies along `ray` with `t` in (0, `t_max`).

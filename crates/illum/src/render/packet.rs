@@ -1,0 +1,430 @@
+//! Shadow rays in packets: the rays of up to sixteen neighbouring hits towards one light,
+//! tested against each object together, four lanes at a time.
+//!
+//! Every test gives, lane by lane, exactly the answer of the scalar `occludes` it replaces:
+//! the sphere and plane tests repeat [`Sphere::intersect`]'s and [`Plane::intersect`]'s float
+//! operations in the same order (IEEE operations give the same bits in a SIMD lane as in a
+//! scalar register), and meshes are asked ray by ray. A packet only saves the per-ray
+//! overhead and shares each object's loads among its rays.
+
+use crate::geometry::{Plane, Ray, Shape, Sphere};
+use glam::{BVec4A, Vec3A, Vec4};
+
+/// Rays per packet.
+pub(super) const PACKET: usize = 16;
+
+const GROUPS: usize = PACKET / 4;
+
+/// Up to [`PACKET`] shadow rays as structure of arrays, each with its reach `t_max` (the ray
+/// is blocked by anything with `t` in (0, `t_max`)), and which of them are blocked so far.
+#[derive(Clone, Copy)]
+pub(super) struct ShadowPacket {
+    ox: [Vec4; GROUPS],
+    oy: [Vec4; GROUPS],
+    oz: [Vec4; GROUPS],
+    dx: [Vec4; GROUPS],
+    dy: [Vec4; GROUPS],
+    dz: [Vec4; GROUPS],
+    t_max: [Vec4; GROUPS],
+    /// Lanes holding a ray.
+    rays: u16,
+    /// Lanes holding a ray nothing has blocked yet.
+    live: u16,
+}
+
+impl Default for ShadowPacket {
+    fn default() -> ShadowPacket {
+        let zero = [Vec4::ZERO; GROUPS];
+        ShadowPacket {
+            ox: zero,
+            oy: zero,
+            oz: zero,
+            dx: zero,
+            dy: zero,
+            dz: zero,
+            t_max: zero,
+            rays: 0,
+            live: 0,
+        }
+    }
+}
+
+/// The square root of each lane (IEEE, as `f32::sqrt`).
+#[inline(always)]
+fn sqrt4(v: Vec4) -> Vec4 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: SSE is part of the x86-64 baseline, so the instruction always exists.
+        Vec4::from(unsafe { std::arch::x86_64::_mm_sqrt_ps(v.into()) })
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        Vec4::new(v.x.sqrt(), v.y.sqrt(), v.z.sqrt(), v.w.sqrt())
+    }
+}
+
+/// The four lanes of group `g` of a 16-lane mask.
+#[inline(always)]
+fn group_bits(mask: u16, g: usize) -> u32 {
+    u32::from(mask >> (4 * g)) & 0xF
+}
+
+impl ShadowPacket {
+    /// Put `ray`, reaching to `t_max`, in lane `lane`.
+    #[inline]
+    pub fn set(&mut self, lane: usize, ray: &Ray, t_max: f32) {
+        let (g, k) = (lane / 4, lane % 4);
+        self.ox[g][k] = ray.origin.x;
+        self.oy[g][k] = ray.origin.y;
+        self.oz[g][k] = ray.origin.z;
+        self.dx[g][k] = ray.dir.x;
+        self.dy[g][k] = ray.dir.y;
+        self.dz[g][k] = ray.dir.z;
+        self.t_max[g][k] = t_max;
+        self.rays |= 1 << lane;
+        self.live |= 1 << lane;
+    }
+
+    /// Aim the rays of lanes `0..count` of an empty packet at a point light at `position`: lane `k`'s ray leaves
+    /// `origin` (of `lane(k) = (p, n, origin)`) along `l = (position − p)/|position − p|` and
+    /// reaches to `|position − p| − epsilon` (at least 0) — the ray the scalar path casts from
+    /// `Light::sample(p)`, to the bit. Lanes whose normal `n` faces away (`n·l ≤ 0`, where no
+    /// light is asked for) or whose distance is 0 or not finite get no ray.
+    #[inline]
+    pub fn aim_at_point(
+        &mut self,
+        position: Vec3A,
+        epsilon: f32,
+        count: usize,
+        lane: impl Fn(usize) -> (Vec3A, Vec3A, Vec3A),
+    ) {
+        debug_assert!(count <= PACKET);
+        for g in 0..count.div_ceil(4) {
+            let mut at = [[0.0f32; 4]; 9];
+            let lanes = (count - 4 * g).min(4);
+            for k in 0..lanes {
+                let (p, n, o) = lane(4 * g + k);
+                for (c, v) in at
+                    .iter_mut()
+                    .zip([p.x, p.y, p.z, n.x, n.y, n.z, o.x, o.y, o.z])
+                {
+                    c[k] = v;
+                }
+            }
+            let [px, py, pz, nx, ny, nz, ox, oy, oz] = at.map(Vec4::from_array);
+            // towards(): to = position − p, distance = |to| ((x² + y²) + z², then √),
+            // l = to / distance.
+            let tx = Vec4::splat(position.x) - px;
+            let ty = Vec4::splat(position.y) - py;
+            let tz = Vec4::splat(position.z) - pz;
+            let distance = sqrt4(tx * tx + ty * ty + tz * tz);
+            let (lx, ly, lz) = (tx / distance, ty / distance, tz / distance);
+            let facing = (nx * lx + ny * ly + nz * lz).cmpgt(Vec4::ZERO);
+            let ok =
+                facing & distance.cmpgt(Vec4::ZERO) & distance.cmplt(Vec4::splat(f32::INFINITY));
+            let bits = (ok.bitmask() & ((1 << lanes) - 1)) as u16;
+            self.ox[g] = ox;
+            self.oy[g] = oy;
+            self.oz[g] = oz;
+            self.dx[g] = lx;
+            self.dy[g] = ly;
+            self.dz[g] = lz;
+            self.t_max[g] = (distance - Vec4::splat(epsilon)).max(Vec4::ZERO);
+            self.rays |= bits << (4 * g);
+            self.live |= bits << (4 * g);
+        }
+    }
+
+    /// The lanes holding a ray.
+    #[inline]
+    pub fn rays(&self) -> u16 {
+        self.rays
+    }
+
+    /// The lanes whose ray nothing has blocked yet.
+    #[inline]
+    pub fn live(&self) -> u16 {
+        self.live
+    }
+
+    /// The lanes whose ray is blocked.
+    #[inline]
+    pub fn blocked(&self) -> u16 {
+        self.rays & !self.live
+    }
+
+    /// The ray in lane `lane` and its reach.
+    #[inline]
+    pub fn ray(&self, lane: usize) -> (Ray, f32) {
+        let (g, k) = (lane / 4, lane % 4);
+        (
+            Ray {
+                origin: Vec3A::new(self.ox[g][k], self.oy[g][k], self.oz[g][k]),
+                dir: Vec3A::new(self.dx[g][k], self.dy[g][k], self.dz[g][k]),
+            },
+            self.t_max[g][k],
+        )
+    }
+
+    #[inline(always)]
+    fn block(&mut self, g: usize, hit: BVec4A) {
+        self.live &= !((hit.bitmask() as u16) << (4 * g));
+    }
+
+    /// Block the live rays `shape` lies across.
+    #[inline]
+    pub fn shape(&mut self, shape: &Shape) {
+        match shape {
+            Shape::Sphere(s) => self.sphere(s),
+            Shape::Plane(p) => self.plane(p),
+            Shape::Mesh(_) => {
+                let mut live = self.live;
+                while live != 0 {
+                    let lane = live.trailing_zeros() as usize;
+                    live &= live - 1;
+                    let (ray, t_max) = self.ray(lane);
+                    if shape.occludes(&ray, 0.0, t_max) {
+                        self.live &= !(1 << lane);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Block the live rays `s.intersect(ray, 0, t_max)` finds a hit on.
+    #[inline]
+    pub fn sphere(&mut self, s: &Sphere) {
+        let (cx, cy, cz) = (
+            Vec4::splat(s.center.x),
+            Vec4::splat(s.center.y),
+            Vec4::splat(s.center.z),
+        );
+        let r2 = Vec4::splat(s.radius * s.radius);
+        for g in 0..GROUPS {
+            let live = group_bits(self.live, g);
+            if live == 0 {
+                continue;
+            }
+            let (dx, dy, dz) = (self.dx[g], self.dy[g], self.dz[g]);
+            // f = o − c, b = −f·d, perp = f + b d, disc = r² − |perp|²: Sphere::intersect's
+            // steps, with glam's dot product order ((x + y) + z).
+            let fx = self.ox[g] - cx;
+            let fy = self.oy[g] - cy;
+            let fz = self.oz[g] - cz;
+            let b = -(fx * dx + fy * dy + fz * dz);
+            let (px, py, pz) = (fx + b * dx, fy + b * dy, fz + b * dz);
+            let disc = r2 - (px * px + py * py + pz * pz);
+            let maybe = disc.cmpgt(Vec4::ZERO);
+            if maybe.bitmask() & live == 0 {
+                continue;
+            }
+            let c = (fx * fx + fy * fy + fz * fz) - r2;
+            // q = b + signum(b)·√disc: √disc > 0, so the sign is copied exactly.
+            let q = b + sqrt4(disc).copysign(b);
+            let a = c / q;
+            // The roots are c/q and q (in either order); q = 0 gives (0, 0), which misses.
+            let t_max = self.t_max[g];
+            let inside = |t: Vec4| t.cmpgt(Vec4::ZERO) & t.cmplt(t_max);
+            let hit = maybe & q.cmpne(Vec4::ZERO) & (inside(a) | inside(q));
+            self.block(g, hit);
+        }
+    }
+
+    /// Block the live rays `p.intersect(ray, 0, t_max)` finds a hit on.
+    #[inline]
+    pub fn plane(&mut self, p: &Plane) {
+        let (nx, ny, nz) = (
+            Vec4::splat(p.normal.x),
+            Vec4::splat(p.normal.y),
+            Vec4::splat(p.normal.z),
+        );
+        let (qx, qy, qz) = (
+            Vec4::splat(p.point.x),
+            Vec4::splat(p.point.y),
+            Vec4::splat(p.point.z),
+        );
+        for g in 0..GROUPS {
+            if group_bits(self.live, g) == 0 {
+                continue;
+            }
+            // denom = n·d, t = (q − o)·n / denom, as Plane::intersect.
+            let denom = nx * self.dx[g] + ny * self.dy[g] + nz * self.dz[g];
+            let t =
+                ((qx - self.ox[g]) * nx + (qy - self.oy[g]) * ny + (qz - self.oz[g]) * nz) / denom;
+            let hit = denom.cmpne(Vec4::ZERO) & t.cmpgt(Vec4::ZERO) & t.cmplt(self.t_max[g]);
+            self.block(g, hit);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{Face, Mesh, Transform};
+    use std::sync::Arc;
+
+    /// A small deterministic generator (xorshift), so the test needs no crate.
+    struct Rng(u64);
+
+    impl Rng {
+        fn f(&mut self) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+        }
+        fn v(&mut self, scale: f32) -> Vec3A {
+            Vec3A::new(self.f() - 0.5, self.f() - 0.5, self.f() - 0.5) * 2.0 * scale
+        }
+        fn dir(&mut self) -> Vec3A {
+            loop {
+                let d = self.v(1.0);
+                if d.length_squared() > 0.01 {
+                    return d.normalize();
+                }
+            }
+        }
+    }
+
+    /// Random packets of rays aimed near spheres and planes, grazing, starting inside, on the
+    /// surface, short and infinite: every lane's answer is the scalar `occludes`'s.
+    #[test]
+    fn packets_answer_as_the_scalar_tests() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let corners = [
+            Vec3A::new(-1.0, -1.0, 0.0),
+            Vec3A::new(1.0, -1.0, 0.0),
+            Vec3A::new(0.0, 1.0, 0.0),
+        ];
+        let face = Face {
+            v: [0, 1, 2],
+            n: None,
+            material: 0,
+        };
+        let mesh = Shape::Mesh(Arc::new(Mesh::new(
+            &corners,
+            &[],
+            &[face],
+            &Transform::default(),
+            "triangle".into(),
+        )));
+        let (mut checked, mut hits) = (0, 0);
+        for round in 0..4000 {
+            let sphere = Sphere {
+                center: rng.v(3.0),
+                radius: 0.05 + rng.f() * 2.0,
+            };
+            let shape = match round % 4 {
+                0 | 1 => Shape::Sphere(sphere),
+                2 => Shape::Plane(Plane {
+                    point: rng.v(2.0),
+                    normal: rng.dir(),
+                }),
+                _ => mesh.clone(),
+            };
+            let mut packet = ShadowPacket::default();
+            let mut rays = Vec::new();
+            for lane in 0..PACKET {
+                if rng.f() < 0.1 {
+                    continue; // an empty lane
+                }
+                let origin = match lane % 4 {
+                    // On the sphere's surface, as a shadow ray leaving it.
+                    0 => sphere.center + rng.dir() * sphere.radius,
+                    _ => rng.v(5.0),
+                };
+                let dir = if lane % 3 == 0 {
+                    // Towards the sphere, possibly grazing it.
+                    (sphere.center + rng.v(sphere.radius * 1.2) - origin).normalize_or(Vec3A::Z)
+                } else {
+                    rng.dir()
+                };
+                let t_max = match lane % 5 {
+                    0 => f32::INFINITY,
+                    1 => 0.0,
+                    _ => rng.f() * 10.0,
+                };
+                let ray = Ray { origin, dir };
+                packet.set(lane, &ray, t_max);
+                rays.push((lane, ray, t_max));
+            }
+            packet.shape(&shape);
+            for (lane, ray, t_max) in rays {
+                let expected = shape.occludes(&ray, 0.0, t_max);
+                let blocked = packet.blocked() & (1 << lane) != 0;
+                assert_eq!(
+                    blocked, expected,
+                    "round {round} lane {lane}: {ray:?} {t_max}"
+                );
+                assert_eq!(packet.ray(lane), (ray, t_max));
+                checked += 1;
+                hits += usize::from(expected);
+            }
+        }
+        // Both answers, often: the test would see a lane that went wrong either way.
+        assert!(checked > 50_000 && hits > checked / 10 && hits < checked * 9 / 10);
+    }
+
+    /// The rays aimed at a point light are, to the bit, those the scalar path builds from
+    /// `Light::sample`, and only the lanes facing the light get one.
+    #[test]
+    fn rays_aimed_at_a_point_light_are_the_scalar_paths() {
+        use illum_shading::Light;
+        let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+        let epsilon = 1e-4;
+        let (mut rays, mut none) = (0, 0);
+        for _ in 0..2000 {
+            let position = rng.v(20.0);
+            let light = Light::point(position, Vec3A::ONE);
+            let count = 1 + (rng.f() * PACKET as f32) as usize % PACKET;
+            let lanes: Vec<(Vec3A, Vec3A, Vec3A)> = (0..count)
+                .map(|k| {
+                    // One lane exactly at the light: no direction, no ray.
+                    let p = if k == 7 { position } else { rng.v(10.0) };
+                    let n = rng.dir();
+                    (p, n, p + n * 1e-3)
+                })
+                .collect();
+            let mut packet = ShadowPacket::default();
+            packet.aim_at_point(position, epsilon, count, |k| lanes[k]);
+            for (k, &(p, n, origin)) in lanes.iter().enumerate() {
+                let s = light.sample(p);
+                let expected = (n.dot(s.l) > 0.0 && s.distance > 0.0).then(|| {
+                    let ray = Ray::new(origin, s.l);
+                    (ray, (s.distance - epsilon).max(0.0))
+                });
+                let got = (packet.rays() & (1 << k) != 0).then(|| packet.ray(k));
+                assert_eq!(got, expected, "lane {k}");
+                rays += usize::from(got.is_some());
+                none += usize::from(got.is_none());
+            }
+            assert_eq!(
+                u32::from(packet.rays()) >> count,
+                0,
+                "no ray past the count"
+            );
+            assert_eq!(packet.live(), packet.rays());
+        }
+        assert!(rays > 5000 && none > 5000);
+    }
+
+    /// A hand-made case: a unit sphere at the origin, rays from (0, 0, 5) along −z (hit at
+    /// t = 4), along +z (behind), offset by 1.5 (miss) and stopping at t = 3 (short).
+    #[test]
+    fn a_hand_made_packet() {
+        let s = Sphere {
+            center: Vec3A::ZERO,
+            radius: 1.0,
+        };
+        let mut p = ShadowPacket::default();
+        let o = Vec3A::new(0.0, 0.0, 5.0);
+        p.set(0, &Ray::new(o, -Vec3A::Z), f32::INFINITY);
+        p.set(1, &Ray::new(o, Vec3A::Z), f32::INFINITY);
+        p.set(6, &Ray::new(o + Vec3A::X * 1.5, -Vec3A::Z), f32::INFINITY);
+        p.set(13, &Ray::new(o, -Vec3A::Z), 3.0);
+        p.sphere(&s);
+        assert_eq!(p.rays(), 0b0010_0000_0100_0011);
+        assert_eq!(p.blocked(), 0b0000_0000_0000_0001);
+        assert_eq!(p.live(), 0b0010_0000_0100_0010);
+    }
+}
