@@ -176,9 +176,7 @@ impl Tracer<'_> {
                     self.camera_candidates(rays, CAMERA_LIMIT, &mut s.candidates)
                 };
                 if listed {
-                    for ray in rays {
-                        s.hits.push(self.closest_among(ray, &s.candidates));
-                    }
+                    self.closest_among_each(rays, &s.candidates, &mut s.hits);
                 } else {
                     for ray in rays {
                         s.hits.push(self.closest_hit(ray, 0.0, f32::INFINITY));

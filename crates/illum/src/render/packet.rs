@@ -7,7 +7,7 @@
 //! scalar register), and meshes are asked ray by ray. A packet only saves the per-ray
 //! overhead and shares each object's loads among its rays.
 
-use crate::geometry::{Plane, Ray, Shape, Sphere};
+use crate::geometry::{Plane, Ray, Shape, ShapeHit, Sphere};
 use glam::{BVec4A, Vec3A, Vec4};
 
 /// Rays per packet.
@@ -257,6 +257,182 @@ impl ShadowPacket {
     }
 }
 
+/// The closest hits of up to [`PACKET`] camera rays from `t = 0`, found together: lane by
+/// lane the hit `Shape::intersect` gives when each object is tried in turn with the reach
+/// shrunk to the nearest hit so far (what `Tracer::closest_among` does ray by ray). Spheres
+/// and planes are tested four lanes at a time with their scalar tests' float steps; meshes
+/// ray by ray.
+pub(super) struct ClosestPacket {
+    ox: [Vec4; GROUPS],
+    oy: [Vec4; GROUPS],
+    oz: [Vec4; GROUPS],
+    dx: [Vec4; GROUPS],
+    dy: [Vec4; GROUPS],
+    dz: [Vec4; GROUPS],
+    /// The nearest hit so far (∞: none).
+    t: [Vec4; GROUPS],
+    /// Per lane: the object hit, and for a mesh the triangle and barycentrics.
+    object: [u32; PACKET],
+    shape: [ShapeHit; PACKET],
+    count: usize,
+}
+
+impl ClosestPacket {
+    /// A packet of `rays` (at most [`PACKET`]), nothing hit yet.
+    #[inline]
+    pub fn new(rays: &[Ray]) -> ClosestPacket {
+        debug_assert!(rays.len() <= PACKET);
+        let mut at = [[[0.0f32; 4]; GROUPS]; 6];
+        for (i, r) in rays.iter().enumerate() {
+            let (g, k) = (i / 4, i % 4);
+            for (c, v) in at.iter_mut().zip([
+                r.origin.x, r.origin.y, r.origin.z, r.dir.x, r.dir.y, r.dir.z,
+            ]) {
+                c[g][k] = v;
+            }
+        }
+        let [ox, oy, oz, dx, dy, dz] = at.map(|c| c.map(Vec4::from_array));
+        // Lanes past the rays reach nowhere (t < 0 never holds), so they never hold up
+        // `all_nearer_than`.
+        let mut t = [Vec4::splat(f32::INFINITY); GROUPS];
+        for i in rays.len()..rays.len().div_ceil(4) * 4 {
+            t[i / 4][i % 4] = 0.0;
+        }
+        ClosestPacket {
+            ox,
+            oy,
+            oz,
+            dx,
+            dy,
+            dz,
+            t,
+            object: [u32::MAX; PACKET],
+            shape: [ShapeHit {
+                t: f32::INFINITY,
+                triangle: 0,
+                u: 0.0,
+                v: 0.0,
+            }; PACKET],
+            count: rays.len(),
+        }
+    }
+
+    /// Whether no ray can still find a hit nearer than `near`.
+    #[inline]
+    pub fn all_nearer_than(&self, near: f32) -> bool {
+        let near = Vec4::splat(near);
+        (0..self.count.div_ceil(4)).all(|g| self.t[g].cmple(near).all())
+    }
+
+    /// Record the hits `hit` (with distances `t`) of group `g` on `object`.
+    #[inline(always)]
+    fn take(&mut self, g: usize, hit: BVec4A, t: Vec4, object: u32) {
+        let mut bits = hit.bitmask();
+        if bits == 0 {
+            return;
+        }
+        self.t[g] = Vec4::select(hit, t, self.t[g]);
+        while bits != 0 {
+            let k = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            self.object[4 * g + k] = object;
+            self.shape[4 * g + k] = ShapeHit {
+                t: t[k],
+                triangle: 0,
+                u: 0.0,
+                v: 0.0,
+            };
+        }
+    }
+
+    /// Try `shape` (object `object`) on every ray.
+    #[inline]
+    pub fn shape(&mut self, shape: &Shape, object: u32) {
+        match shape {
+            Shape::Sphere(s) => self.sphere(s, object),
+            Shape::Plane(p) => self.plane(p, object),
+            Shape::Mesh(_) => {
+                for i in 0..self.count {
+                    let (g, k) = (i / 4, i % 4);
+                    let ray = Ray {
+                        origin: Vec3A::new(self.ox[g][k], self.oy[g][k], self.oz[g][k]),
+                        dir: Vec3A::new(self.dx[g][k], self.dy[g][k], self.dz[g][k]),
+                    };
+                    if let Some(h) = shape.intersect(&ray, 0.0, self.t[g][k]) {
+                        self.t[g][k] = h.t;
+                        self.object[i] = object;
+                        self.shape[i] = h;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Try sphere `s`: `s.intersect(ray, 0, t)` lane by lane.
+    #[inline]
+    pub fn sphere(&mut self, s: &Sphere, object: u32) {
+        let (cx, cy, cz) = (
+            Vec4::splat(s.center.x),
+            Vec4::splat(s.center.y),
+            Vec4::splat(s.center.z),
+        );
+        let r2 = Vec4::splat(s.radius * s.radius);
+        for g in 0..self.count.div_ceil(4) {
+            let (dx, dy, dz) = (self.dx[g], self.dy[g], self.dz[g]);
+            let fx = self.ox[g] - cx;
+            let fy = self.oy[g] - cy;
+            let fz = self.oz[g] - cz;
+            let b = -(fx * dx + fy * dy + fz * dz);
+            let (px, py, pz) = (fx + b * dx, fy + b * dy, fz + b * dz);
+            let disc = r2 - (px * px + py * py + pz * pz);
+            let maybe = disc.cmpgt(Vec4::ZERO);
+            if !maybe.any() {
+                continue;
+            }
+            let c = (fx * fx + fy * fy + fz * fz) - r2;
+            let q = b + sqrt4(disc).copysign(b);
+            let a = c / q;
+            // (t0, t1) = (a, q) if a < q, else (q, a); (0, 0) when q = 0, which misses.
+            let first = a.cmplt(q);
+            let t0 = Vec4::select(first, a, q);
+            let t1 = Vec4::select(first, q, a);
+            let t_max = self.t[g];
+            let inside = |t: Vec4| t.cmpgt(Vec4::ZERO) & t.cmplt(t_max);
+            let (in0, in1) = (inside(t0), inside(t1));
+            let hit = maybe & q.cmpne(Vec4::ZERO) & (in0 | in1);
+            self.take(g, hit, Vec4::select(in0, t0, t1), object);
+        }
+    }
+
+    /// Try plane `p`: `p.intersect(ray, 0, t)` lane by lane.
+    #[inline]
+    pub fn plane(&mut self, p: &Plane, object: u32) {
+        let (nx, ny, nz) = (
+            Vec4::splat(p.normal.x),
+            Vec4::splat(p.normal.y),
+            Vec4::splat(p.normal.z),
+        );
+        let (qx, qy, qz) = (
+            Vec4::splat(p.point.x),
+            Vec4::splat(p.point.y),
+            Vec4::splat(p.point.z),
+        );
+        for g in 0..self.count.div_ceil(4) {
+            let denom = nx * self.dx[g] + ny * self.dy[g] + nz * self.dz[g];
+            let t =
+                ((qx - self.ox[g]) * nx + (qy - self.oy[g]) * ny + (qz - self.oz[g]) * nz) / denom;
+            let hit = denom.cmpne(Vec4::ZERO) & t.cmpgt(Vec4::ZERO) & t.cmplt(self.t[g]);
+            self.take(g, hit, t, object);
+        }
+    }
+
+    /// The hit of ray `i`, if it has one.
+    #[inline]
+    pub fn hit(&self, i: usize) -> Option<(u32, ShapeHit)> {
+        (self.object[i] != u32::MAX).then(|| (self.object[i], self.shape[i]))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -406,6 +582,86 @@ mod tests {
             assert_eq!(packet.live(), packet.rays());
         }
         assert!(rays > 5000 && none > 5000);
+    }
+
+    /// Random rays against random spheres, planes and a mesh, tried in one order: each lane's
+    /// hit is what trying the objects one by one with a shrinking reach gives.
+    #[test]
+    fn closest_packets_find_the_scalar_hits() {
+        let mut rng = Rng(0x853c_49e6_748f_ea9b);
+        let corners = [
+            Vec3A::new(-1.0, -1.0, 0.0),
+            Vec3A::new(1.0, -1.0, 0.0),
+            Vec3A::new(0.0, 1.0, 0.0),
+        ];
+        let face = Face {
+            v: [0, 1, 2],
+            n: None,
+            material: 0,
+        };
+        let mesh = Shape::Mesh(Arc::new(Mesh::new(
+            &corners,
+            &[],
+            &[face],
+            &Transform::default(),
+            "triangle".into(),
+        )));
+        let (mut hits, mut rays_seen) = (0, 0);
+        for round in 0..1500 {
+            let shapes: Vec<Shape> = (0..6)
+                .map(|k| match (round + k) % 5 {
+                    0 => Shape::Plane(Plane {
+                        point: rng.v(3.0),
+                        normal: rng.dir(),
+                    }),
+                    4 => mesh.clone(),
+                    _ => Shape::Sphere(Sphere {
+                        center: rng.v(3.0),
+                        radius: 0.1 + rng.f() * 1.5,
+                    }),
+                })
+                .collect();
+            let count = 1 + round % PACKET;
+            let rays: Vec<Ray> = (0..count)
+                .map(|_| {
+                    let origin = rng.v(6.0);
+                    let aim = rng.v(2.0);
+                    Ray {
+                        origin,
+                        dir: (aim - origin).normalize_or(Vec3A::Z),
+                    }
+                })
+                .collect();
+            let mut packet = ClosestPacket::new(&rays);
+            for (o, shape) in shapes.iter().enumerate() {
+                packet.shape(shape, o as u32);
+            }
+            for (i, ray) in rays.iter().enumerate() {
+                let mut expected = None;
+                let mut t_far = f32::INFINITY;
+                for (o, shape) in shapes.iter().enumerate() {
+                    if let Some(h) = shape.intersect(ray, 0.0, t_far) {
+                        t_far = h.t;
+                        expected = Some((o as u32, h));
+                    }
+                }
+                assert_eq!(packet.hit(i), expected, "round {round} ray {i}");
+                hits += usize::from(expected.is_some());
+                rays_seen += 1;
+            }
+            let nearest = (0..count)
+                .filter_map(|i| packet.hit(i).map(|(_, h)| h.t))
+                .fold(f32::INFINITY, f32::min);
+            let farthest = (0..count)
+                .map(|i| packet.hit(i).map_or(f32::INFINITY, |(_, h)| h.t))
+                .fold(0.0, f32::max);
+            assert!(packet.all_nearer_than(farthest));
+            assert!(nearest == f32::INFINITY || !packet.all_nearer_than(nearest * 0.5));
+        }
+        assert!(
+            hits > rays_seen / 20 && hits < rays_seen * 19 / 20,
+            "{hits} of {rays_seen}"
+        );
     }
 
     /// A hand-made case: a unit sphere at the origin, rays from (0, 0, 5) along −z (hit at

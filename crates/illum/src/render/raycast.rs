@@ -1,5 +1,6 @@
 //! The ray caster: closest hits, shadow rays, and the shading of what a ray sees.
 
+use super::packet::{ClosestPacket, PACKET};
 use crate::camera::CameraFrame;
 use crate::geometry::{Bvh, Ray, Shape, ShapeHit, Sphere};
 use crate::scene::{Atmosphere, DepthDistance, Interpolation, Scene, ViewerMode};
@@ -503,6 +504,40 @@ impl<'a> Tracer<'a> {
                 None => true,
             })),
             None => out.extend_from_slice(parent),
+        }
+    }
+
+    /// [`Tracer::closest_among`] for each of `rays` (a block's camera rays, which share
+    /// `candidates`), pushed onto `out`: the same hits, found [`PACKET`] rays at a time.
+    pub fn closest_among_each(
+        &self,
+        rays: &[Ray],
+        candidates: &[Candidate],
+        out: &mut Vec<Option<Hit>>,
+    ) {
+        let objects = &self.scene.objects;
+        for chunk in rays.chunks(PACKET) {
+            let mut packet = ClosestPacket::new(chunk);
+            for &o in &self.unbounded {
+                packet.shape(&objects[o].shape, o as u32);
+            }
+            for c in candidates {
+                // Nearest first: past this one no ray can meet anything nearer.
+                if packet.all_nearer_than(c.near) {
+                    break;
+                }
+                match &c.sphere {
+                    Some(sp) => packet.sphere(sp, c.object),
+                    None => packet.shape(&objects[c.object as usize].shape, c.object),
+                }
+            }
+            out.extend((0..chunk.len()).map(|i| {
+                packet.hit(i).map(|(object, h)| Hit {
+                    t: h.t,
+                    object: object as usize,
+                    shape: h,
+                })
+            }));
         }
     }
 
