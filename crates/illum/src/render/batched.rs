@@ -7,7 +7,7 @@
 //! refraction and the atmosphere are the scalar path's own functions, called per hit.
 //! `explain` and `--passes` keep the scalar path, which records every term.
 
-use super::packet::{ShadowPacket, PACKET};
+use super::packet::{PacketPoints, ShadowPacket, PACKET};
 use super::raycast::{Candidate, Hit, SphereQuad, Tracer};
 use crate::geometry::{Ray, Shape, Sphere};
 use crate::scene::Interpolation;
@@ -44,6 +44,11 @@ struct Shadows {
     scratch: Vec<Candidate>,
     /// The spheres of a tile's list within a block's reach.
     near: Vec<Sphere>,
+    /// The spread of the group's shadow-ray origins, and per block its own, once found.
+    group: Option<Spread>,
+    blocks: Vec<Option<Spread>>,
+    /// Per block, its lanes gathered for aiming at point lights, once needed.
+    points: Vec<Option<PacketPoints>>,
 }
 
 /// The spans of [`Shadows::quads`] and [`Shadows::others`] (start, length, start, length)
@@ -87,10 +92,18 @@ struct Capsule {
     length: f32,
 }
 
-impl Capsule {
-    /// The capsule of the shadow rays from `entries` towards light `light`; `None` if it is
-    /// not finite.
-    fn around(tracer: &Tracer, entries: &[Entry], light: usize) -> Option<Capsule> {
+/// Where some hits' shadow rays start, whatever the light: within `radius` of `center`, each
+/// `offset` at most from its hit point.
+#[derive(Clone, Copy)]
+struct Spread {
+    center: Vec3A,
+    radius: f32,
+    offset: f32,
+}
+
+impl Spread {
+    /// The spread of the shadow-ray origins of `entries`.
+    fn of(entries: &[Entry]) -> Spread {
         let (lo, hi, offset) = entries.iter().fold(
             (
                 Vec3A::splat(f32::INFINITY),
@@ -100,16 +113,28 @@ impl Capsule {
             |(lo, hi, o), e| (lo.min(e.origin), hi.max(e.origin), o.max(e.offset)),
         );
         let center = (lo + hi) * 0.5;
-        // Every origin lies within the box's half-diagonal of its centre; a ray towards a point
-        // light ends within offset + ε of the light (it aims from P, starts at P + offset·N,
-        // stops ε short).
+        // Every origin lies within the box's half-diagonal of its centre.
         let slack = 1e-5 * (center.abs().max_element() + 1.0);
-        let mut radius = (hi - lo).length() * 0.5 + slack;
+        Spread {
+            center,
+            radius: (hi - lo).length() * 0.5 + slack,
+            offset,
+        }
+    }
+}
+
+impl Capsule {
+    /// The capsule of the shadow rays from origins spread as `spread` towards light `light`;
+    /// `None` if it is not finite.
+    fn around(tracer: &Tracer, spread: &Spread, light: usize) -> Option<Capsule> {
+        let (center, mut radius) = (spread.center, spread.radius);
+        // A ray towards a point light ends within offset + ε of the light (it aims from P,
+        // starts at P + offset·N, stops ε short).
         let (dir, length) = match tracer.scene.lights[light].kind {
             LightKind::Point { position } | LightKind::Spot { position, .. } => {
                 let to = position - center;
                 let length = to.length();
-                radius += offset + tracer.epsilon + 1e-5 * length;
+                radius += spread.offset + tracer.epsilon + 1e-5 * length;
                 (to / length, length)
             }
             LightKind::Directional { direction } | LightKind::DirectionalSpot { direction, .. } => {
@@ -228,6 +253,11 @@ impl Tracer<'_> {
                 shadows.quads.clear();
                 shadows.others.clear();
                 shadows.tile.clear();
+                shadows.group = None;
+                shadows.blocks.clear();
+                shadows.blocks.resize(entries.len().div_ceil(LANES), None);
+                shadows.points.clear();
+                shadows.points.resize(entries.len().div_ceil(LANES), None);
                 let visible = |light: usize, i: usize, s: LightSample| {
                     let key = (i / LANES) * lights + light;
                     if let Answer::Untested = shadows.state[key] {
@@ -326,9 +356,10 @@ impl Tracer<'_> {
         let mut packet = ShadowPacket::default();
         let source = &self.scene.lights[light];
         if let LightKind::Point { position } = source.kind {
-            packet.aim_at_point(position, self.epsilon, part.len(), |k| {
-                (part[k].p, part[k].n, part[k].origin)
+            let points = sh.points[block].get_or_insert_with(|| {
+                PacketPoints::gather(part.len(), |k| (part[k].p, part[k].n, part[k].origin))
             });
+            packet.aim_at_point(position, self.epsilon, points);
         } else {
             for (k, e) in part.iter().enumerate() {
                 let s = source.sample(e.p);
@@ -351,7 +382,8 @@ impl Tracer<'_> {
                 sh.tile.resize(light + 1, None);
             }
             if sh.tile[light].is_none() {
-                let fits = Capsule::around(self, entries, light).is_some_and(|c| {
+                let spread = *sh.group.get_or_insert_with(|| Spread::of(entries));
+                let fits = Capsule::around(self, &spread, light).is_some_and(|c| {
                     self.bundle_candidates(
                         c.center,
                         c.radius,
@@ -374,7 +406,8 @@ impl Tracer<'_> {
                     )
                 }));
             }
-            let Some(c) = Capsule::around(self, part, light) else {
+            let spread = *sh.blocks[block].get_or_insert_with(|| Spread::of(part));
+            let Some(c) = Capsule::around(self, &spread, light) else {
                 return untested;
             };
             match sh.tile[light].flatten() {

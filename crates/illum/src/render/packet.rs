@@ -63,6 +63,44 @@ fn sqrt4(v: Vec4) -> Vec4 {
     }
 }
 
+/// Up to [`PACKET`] hit points as structure of arrays, with their shading normals and the
+/// origins of their shadow rays: a block's lanes, gathered once for all its lights.
+#[derive(Clone, Copy)]
+pub(super) struct PacketPoints {
+    p: [[Vec4; 3]; GROUPS],
+    n: [[Vec4; 3]; GROUPS],
+    origin: [[Vec4; 3]; GROUPS],
+    count: usize,
+}
+
+impl PacketPoints {
+    /// The lanes `lane(0..count)` = (p, n, origin).
+    #[inline]
+    pub fn gather(count: usize, lane: impl Fn(usize) -> (Vec3A, Vec3A, Vec3A)) -> PacketPoints {
+        debug_assert!(count <= PACKET);
+        let mut at = [[[0.0f32; PACKET]; 3]; 3];
+        for k in 0..count {
+            let (p, n, o) = lane(k);
+            for (c, v) in at.iter_mut().zip([p, n, o]) {
+                c[0][k] = v.x;
+                c[1][k] = v.y;
+                c[2][k] = v.z;
+            }
+        }
+        let split = |c: &[[f32; PACKET]; 3]| -> [[Vec4; 3]; GROUPS] {
+            std::array::from_fn(|g| {
+                std::array::from_fn(|axis| Vec4::from_slice(&c[axis][4 * g..4 * g + 4]))
+            })
+        };
+        PacketPoints {
+            p: split(&at[0]),
+            n: split(&at[1]),
+            origin: split(&at[2]),
+            count,
+        }
+    }
+}
+
 /// The four lanes of group `g` of a 16-lane mask.
 #[inline(always)]
 fn group_bits(mask: u16, g: usize) -> u32 {
@@ -85,33 +123,16 @@ impl ShadowPacket {
         self.live |= 1 << lane;
     }
 
-    /// Aim the rays of lanes `0..count` of an empty packet at a point light at `position`: lane `k`'s ray leaves
-    /// `origin` (of `lane(k) = (p, n, origin)`) along `l = (position − p)/|position − p|` and
-    /// reaches to `|position − p| − epsilon` (at least 0) — the ray the scalar path casts from
-    /// `Light::sample(p)`, to the bit. Lanes whose normal `n` faces away (`n·l ≤ 0`, where no
-    /// light is asked for) or whose distance is 0 or not finite get no ray.
+    /// Aim the rays of an empty packet at a point light at `position`, one per lane of
+    /// `points`: lane `k`'s ray leaves its `origin` along `l = (position − p)/|position − p|`
+    /// and reaches to `|position − p| − epsilon` (at least 0) — the ray the scalar path casts
+    /// from `Light::sample(p)`, to the bit. Lanes whose normal `n` faces away (`n·l ≤ 0`, where
+    /// no light is asked for) or whose distance is 0 or not finite get no ray.
     #[inline]
-    pub fn aim_at_point(
-        &mut self,
-        position: Vec3A,
-        epsilon: f32,
-        count: usize,
-        lane: impl Fn(usize) -> (Vec3A, Vec3A, Vec3A),
-    ) {
-        debug_assert!(count <= PACKET);
-        for g in 0..count.div_ceil(4) {
-            let mut at = [[0.0f32; 4]; 9];
-            let lanes = (count - 4 * g).min(4);
-            for k in 0..lanes {
-                let (p, n, o) = lane(4 * g + k);
-                for (c, v) in at
-                    .iter_mut()
-                    .zip([p.x, p.y, p.z, n.x, n.y, n.z, o.x, o.y, o.z])
-                {
-                    c[k] = v;
-                }
-            }
-            let [px, py, pz, nx, ny, nz, ox, oy, oz] = at.map(Vec4::from_array);
+    pub fn aim_at_point(&mut self, position: Vec3A, epsilon: f32, points: &PacketPoints) {
+        for g in 0..points.count.div_ceil(4) {
+            let [px, py, pz] = points.p[g];
+            let [nx, ny, nz] = points.n[g];
             // towards(): to = position − p, distance = |to| ((x² + y²) + z², then √),
             // l = to / distance.
             let tx = Vec4::splat(position.x) - px;
@@ -122,10 +143,9 @@ impl ShadowPacket {
             let facing = (nx * lx + ny * ly + nz * lz).cmpgt(Vec4::ZERO);
             let ok =
                 facing & distance.cmpgt(Vec4::ZERO) & distance.cmplt(Vec4::splat(f32::INFINITY));
+            let lanes = (points.count - 4 * g).min(4);
             let bits = (ok.bitmask() & ((1 << lanes) - 1)) as u16;
-            self.ox[g] = ox;
-            self.oy[g] = oy;
-            self.oz[g] = oz;
+            [self.ox[g], self.oy[g], self.oz[g]] = points.origin[g];
             self.dx[g] = lx;
             self.dy[g] = ly;
             self.dz[g] = lz;
@@ -562,7 +582,11 @@ mod tests {
                 })
                 .collect();
             let mut packet = ShadowPacket::default();
-            packet.aim_at_point(position, epsilon, count, |k| lanes[k]);
+            packet.aim_at_point(
+                position,
+                epsilon,
+                &PacketPoints::gather(count, |k| lanes[k]),
+            );
             for (k, &(p, n, origin)) in lanes.iter().enumerate() {
                 let s = light.sample(p);
                 let expected = (n.dot(s.l) > 0.0 && s.distance > 0.0).then(|| {
