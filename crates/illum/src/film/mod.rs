@@ -37,7 +37,7 @@ impl Film {
         Film {
             width,
             height,
-            pixels: vec![Vec3A::ZERO; width as usize * height as usize],
+            pixels: zeroed(width as usize * height as usize),
         }
     }
 
@@ -47,28 +47,56 @@ impl Film {
         self.pixels[y as usize * self.width as usize + x as usize]
     }
 
-    /// The 8-bit RGB bytes of the image, row-major: [`encode_channel`] of every channel.
+    /// The 8-bit RGB bytes of the image, row-major: [`encode_channel`] of every channel. Large
+    /// images are converted in parallel, in runs of [`RGB8_RUN`] pixels.
     #[must_use]
     pub fn to_rgb8(&self, encoding: Encoding) -> Vec<u8> {
+        use rayon::prelude::*;
         let mut out = vec![0; self.pixels.len() * 3];
-        match encoding {
-            // The common case in a loop of its own, which the compiler vectorizes.
-            Encoding::Linear => {
-                for (o, p) in out.chunks_exact_mut(3).zip(&self.pixels) {
-                    o[0] = linear_byte(p.x);
-                    o[1] = linear_byte(p.y);
-                    o[2] = linear_byte(p.z);
+        out.par_chunks_mut(3 * RGB8_RUN)
+            .zip(self.pixels.par_chunks(RGB8_RUN))
+            .for_each(|(out, pixels)| match encoding {
+                // The common case in a loop of its own, which the compiler vectorizes.
+                Encoding::Linear => {
+                    for (o, p) in out.chunks_exact_mut(3).zip(pixels) {
+                        o[0] = linear_byte(p.x);
+                        o[1] = linear_byte(p.y);
+                        o[2] = linear_byte(p.z);
+                    }
                 }
-            }
-            Encoding::Srgb => {
-                for (o, p) in out.chunks_exact_mut(3).zip(&self.pixels) {
-                    o[0] = encode_channel(p.x, encoding);
-                    o[1] = encode_channel(p.y, encoding);
-                    o[2] = encode_channel(p.z, encoding);
+                Encoding::Srgb => {
+                    for (o, p) in out.chunks_exact_mut(3).zip(pixels) {
+                        o[0] = encode_channel(p.x, encoding);
+                        o[1] = encode_channel(p.y, encoding);
+                        o[2] = encode_channel(p.z, encoding);
+                    }
                 }
-            }
-        }
+            });
         out
+    }
+}
+
+/// Pixels per parallel run of [`Film::to_rgb8`] (a 1080p image is 32 runs).
+pub const RGB8_RUN: usize = 1 << 16;
+
+/// `n` zero colours, from zeroed memory: the allocator hands out fresh pages already zero, so a
+/// large film costs no pass of stores before the render (which then touches its pages from all
+/// threads at once) — `vec![Vec3A::ZERO; n]` stores every pixel on one thread first.
+fn zeroed(n: usize) -> Vec<Vec3A> {
+    if n == 0 {
+        return Vec::new();
+    }
+    let layout = std::alloc::Layout::array::<Vec3A>(n).expect("a film fits in memory");
+    // SAFETY: the layout has a non-zero size (n > 0, Vec3A is 16 bytes); all-zero bytes are a
+    // valid Vec3A (0.0, 0.0, 0.0 and a zero padding lane); the pointer comes from the global
+    // allocator with exactly the layout Vec<Vec3A> uses for capacity n, so the Vec may own and
+    // free it.
+    unsafe {
+        let ptr = std::alloc::alloc_zeroed(layout).cast::<Vec3A>();
+        if ptr.is_null() {
+            std::alloc::handle_alloc_error(layout);
+        }
+        Vec::from_raw_parts(ptr, n, n)
     }
 }
 
@@ -249,5 +277,51 @@ mod tests {
                 .collect();
             assert_eq!(film.to_rgb8(encoding), expected, "{encoding:?}");
         }
+    }
+
+    /// Across the parallel runs: a film of 2.5 runs of distinct values, each pixel's bytes
+    /// where the reference puts them.
+    #[test]
+    fn to_rgb8_keeps_every_pixel_in_place_across_runs() {
+        let n = RGB8_RUN * 5 / 2;
+        let film = Film {
+            width: n as u32,
+            height: 1,
+            pixels: (0..n)
+                .map(|i| {
+                    Vec3A::new(
+                        (i % 256) as f32 / 255.0,
+                        (i / 256 % 256) as f32 / 255.0,
+                        0.5,
+                    )
+                })
+                .collect(),
+        };
+        let bytes = film.to_rgb8(Encoding::Linear);
+        assert_eq!(bytes.len(), 3 * n);
+        for i in [
+            0,
+            1,
+            RGB8_RUN - 1,
+            RGB8_RUN,
+            RGB8_RUN + 1,
+            2 * RGB8_RUN,
+            n - 1,
+        ] {
+            assert_eq!(
+                bytes[3 * i..3 * i + 3],
+                [(i % 256) as u8, (i / 256 % 256) as u8, 128],
+                "pixel {i}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_new_film_is_black() {
+        let film = Film::new(1920, 3);
+        assert_eq!(film.pixels.len(), 1920 * 3);
+        assert!(film.pixels.iter().all(|&p| p == Vec3A::ZERO));
+        assert!(Film::new(0, 7).pixels.is_empty());
+        assert_eq!(Film::new(2, 2).get(1, 1), Vec3A::ZERO);
     }
 }
