@@ -274,7 +274,7 @@ impl Build<'_> {
         } else {
             self.best_split(prims, &bounds)
         };
-        let Some((axis, split)) = split else {
+        let Some((axis, split, lo, hi)) = split else {
             if fits_leaf && (prims.len() <= 4 * MAX_LEAF || depth >= MAX_BUILD_DEPTH) {
                 return index;
             }
@@ -283,7 +283,6 @@ impl Build<'_> {
             return self.interior(index, prims, first, mid, 0, depth);
         };
         // Partition by bin.
-        let (lo, hi) = self.centroid_range(prims, axis);
         let scale = BINS as f32 / (hi - lo);
         let mut mid = 0;
         for i in 0..prims.len() {
@@ -319,34 +318,38 @@ impl Build<'_> {
         index
     }
 
-    fn centroid_range(&self, prims: &[u32], axis: usize) -> (f32, f32) {
-        prims
-            .iter()
-            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &p| {
-                let c = self.centroids[p as usize][axis];
-                (lo.min(c), hi.max(c))
-            })
-    }
-
-    /// The axis and bin boundary with the lowest SAH cost, if it beats a leaf.
-    fn best_split(&self, prims: &[u32], bounds: &Aabb) -> Option<(usize, usize)> {
+    /// The axis and bin boundary with the lowest SAH cost, if it beats a leaf, with that axis's
+    /// centroid range (which the partition bins by).
+    fn best_split(&self, prims: &[u32], bounds: &Aabb) -> Option<(usize, usize, f32, f32)> {
         let leaf_cost = prims.len() as f32;
         let parent_area = bounds.half_area().max(f32::MIN_POSITIVE);
+        // The centroid range on all three axes in one pass, then all three axes binned in
+        // another (the same numbers as a pass per axis, in a third of the passes).
+        let (lo, hi) = prims.iter().fold(
+            (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
+            |(lo, hi), &p| {
+                let c = self.centroids[p as usize];
+                (lo.min(c), hi.max(c))
+            },
+        );
+        let usable = [0, 1, 2].map(|a| hi[a] > lo[a] && (hi[a] - lo[a]).is_finite());
+        let scale = [0, 1, 2].map(|a| BINS as f32 / (hi[a] - lo[a]));
+        let mut bin_bounds = [[Aabb::EMPTY; BINS]; 3];
+        let mut bin_count = [[0u32; BINS]; 3];
+        for &p in prims {
+            let c = self.centroids[p as usize];
+            let b = self.bounds[p as usize];
+            for axis in 0..3 {
+                if usable[axis] {
+                    let bin = (((c[axis] - lo[axis]) * scale[axis]) as usize).min(BINS - 1);
+                    bin_bounds[axis][bin] = bin_bounds[axis][bin].union(b);
+                    bin_count[axis][bin] += 1;
+                }
+            }
+        }
         let mut best: Option<(f32, usize, usize)> = None;
-        for axis in 0..3 {
-            let (lo, hi) = self.centroid_range(prims, axis);
-            if hi <= lo || !(hi - lo).is_finite() {
-                continue;
-            }
-            let scale = BINS as f32 / (hi - lo);
-            let mut bin_bounds = [Aabb::EMPTY; BINS];
-            let mut bin_count = [0u32; BINS];
-            for &p in prims {
-                let c = self.centroids[p as usize][axis];
-                let b = (((c - lo) * scale) as usize).min(BINS - 1);
-                bin_bounds[b] = bin_bounds[b].union(self.bounds[p as usize]);
-                bin_count[b] += 1;
-            }
+        for axis in (0..3).filter(|&a| usable[a]) {
+            let (bin_bounds, bin_count) = (&bin_bounds[axis], &bin_count[axis]);
             // Sweep from the right, then from the left.
             let mut right_area = [0f32; BINS];
             let mut right_count = [0u32; BINS];
@@ -375,9 +378,53 @@ impl Build<'_> {
         }
         match best {
             Some((cost, axis, split)) if cost < leaf_cost || prims.len() > u16::MAX as usize => {
-                Some((axis, split))
+                Some((axis, split, lo[axis], hi[axis]))
             }
             _ => None,
         }
+    }
+}
+
+#[cfg(test)]
+mod build_tests {
+    use super::*;
+
+    /// A fixed, irregular set of boxes (a 32-bit LCG), and the tree built over it: its leaf
+    /// order and node boxes hashed. The expected value is the tree the per-axis build (before
+    /// the single-pass binning) made, so the faster build makes the very same tree — and so the
+    /// same triangle order for meshes.
+    #[test]
+    fn the_build_makes_the_same_tree_as_before() {
+        let mut s = 12345u32;
+        let mut next = || {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (s >> 8) as f32 / (1u32 << 24) as f32
+        };
+        let boxes: Vec<Aabb> = (0..5000)
+            .map(|i| {
+                let c = Vec3A::new(next() * 10.0, next() * (1.0 + (i % 7) as f32), next() * 3.0);
+                let h = Vec3A::new(next(), next(), next()) * 0.2;
+                Aabb {
+                    min: c - h,
+                    max: c + h,
+                }
+            })
+            .collect();
+        let bvh = Bvh::build(&boxes);
+        let mut hash = 0xcbf2_9ce4_8422_2325u64;
+        let mut eat = |x: u32| {
+            for b in x.to_le_bytes() {
+                hash = (hash ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+            }
+        };
+        for &o in bvh.order() {
+            eat(o);
+        }
+        for n in &bvh.nodes {
+            for v in n.lo.iter().chain(&n.hi) {
+                eat(v.to_bits());
+            }
+        }
+        assert_eq!((bvh.node_count(), hash), (3321, 11_504_996_692_599_852_930));
     }
 }
