@@ -157,6 +157,21 @@ impl Tracer<'_> {
         let corners = [(x0, y0), (x0 + tw, y0), (x0, y0 + th), (x0 + tw, y0 + th)]
             .map(|(x, y)| self.frame.ray(x as f32, y as f32));
         let tile_listed = self.camera_candidates(&corners, TILE_LIMIT, &mut s.tile_candidates);
+        if tile_listed && s.tile_candidates.is_empty() && !self.has_unbounded() {
+            // No ray of the tile can hit anything: every sample is the background (a miss's
+            // colour in `shade_hit`), and a pixel their mean, summed as below.
+            let b = self.scene.image.background;
+            let px = if per_pixel == 1 {
+                b
+            } else {
+                (0..per_pixel).fold(glam::Vec3A::ZERO, |a, _| a + b) / per_pixel as f32
+            };
+            for y in y0..y0 + th {
+                let row = ((y - y0) * r.width() + x0 - r.x0) as usize;
+                rows[row..row + tw as usize].fill(px);
+            }
+            return;
+        }
         for by in (0..th).step_by(BLOCK) {
             for bx in (0..tw).step_by(BLOCK) {
                 let first = s.rays.len();

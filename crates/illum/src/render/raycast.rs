@@ -265,6 +265,12 @@ impl<'a> Tracer<'a> {
         }
     }
 
+    /// Whether the scene has unbounded objects (planes), which every ray may hit.
+    #[must_use]
+    pub(super) fn has_unbounded(&self) -> bool {
+        !self.unbounded.is_empty()
+    }
+
     /// ε, the offset of secondary-ray origins along the normal ([`EPSILON_SCALE`] · extent).
     #[must_use]
     pub fn epsilon(&self) -> f32 {
