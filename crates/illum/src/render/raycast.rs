@@ -521,6 +521,10 @@ impl<'a> Tracer<'a> {
         candidates: &[Candidate],
         out: &mut Vec<Option<Hit>>,
     ) {
+        if candidates.is_empty() && self.unbounded.is_empty() {
+            out.extend(rays.iter().map(|_| None));
+            return;
+        }
         let objects = &self.scene.objects;
         for chunk in rays.chunks(PACKET) {
             let mut packet = ClosestPacket::new(chunk);
