@@ -308,7 +308,9 @@ impl Tracer<'_> {
                 };
                 let named = &scene.materials[e.material];
                 let ray = &rays[e.sample];
-                let (reflected, transmitted) = if scene.shading.max_depth > 0 {
+                let m = &named.material;
+                let mirror_or_glass = m.k_r != Vec3A::ZERO || m.k_t != Vec3A::ZERO;
+                let (reflected, transmitted) = if scene.shading.max_depth > 0 && mirror_or_glass {
                     self.secondary(
                         ray,
                         e.p,
