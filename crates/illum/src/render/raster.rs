@@ -629,19 +629,28 @@ impl<'a> Rasterizer<'a> {
                     let (px1, py1) = (tile.x1 / n, tile.y1 / n);
                     rays.clear();
                     hits.clear();
+                    // A sample that sees nothing is shaded as a miss, which reads no ray: it
+                    // gets a placeholder instead of its camera ray.
+                    let unused = crate::geometry::Ray {
+                        origin: Vec3A::ZERO,
+                        dir: Vec3A::Z,
+                    };
                     for py in py0..py1 {
                         for px in px0..px1 {
                             for b in 0..n {
                                 for a in 0..n {
                                     let (sx, sy) = (px * n + a, py * n + b);
-                                    let (x, y) = self.position(sx, sy);
-                                    let ray = self.frame.ray(x, y);
                                     let i =
                                         (sy - tile.y0) as usize * stride + (sx - tile.x0) as usize;
-                                    hits.push(match ids[i] {
-                                        NONE => None,
-                                        id => self.hit(id, sx, sy, &ray),
-                                    });
+                                    let (ray, hit) = match ids[i] {
+                                        NONE => (unused, None),
+                                        id => {
+                                            let (x, y) = self.position(sx, sy);
+                                            let ray = self.frame.ray(x, y);
+                                            (ray, self.hit(id, sx, sy, &ray))
+                                        }
+                                    };
+                                    hits.push(hit);
                                     rays.push(ray);
                                 }
                             }
