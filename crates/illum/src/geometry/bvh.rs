@@ -73,8 +73,11 @@ impl Packed {
 struct Build<'a> {
     bounds: &'a [Aabb],
     centroids: Vec<Vec3A>,
-    nodes: Vec<Node>,
 }
+
+/// Subtrees over at least this many primitives build their two children in parallel (each
+/// into a node list of its own, appended in depth-first order: the same tree as one thread's).
+const PARALLEL_BUILD: usize = 4096;
 
 impl Bvh {
     /// Build over primitives with these bounds (SAH, binned). Empty input gives an empty tree.
@@ -84,14 +87,14 @@ impl Bvh {
         if bounds.is_empty() {
             return Bvh::default();
         }
-        let mut b = Build {
+        let b = Build {
             bounds,
             centroids: bounds.iter().map(Aabb::center).collect(),
-            nodes: Vec::with_capacity(2 * bounds.len() / MAX_LEAF + 1),
         };
-        b.node(&mut order, 0, 0);
+        let mut nodes = Vec::with_capacity(2 * bounds.len() / MAX_LEAF + 1);
+        b.node(&mut order, 0, 0, &mut nodes);
         Bvh {
-            nodes: b.nodes.iter().map(Packed::new).collect(),
+            nodes: nodes.iter().map(Packed::new).collect(),
             order,
         }
     }
@@ -251,14 +254,25 @@ impl Bvh {
     }
 }
 
+/// Node `n` of a subtree built on its own, moved to start at index `base`: an interior node's
+/// right child moves with it (a leaf's offset is a position in the primitive order, already
+/// absolute).
+fn moved(mut n: Node, base: u32) -> Node {
+    if n.count == 0 {
+        n.offset += base;
+    }
+    n
+}
+
 impl Build<'_> {
-    /// Build the subtree over `prims` (a slice of the order starting at `first`); returns its index.
-    fn node(&mut self, prims: &mut [u32], first: usize, depth: usize) -> u32 {
-        let index = self.nodes.len() as u32;
+    /// Build the subtree over `prims` (a slice of the order starting at `first`) at the end of
+    /// `nodes`; returns its index.
+    fn node(&self, prims: &mut [u32], first: usize, depth: usize, nodes: &mut Vec<Node>) -> u32 {
+        let index = nodes.len() as u32;
         let bounds = prims
             .iter()
             .fold(Aabb::EMPTY, |b, &p| b.union(self.bounds[p as usize]));
-        self.nodes.push(Node {
+        nodes.push(Node {
             min: bounds.min.to_array(),
             offset: first as u32,
             max: bounds.max.to_array(),
@@ -280,7 +294,7 @@ impl Build<'_> {
             }
             // No useful SAH split (all centroids equal, say): split in the middle by count.
             let mid = prims.len() / 2;
-            return self.interior(index, prims, first, mid, 0, depth);
+            return self.interior(index, prims, first, (mid, 0), depth, nodes);
         };
         // Partition by bin.
         let scale = BINS as f32 / (hi - lo);
@@ -296,22 +310,40 @@ impl Build<'_> {
         if mid == 0 || mid == prims.len() {
             mid = prims.len() / 2;
         }
-        self.interior(index, prims, first, mid, axis, depth)
+        self.interior(index, prims, first, (mid, axis), depth, nodes)
     }
 
+    /// Make node `index` an interior node split at `mid` along `axis`: its left child follows
+    /// it, its right child follows the left subtree.
     fn interior(
-        &mut self,
+        &self,
         index: u32,
         prims: &mut [u32],
         first: usize,
-        mid: usize,
-        axis: usize,
+        (mid, axis): (usize, usize),
         depth: usize,
+        nodes: &mut Vec<Node>,
     ) -> u32 {
+        let parallel = prims.len() >= PARALLEL_BUILD;
         let (l, r) = prims.split_at_mut(mid);
-        self.node(l, first, depth + 1);
-        let right = self.node(r, first + mid, depth + 1);
-        let n = &mut self.nodes[index as usize];
+        let right = if parallel {
+            let subtree = |prims: &mut [u32], first: usize| {
+                let mut v = Vec::with_capacity(2 * prims.len() / MAX_LEAF + 1);
+                self.node(prims, first, depth + 1, &mut v);
+                v
+            };
+            let (left, right) = rayon::join(|| subtree(l, first), || subtree(r, first + mid));
+            // Their node indices count from their own roots: move them to where they land.
+            let base = nodes.len() as u32;
+            nodes.extend(left.into_iter().map(|n| moved(n, base)));
+            let right_base = nodes.len() as u32;
+            nodes.extend(right.into_iter().map(|n| moved(n, right_base)));
+            right_base
+        } else {
+            self.node(l, first, depth + 1, nodes);
+            self.node(r, first + mid, depth + 1, nodes)
+        };
+        let n = &mut nodes[index as usize];
         n.count = 0;
         n.offset = right;
         n.axis = axis as u16;
