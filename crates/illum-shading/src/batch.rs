@@ -15,6 +15,17 @@
 //! once with AVX2 (two 8-wide registers), and the AVX2 copy is chosen at run time when the CPU
 //! has it. No fused multiply-adds are formed (Rust never contracts `a * b + c`), so both copies
 //! give the same bits.
+//!
+//! A batch is shaded by one of two kernels, chosen for the whole call. The fast one takes what
+//! most renders give it: a constant `k_s` and no point spot light (whose factor needs `powf`
+//! per point). It works on eight points at a time, so a point's P, N, V and colour stay in
+//! registers; folds each light's colours with the material's once per block (lane by lane in
+//! a block of several materials, the same products); computes `N·L` and `L·V` as
+//! `(N·(P_l − P))/d` without forming `L`; skips the attenuation and visibility factors where
+//! they are 1; and sums the terms into one colour. Other calls go through the general kernel.
+//! Either way a point's colour does not depend on which points share its block — the
+//! renderer's tiles and the rasterizer's batches give the same bits — except through `H`, which
+//! is one vector for a block whose `V` is uniform.
 
 // Lane loops index several arrays at once; iterators would hide that they are lanes.
 #![allow(clippy::needless_range_loop)]
@@ -59,6 +70,8 @@ struct Block {
     material: [u32; LANES],
     /// Whether the lanes have different materials (padding lanes repeat lane 0's).
     mixed: bool,
+    /// Whether the lanes' `V` are not all the same (or one is NaN).
+    mixed_v: bool,
 }
 
 impl PointBatch {
@@ -85,10 +98,13 @@ impl PointBatch {
                 v: lanes(point.v),
                 material: [material; LANES],
                 mixed: false,
+                #[allow(clippy::eq_op)] // NaN
+                mixed_v: point.v != point.v,
             });
         }
         let b = self.blocks.last_mut().expect("a block was just pushed");
         b.mixed |= material != b.material[0];
+        b.mixed_v |= point.v != Vec3A::new(b.v[0][0], b.v[1][0], b.v[2][0]);
         for (lanes, value) in [
             (&mut b.p, point.p),
             (&mut b.n, point.n),
@@ -132,6 +148,71 @@ impl PointBatch {
         let (b, k) = (&self.blocks[i / LANES], i % LANES);
         let at = |a: &[Lanes; 3]| Vec3A::new(a[0][k], a[1][k], a[2][k]);
         SurfacePoint::new(at(&b.p), at(&b.n), at(&b.v))
+    }
+
+    /// The eye-plane depth `(P − eye)·forward` of every point into `out[..self.len()]`, as
+    /// `(p - eye).dot(forward)` computes it: the `z` that [`Fog::apply_all`](crate::Fog::apply_all)
+    /// and [`DepthCue::apply_all`](crate::DepthCue::apply_all) take.
+    ///
+    /// ```
+    /// use illum_shading::{PointBatch, SurfacePoint, Vec3A};
+    /// let mut batch = PointBatch::default();
+    /// batch.push(&SurfacePoint::new(Vec3A::new(1.0, 2.0, -5.0), Vec3A::Z, Vec3A::Z), 0);
+    /// let mut z = [0.0];
+    /// // Eye at the origin looking down −z: the depth is −p.z = 5.
+    /// batch.depths(Vec3A::ZERO, -Vec3A::Z, &mut z);
+    /// assert_eq!(z, [5.0]);
+    /// ```
+    ///
+    /// # Panics
+    /// If `out` is shorter than the batch.
+    pub fn depths(&self, eye: Vec3A, forward: Vec3A, out: &mut [f32]) {
+        assert!(out.len() >= self.len, "output shorter than the batch");
+        let out = &mut out[..self.len];
+        for (block, out) in self.blocks.iter().zip(out.chunks_mut(LANES)) {
+            let mut z = [0.0; LANES];
+            for k in 0..LANES {
+                // glam's order: (x·x' + y·y') + z·z'.
+                let d = [
+                    block.p[0][k] - eye.x,
+                    block.p[1][k] - eye.y,
+                    block.p[2][k] - eye.z,
+                ];
+                z[k] = d[0] * forward.x + d[1] * forward.y + d[2] * forward.z;
+            }
+            out.copy_from_slice(&z[..out.len()]);
+        }
+    }
+
+    /// The distance `|P − eye|` of every point into `out[..self.len()]`, as
+    /// `(p - eye).length()` computes it (the depth cue's radial distance).
+    ///
+    /// ```
+    /// use illum_shading::{PointBatch, SurfacePoint, Vec3A};
+    /// let mut batch = PointBatch::default();
+    /// batch.push(&SurfacePoint::new(Vec3A::new(3.0, 4.0, 0.0), Vec3A::Z, Vec3A::Z), 0);
+    /// let mut d = [0.0];
+    /// batch.distances(Vec3A::ZERO, &mut d);
+    /// assert_eq!(d, [5.0]); // √(3² + 4²)
+    /// ```
+    ///
+    /// # Panics
+    /// If `out` is shorter than the batch.
+    pub fn distances(&self, eye: Vec3A, out: &mut [f32]) {
+        assert!(out.len() >= self.len, "output shorter than the batch");
+        let out = &mut out[..self.len];
+        for (block, out) in self.blocks.iter().zip(out.chunks_mut(LANES)) {
+            let mut r = [0.0; LANES];
+            for k in 0..LANES {
+                let d = [
+                    block.p[0][k] - eye.x,
+                    block.p[1][k] - eye.y,
+                    block.p[2][k] - eye.z,
+                ];
+                r[k] = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            }
+            out.copy_from_slice(&r[..out.len()]);
+        }
     }
 
     /// The material index of the `i`-th point.
@@ -237,7 +318,7 @@ pub fn shade_batch<V: Visibility>(
             return;
         }
     }
-    shade_all::<Portable, V>(settings, &factors, lights, batch, &mut visible, out);
+    shade_all::<Portable, Portable<8>, V>(settings, &factors, lights, batch, &mut visible, out);
 }
 
 /// [`shade_batch`] with the kernel compiled for the baseline target whatever the CPU has: for
@@ -252,7 +333,7 @@ pub fn shade_batch_portable<V: Visibility>(
     out: &mut [Vec3A],
 ) {
     let factors = prepare(settings, materials, batch, out);
-    shade_all::<Portable, V>(settings, &factors, lights, batch, &mut visible, out);
+    shade_all::<Portable, Portable<8>, V>(settings, &factors, lights, batch, &mut visible, out);
 }
 
 fn prepare(
@@ -302,11 +383,12 @@ unsafe fn shade_avx2<V: Visibility>(
     visible: &mut V,
     out: &mut [Vec3A],
 ) {
-    shade_all::<avx2::F8, V>(settings, factors, lights, batch, visible, out);
+    shade_all::<avx2::F8, avx2::F1, V>(settings, factors, lights, batch, visible, out);
 }
 
+/// Every block: by [`shade_block_fast`] where it applies, else by [`shade_block`].
 #[inline(always)]
-fn shade_all<S: Simd, V: Visibility>(
+fn shade_all<S: Simd, S8: Simd8, V: Visibility>(
     settings: &Settings,
     factors: &[Factors],
     lights: &[Light],
@@ -314,17 +396,80 @@ fn shade_all<S: Simd, V: Visibility>(
     visible: &mut V,
     out: &mut [Vec3A],
 ) {
+    let fast = if settings.specular_weight == SpecularWeight::Constant {
+        lights.iter().map(FastLight::of).collect::<Option<Vec<_>>>()
+    } else {
+        None
+    };
+    let fast = fast.as_deref();
+    // Direct calls (not a function pointer), so each inlines into its caller and is compiled
+    // with the caller's target features.
+    let args = (settings, factors, lights, fast, batch, visible, out);
+    match settings.model {
+        Model::Ambient => blocks::<S, S8, V, AMBIENT>(args),
+        Model::Lambert => blocks::<S, S8, V, LAMBERT>(args),
+        Model::Phong => blocks::<S, S8, V, PHONG>(args),
+        Model::BlinnPhong | Model::Gl => blocks::<S, S8, V, BLINN>(args),
+    }
+}
+
+/// What [`blocks`] needs.
+type BlockArgs<'a, V> = (
+    &'a Settings,
+    &'a [Factors],
+    &'a [Light],
+    Option<&'a [FastLight]>,
+    &'a PointBatch,
+    &'a mut V,
+    &'a mut [Vec3A],
+);
+
+#[inline(always)]
+fn blocks<S: Simd, S8: Simd8, V: Visibility, const MODEL: u8>(args: BlockArgs<'_, V>) {
+    let (settings, factors, lights, fast, batch, visible, out) = args;
+    // H per light at infinity for the last uniform V seen (Blinn-Phong).
+    let mut halfway: Vec<Option<Vec3A>> = Vec::new();
+    let mut halfway_v = None;
+    let at_infinity = fast.is_some_and(|f| f.iter().any(|l| !l.point));
+    let mut mixed = MixedLanes::new();
     for (i, block) in batch.blocks.iter().enumerate() {
         let start = i * LANES;
         let count = (batch.len - start).min(LANES);
-        let color = shade_block::<S, V>(settings, factors, lights, block, start, count, visible);
-        let color = [
-            color[0].to_array(),
-            color[1].to_array(),
-            color[2].to_array(),
-        ];
-        for (k, o) in out[start..start + count].iter_mut().enumerate() {
-            *o = Vec3A::new(color[0][k], color[1][k], color[2][k]);
+        let f = &factors[block.material[0] as usize];
+        if let Some(fast) = fast {
+            let h: &[Option<Vec3A>] = if MODEL == BLINN && at_infinity && !block.mixed_v {
+                let v0 = Vec3A::new(block.v[0][0], block.v[1][0], block.v[2][0]);
+                if halfway_v != Some(v0) {
+                    halfway.clear();
+                    halfway.extend(
+                        fast.iter()
+                            .map(|l| (!l.point).then(|| (l.at + v0).normalize_or_zero())),
+                    );
+                    halfway_v = Some(v0);
+                }
+                &halfway
+            } else {
+                &[]
+            };
+            let bits = if MODEL == PHONG || MODEL == BLINN {
+                f.exponent
+            } else {
+                Some(0)
+            };
+            if block.mixed {
+                mixed.gather(factors, &block.material);
+                shade_block_fast::<S8, V, MODEL, true>(
+                    fast, f, bits, &mixed, h, block, start, count, visible, out,
+                );
+            } else {
+                shade_block_fast::<S8, V, MODEL, false>(
+                    fast, f, bits, &mixed, h, block, start, count, visible, out,
+                );
+            }
+        } else {
+            let color =
+                shade_block::<S, V>(settings, factors, lights, block, start, count, visible);
+            S::store3(&color, &mut out[start..start + count]);
         }
     }
 }
@@ -350,20 +495,29 @@ trait Simd:
     }
     /// `if mask { a } else { b }` lane by lane.
     fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
+    /// Write lanes `0..out.len()` of three channels as colours (`out.len() ≤ LANES`).
+    #[inline(always)]
+    fn store3(c: &[Self; 3], out: &mut [Vec3A]) {
+        let c = [c[0].to_array(), c[1].to_array(), c[2].to_array()];
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = Vec3A::new(c[0][k], c[1][k], c[2][k]);
+        }
+    }
 }
 
-/// The portable lanes: plain arrays, which the compiler vectorises as it can.
+/// The portable lanes: plain arrays, which the compiler vectorises as it can (`N` is
+/// [`LANES`] for [`Simd`], 8 for [`Simd8`]).
 #[derive(Clone, Copy)]
-struct Portable(Lanes);
+struct Portable<const N: usize = LANES>([f32; N]);
 
 macro_rules! portable_op {
     ($trait:ident, $method:ident, $op:tt) => {
-        impl $trait for Portable {
-            type Output = Portable;
+        impl<const N: usize> $trait for Portable<N> {
+            type Output = Portable<N>;
             #[inline(always)]
-            fn $method(self, o: Portable) -> Portable {
-                let mut r = [0.0; LANES];
-                for k in 0..LANES {
+            fn $method(self, o: Portable<N>) -> Portable<N> {
+                let mut r = [0.0; N];
+                for k in 0..N {
                     r[k] = self.0[k] $op o.0[k];
                 }
                 Portable(r)
@@ -378,17 +532,48 @@ portable_op!(Div, div, /);
 
 /// A lane mask of the portable lanes.
 #[derive(Clone, Copy)]
-struct PortableMask([bool; LANES]);
+struct PortableMask<const N: usize = LANES>([bool; N]);
 
-impl BitAnd for PortableMask {
-    type Output = PortableMask;
+impl<const N: usize> BitAnd for PortableMask<N> {
+    type Output = PortableMask<N>;
     #[inline(always)]
-    fn bitand(self, o: PortableMask) -> PortableMask {
-        let mut r = [false; LANES];
-        for k in 0..LANES {
+    fn bitand(self, o: PortableMask<N>) -> PortableMask<N> {
+        let mut r = [false; N];
+        for k in 0..N {
             r[k] = self.0[k] & o.0[k];
         }
         PortableMask(r)
+    }
+}
+
+impl<const N: usize> Portable<N> {
+    #[inline(always)]
+    fn lanes_max(self, o: Portable<N>) -> Portable<N> {
+        let mut r = [0.0; N];
+        for k in 0..N {
+            r[k] = if self.0[k] > o.0[k] {
+                self.0[k]
+            } else {
+                o.0[k]
+            };
+        }
+        Portable(r)
+    }
+    #[inline(always)]
+    fn lanes_gt(self, o: Portable<N>) -> PortableMask<N> {
+        let mut r = [false; N];
+        for k in 0..N {
+            r[k] = self.0[k] > o.0[k];
+        }
+        PortableMask(r)
+    }
+    #[inline(always)]
+    fn lanes_select(mask: PortableMask<N>, a: Portable<N>, b: Portable<N>) -> Portable<N> {
+        let mut r = [0.0; N];
+        for k in 0..N {
+            r[k] = if mask.0[k] { a.0[k] } else { b.0[k] };
+        }
+        Portable(r)
     }
 }
 
@@ -412,9 +597,76 @@ impl Simd for Portable {
     }
     #[inline(always)]
     fn max(self, o: Portable) -> Portable {
-        let mut r = [0.0; LANES];
-        for k in 0..LANES {
-            r[k] = if self.0[k] > o.0[k] {
+        self.lanes_max(o)
+    }
+    #[inline(always)]
+    fn gt(self, o: Portable) -> PortableMask {
+        self.lanes_gt(o)
+    }
+    #[inline(always)]
+    fn select(mask: PortableMask, a: Portable, b: Portable) -> Portable {
+        Portable::lanes_select(mask, a, b)
+    }
+}
+
+/// Eight `f32` lanes: what the fast kernel ([`shade_block_fast`]) works in, half a block at a
+/// time, so that a point's P, N, V and colour stay in registers. Each operation gives the IEEE
+/// result of the scalar operation lane by lane, as [`Simd`].
+trait Simd8:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self>
+{
+    type Mask: Copy + BitAnd<Output = Self::Mask>;
+    fn splat(x: f32) -> Self;
+    fn load(a: &[f32; 8]) -> Self;
+    fn to_array(self) -> [f32; 8];
+    fn sqrt(self) -> Self;
+    /// `if self > other { self } else { other }` (so a NaN `self` gives `other`).
+    fn max(self, other: Self) -> Self;
+    /// `if self < other { self } else { other }` (so a NaN `self` gives `other`).
+    fn min(self, other: Self) -> Self;
+    fn gt(self, other: Self) -> Self::Mask;
+    #[inline(always)]
+    fn lt(self, other: Self) -> Self::Mask {
+        other.gt(self)
+    }
+    fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
+    /// Write lanes `0..out.len()` of three channels as colours (`out.len() ≤ 8`).
+    #[inline(always)]
+    fn store3(c: &[Self; 3], out: &mut [Vec3A]) {
+        let c = [c[0].to_array(), c[1].to_array(), c[2].to_array()];
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = Vec3A::new(c[0][k], c[1][k], c[2][k]);
+        }
+    }
+}
+
+impl Simd8 for Portable<8> {
+    type Mask = PortableMask<8>;
+    #[inline(always)]
+    fn splat(x: f32) -> Self {
+        Portable([x; 8])
+    }
+    #[inline(always)]
+    fn load(a: &[f32; 8]) -> Self {
+        Portable(*a)
+    }
+    #[inline(always)]
+    fn to_array(self) -> [f32; 8] {
+        self.0
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        Portable(self.0.map(f32::sqrt))
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        self.lanes_max(o)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        let mut r = [0.0; 8];
+        for k in 0..8 {
+            r[k] = if self.0[k] < o.0[k] {
                 self.0[k]
             } else {
                 o.0[k]
@@ -423,20 +675,12 @@ impl Simd for Portable {
         Portable(r)
     }
     #[inline(always)]
-    fn gt(self, o: Portable) -> PortableMask {
-        let mut r = [false; LANES];
-        for k in 0..LANES {
-            r[k] = self.0[k] > o.0[k];
-        }
-        PortableMask(r)
+    fn gt(self, o: Self) -> PortableMask<8> {
+        self.lanes_gt(o)
     }
     #[inline(always)]
-    fn select(mask: PortableMask, a: Portable, b: Portable) -> Portable {
-        let mut r = [0.0; LANES];
-        for k in 0..LANES {
-            r[k] = if mask.0[k] { a.0[k] } else { b.0[k] };
-        }
-        Portable(r)
+    fn select(mask: PortableMask<8>, a: Self, b: Self) -> Self {
+        Portable::lanes_select(mask, a, b)
     }
 }
 
@@ -446,7 +690,8 @@ impl Simd for Portable {
 /// that is what makes the intrinsics below sound.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::{Lanes, Simd, LANES};
+    use super::{Lanes, Simd, Simd8, LANES};
+    use glam::Vec3A;
     use std::arch::x86_64::*;
     use std::ops::{Add, BitAnd, Div, Mul, Sub};
 
@@ -495,6 +740,17 @@ mod avx2 {
     // SAFETY (every method): F8 exists only where AVX2 is available.
     impl Simd for F8 {
         type Mask = M8;
+        /// Half by half, as [`F1`] does it.
+        #[inline(always)]
+        fn store3(c: &[F8; 3], out: &mut [Vec3A]) {
+            let half = |h: usize| [F1(c[0].0[h]), F1(c[1].0[h]), F1(c[2].0[h])];
+            let split = out.len().min(8);
+            let (lo, hi) = out.split_at_mut(split);
+            F1::store3(&half(0), lo);
+            if !hi.is_empty() {
+                F1::store3(&half(1), hi);
+            }
+        }
         #[inline(always)]
         fn splat(x: f32) -> F8 {
             unsafe { F8([_mm256_set1_ps(x); 2]) }
@@ -550,6 +806,114 @@ mod avx2 {
             }
         }
     }
+    /// One register of eight lanes, for [`Simd8`].
+    #[derive(Clone, Copy)]
+    pub(super) struct F1(__m256);
+
+    /// Its lane mask.
+    #[derive(Clone, Copy)]
+    pub(super) struct M1(__m256);
+
+    macro_rules! avx_op1 {
+        ($trait:ident, $method:ident, $intrinsic:ident) => {
+            impl $trait for F1 {
+                type Output = F1;
+                #[inline(always)]
+                fn $method(self, o: F1) -> F1 {
+                    // SAFETY: F1 exists only where AVX2 is available (as F8).
+                    unsafe { F1($intrinsic(self.0, o.0)) }
+                }
+            }
+        };
+    }
+    avx_op1!(Add, add, _mm256_add_ps);
+    avx_op1!(Sub, sub, _mm256_sub_ps);
+    avx_op1!(Mul, mul, _mm256_mul_ps);
+    avx_op1!(Div, div, _mm256_div_ps);
+
+    impl BitAnd for M1 {
+        type Output = M1;
+        #[inline(always)]
+        fn bitand(self, o: M1) -> M1 {
+            // SAFETY: as above.
+            unsafe { M1(_mm256_and_ps(self.0, o.0)) }
+        }
+    }
+
+    // SAFETY (every method): F1 exists only where AVX2 is available.
+    impl Simd8 for F1 {
+        type Mask = M1;
+        #[inline(always)]
+        fn splat(x: f32) -> F1 {
+            unsafe { F1(_mm256_set1_ps(x)) }
+        }
+        #[inline(always)]
+        fn load(a: &[f32; 8]) -> F1 {
+            unsafe { F1(_mm256_loadu_ps(a.as_ptr())) }
+        }
+        #[inline(always)]
+        fn to_array(self) -> [f32; 8] {
+            let mut a = [0.0; 8];
+            unsafe { _mm256_storeu_ps(a.as_mut_ptr(), self.0) };
+            a
+        }
+        #[inline(always)]
+        fn sqrt(self) -> F1 {
+            unsafe { F1(_mm256_sqrt_ps(self.0)) }
+        }
+        #[inline(always)]
+        fn max(self, o: F1) -> F1 {
+            // maxps returns its second operand unless the first is greater: the trait's rule.
+            unsafe { F1(_mm256_max_ps(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn min(self, o: F1) -> F1 {
+            // minps returns its second operand unless the first is less.
+            unsafe { F1(_mm256_min_ps(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn gt(self, o: F1) -> M1 {
+            unsafe { M1(_mm256_cmp_ps::<_CMP_GT_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn select(mask: M1, a: F1, b: F1) -> F1 {
+            unsafe { F1(_mm256_blendv_ps(b.0, a.0, mask.0)) }
+        }
+        /// A transpose in registers: `to_array` and eight scalar reads per channel would each
+        /// wait for a store to be forwarded to a narrower load.
+        #[inline(always)]
+        fn store3(c: &[F1; 3], out: &mut [Vec3A]) {
+            if out.len() != 8 {
+                let c = [c[0].to_array(), c[1].to_array(), c[2].to_array()];
+                for (k, o) in out.iter_mut().enumerate() {
+                    *o = Vec3A::new(c[0][k], c[1][k], c[2][k]);
+                }
+                return;
+            }
+            unsafe {
+                let (r, g, b) = (c[0].0, c[1].0, c[2].0);
+                let zero = _mm256_setzero_ps();
+                // r0 g0 r1 g1 | r4 g4 r5 g5, and so on.
+                let rg_lo = _mm256_unpacklo_ps(r, g);
+                let rg_hi = _mm256_unpackhi_ps(r, g);
+                let b_lo = _mm256_unpacklo_ps(b, zero);
+                let b_hi = _mm256_unpackhi_ps(b, zero);
+                // Points k and k + 4 in the two 128-bit halves: r g b 0.
+                let p = [
+                    _mm256_shuffle_ps::<0x44>(rg_lo, b_lo),
+                    _mm256_shuffle_ps::<0xEE>(rg_lo, b_lo),
+                    _mm256_shuffle_ps::<0x44>(rg_hi, b_hi),
+                    _mm256_shuffle_ps::<0xEE>(rg_hi, b_hi),
+                ];
+                // Vec3A is one 16-byte SSE register, x y z in its first three floats.
+                let dst = out.as_mut_ptr().cast::<f32>();
+                for (k, q) in p.into_iter().enumerate() {
+                    _mm_storeu_ps(dst.add(k * 4), _mm256_castps256_ps128(q));
+                    _mm_storeu_ps(dst.add((k + 4) * 4), _mm256_extractf128_ps::<1>(q));
+                }
+            }
+        }
+    }
 }
 
 /// Three lanes of vectors.
@@ -593,16 +957,6 @@ fn gather<S: Simd>(
         out[2][k] = c.z;
     }
     load3(&out)
-}
-
-/// The same value in every lane, if it is.
-#[inline(always)]
-fn uniform(a: &[Lanes; 3]) -> Option<Vec3A> {
-    let mut same = true;
-    for k in 1..LANES {
-        same &= a[0][k] == a[0][0] && a[1][k] == a[1][0] && a[2][k] == a[2][0];
-    }
-    same.then(|| Vec3A::new(a[0][0], a[1][0], a[2][0]))
 }
 
 #[inline(always)]
@@ -651,7 +1005,7 @@ fn shade_block<S: Simd, V: Visibility>(
                 LightKind::Directional { .. } | LightKind::DirectionalSpot { .. }
             )
         }) {
-        uniform(&block.v)
+        (!block.mixed_v).then(|| Vec3A::new(block.v[0][0], block.v[1][0], block.v[2][0]))
     } else {
         None
     };
@@ -805,7 +1159,8 @@ enum Exponent {
     Uniform(u32),
     /// Whole numbers that differ: repeated squaring lane by lane.
     Whole([u32; LANES]),
-    /// Some exponent is fractional or larger than [`MAX_SQUARING_EXPONENT`]: `powf`.
+    /// Some exponent is fractional or larger than [`MAX_SQUARING_EXPONENT`]: `powf` for
+    /// those lanes, repeated squaring for the others.
     Real(Lanes),
 }
 
@@ -832,7 +1187,7 @@ impl Exponent {
     }
 }
 
-/// `x^n` lane by lane for `x ≥ 0`: by repeated squaring when every `n` is a whole number up to
+/// `x^n` lane by lane for `x ≥ 0`: by repeated squaring where `n` is a whole number up to
 /// [`MAX_SQUARING_EXPONENT`] (`x^0 = 1`, as `powf`), else by `powf`.
 #[inline(always)]
 fn pow<S: Simd>(x: S, n: &Exponent) -> S {
@@ -856,10 +1211,21 @@ fn pow<S: Simd>(x: S, n: &Exponent) -> S {
             S::from_array(std::array::from_fn(|k| powi_by_squaring(xs[k], bits[k])))
         }
         Exponent::Real(n) => {
+            // Each lane by its own exponent's rule, so a lane's bits do not depend on the
+            // exponents of the other lanes of its block.
             let xs = x.to_array();
-            S::from_array(std::array::from_fn(|k| xs[k].powf(n[k])))
+            S::from_array(std::array::from_fn(|k| match whole(n[k]) {
+                Some(bits) => powi_by_squaring(xs[k], bits),
+                None => xs[k].powf(n[k]),
+            }))
         }
     }
+}
+
+/// `n` as the bits [`pow`] squares by, if it is a whole number up to [`MAX_SQUARING_EXPONENT`].
+#[inline(always)]
+fn whole(n: f32) -> Option<u32> {
+    (n.fract() == 0.0 && (0.0..=MAX_SQUARING_EXPONENT).contains(&n)).then_some(n as u32)
 }
 
 /// `x^n` by the same squarings as the uniform path of [`pow`], one lane.
@@ -876,4 +1242,326 @@ fn powi_by_squaring(x: f32, mut bits: u32) -> f32 {
         }
     }
     result
+}
+
+/// The models the fast kernel is compiled for, as const parameters.
+const AMBIENT: u8 = 0;
+const LAMBERT: u8 = 1;
+const PHONG: u8 = 2;
+const BLINN: u8 = 3;
+
+/// A light as the fast kernel reads it: a point light or a light at infinity (with its spot
+/// factor, the same at every point), nothing per point that needs `powf`.
+#[derive(Clone, Copy)]
+struct FastLight {
+    /// The position of a point light, or `L` of a light at infinity.
+    at: Vec3A,
+    point: bool,
+    /// The spot factor of a light at infinity (1 without a cone); 1 for a point light.
+    spot: f32,
+    attenuation: crate::Attenuation,
+    diffuse: Vec3A,
+    specular: Vec3A,
+    ambient: Vec3A,
+}
+
+impl FastLight {
+    /// The light in the fast kernel's terms, if it has them: every light but a point spot.
+    fn of(light: &Light) -> Option<FastLight> {
+        let (at, point, spot) = match light.kind {
+            LightKind::Point { position } => (position, true, 1.0),
+            LightKind::Directional { direction } => (-direction, false, 1.0),
+            LightKind::DirectionalSpot { direction, spot } => {
+                (-direction, false, spot.factor(-direction))
+            }
+            LightKind::Spot { .. } => return None,
+        };
+        Some(FastLight {
+            at,
+            point,
+            spot,
+            attenuation: if point {
+                light.attenuation
+            } else {
+                crate::Attenuation::None
+            },
+            diffuse: light.diffuse,
+            specular: light.specular,
+            ambient: light.ambient,
+        })
+    }
+}
+
+/// `f_att` lane by lane: [`crate::Attenuation::factor`]'s operations in its order.
+#[inline(always)]
+fn attenuate<S: Simd8>(a: crate::Attenuation, d: S) -> S {
+    use crate::{Attenuation, MIN_DENOMINATOR};
+    let (one, min) = (S::splat(1.0), S::splat(MIN_DENOMINATOR));
+    match a {
+        Attenuation::None => one,
+        Attenuation::Elementary { d0 } => one / (d + S::splat(d0)).max(min),
+        Attenuation::Clamped { kc, kl, kq } => {
+            let q = S::splat(kc) + S::splat(kl) * d + S::splat(kq) * d * d;
+            (one / q.max(min)).min(one)
+        }
+        Attenuation::OpenGl { kc, kl, kq } => {
+            one / (S::splat(kc) + S::splat(kl) * d + S::splat(kq) * d * d).max(min)
+        }
+    }
+}
+
+/// `x^bits` by repeated squaring, the squarings of [`pow`]'s uniform case.
+#[inline(always)]
+fn pow_uniform<S: Simd8>(x: S, mut bits: u32) -> S {
+    let mut result = S::splat(1.0);
+    let mut power = x;
+    while bits != 0 {
+        if bits & 1 != 0 {
+            result = result * power;
+        }
+        bits >>= 1;
+        if bits != 0 {
+            power = power * power;
+        }
+    }
+    result
+}
+
+/// [`shade_block`] for a block of one material with a whole exponent `bits`, lights that
+/// [`FastLight::of`] takes and a constant `k_s`: the same terms, half a block at a time, each
+/// light's colours folded with the material's once per block, and the terms summed into one
+/// colour per point (`E + k_a I_a O_d` first, then light by light ambient, diffuse, specular).
+/// `halfway[i]` is `H` of light `i` for the whole block when the block's `V` is uniform and the
+/// light at infinity (the model Blinn-Phong), else `None`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn shade_block_fast<S: Simd8, V: Visibility, const MODEL: u8, const MIXED: bool>(
+    lights: &[FastLight],
+    f: &Factors,
+    bits: Option<u32>,
+    mixed: &MixedLanes,
+    halfway: &[Option<Vec3A>],
+    block: &Block,
+    start: usize,
+    count: usize,
+    visible: &mut V,
+    out: &mut [Vec3A],
+) {
+    let specular_model = MODEL == PHONG || MODEL == BLINN;
+    let (zero, one) = (S::splat(0.0), S::splat(1.0));
+    for half in 0..count.div_ceil(8) {
+        let lo = half * 8;
+        let lanes = |a: &[Lanes; 3]| -> V3x<S> {
+            let at = |c: &Lanes| S::load(c[lo..lo + 8].try_into().expect("8 lanes"));
+            [at(&a[0]), at(&a[1]), at(&a[2])]
+        };
+        let (p, n, v) = (lanes(&block.p), lanes(&block.n), lanes(&block.v));
+        let n_dot_v = if specular_model { dot8(&n, &v) } else { zero };
+        let mut c = if MIXED {
+            lanes(&mixed.base)
+        } else {
+            [S::splat(f.base.x), S::splat(f.base.y), S::splat(f.base.z)]
+        };
+        // A light's colour times the material's: the same product lane by lane either way.
+        let times = |light: Vec3A, uniform: Vec3A, lanes_of: &[Lanes; 3]| -> V3x<S> {
+            if MIXED {
+                let m = lanes(lanes_of);
+                [
+                    S::splat(light.x) * m[0],
+                    S::splat(light.y) * m[1],
+                    S::splat(light.z) * m[2],
+                ]
+            } else {
+                let k = light * uniform;
+                [S::splat(k.x), S::splat(k.y), S::splat(k.z)]
+            }
+        };
+        for (index, light) in lights.iter().enumerate() {
+            // N·L, L·V, and (for the shadow question) L and d.
+            let (n_dot_l, l_dot_v, to_inv, distance, f_att);
+            if light.point {
+                let to = [
+                    S::splat(light.at.x) - p[0],
+                    S::splat(light.at.y) - p[1],
+                    S::splat(light.at.z) - p[2],
+                ];
+                let d = dot8(&to, &to).sqrt();
+                let finite = d.lt(S::splat(f32::INFINITY));
+                let ok = d.gt(zero) & finite;
+                let inv = one / d;
+                // L = (P_l − P)/d, or +z at the light and out of range (as `Light::sample`).
+                n_dot_l = S::select(ok, dot8(&n, &to) * inv, n[2]);
+                l_dot_v = if specular_model {
+                    S::select(ok, dot8(&to, &v) * inv, v[2])
+                } else {
+                    zero
+                };
+                distance = S::select(finite, d, S::splat(f32::MAX));
+                f_att = attenuate(light.attenuation, distance);
+                to_inv = Some((to, inv, ok));
+            } else {
+                let l = [
+                    S::splat(light.at.x),
+                    S::splat(light.at.y),
+                    S::splat(light.at.z),
+                ];
+                n_dot_l = dot8(&n, &l);
+                let constant_h = halfway.get(index).copied().flatten().is_some();
+                l_dot_v = if specular_model && !constant_h {
+                    dot8(&l, &v)
+                } else {
+                    zero
+                };
+                distance = S::splat(f32::INFINITY);
+                f_att = one;
+                to_inv = None;
+            }
+            let scale = f_att * S::splat(light.spot);
+            let facing = n_dot_l.gt(zero);
+
+            let mut spec = zero;
+            if specular_model {
+                let cos = if MODEL == PHONG {
+                    S::splat(2.0) * n_dot_l * n_dot_v - l_dot_v
+                } else if let Some(h) = halfway.get(index).copied().flatten() {
+                    dot8(&n, &[S::splat(h.x), S::splat(h.y), S::splat(h.z)])
+                } else {
+                    // |L + V|² = 2 + 2 L·V for unit L and V.
+                    let len = (S::splat(2.0) + S::splat(2.0) * l_dot_v).max(zero).sqrt();
+                    S::select(len.gt(zero), (n_dot_l + n_dot_v) / len, zero)
+                };
+                let x = cos.max(zero);
+                let raised = match bits {
+                    Some(bits) if !MIXED => pow_uniform(x, bits),
+                    _ => {
+                        // Lane by lane, each lane by its own exponent's rule (as `pow`).
+                        let xs = x.to_array();
+                        S::load(&std::array::from_fn(|k| {
+                            let (e, n) = if MIXED {
+                                (mixed.bits[lo + k], mixed.n[lo + k])
+                            } else {
+                                (bits, f.n)
+                            };
+                            match e {
+                                Some(e) => powi_by_squaring(xs[k], e),
+                                None => xs[k].powf(n),
+                            }
+                        }))
+                    }
+                };
+                spec = S::select(facing, raised, zero);
+            }
+
+            // The fraction that arrives where the light can light the point.
+            let unit = light.spot == 1.0 && light.attenuation == crate::Attenuation::None;
+            let (mut dn, mut ds) = (n_dot_l.max(zero), spec);
+            if MODEL != AMBIENT {
+                if !V::ALWAYS_VISIBLE {
+                    let (ndl, sl) = (n_dot_l.to_array(), scale.to_array());
+                    let (dl, fl) = (distance.to_array(), f_att.to_array());
+                    let l: [[f32; 8]; 3] = match to_inv {
+                        Some((to, inv, ok)) => {
+                            let z = S::select(ok, to[2] * inv, one);
+                            [
+                                S::select(ok, to[0] * inv, zero).to_array(),
+                                S::select(ok, to[1] * inv, zero).to_array(),
+                                z.to_array(),
+                            ]
+                        }
+                        None => [[light.at.x; 8], [light.at.y; 8], [light.at.z; 8]],
+                    };
+                    let mut fraction = [0.0; 8];
+                    for k in 0..(count - lo).min(8) {
+                        if ndl[k] > 0.0 && sl[k] > 0.0 {
+                            let sample = LightSample {
+                                l: Vec3A::new(l[0][k], l[1][k], l[2][k]),
+                                distance: dl[k],
+                                f_att: fl[k],
+                                spot: light.spot,
+                            };
+                            fraction[k] = sl[k] * visible.fraction(index, start + lo + k, sample);
+                        }
+                    }
+                    let direct = S::load(&fraction);
+                    dn = direct * dn;
+                    ds = direct * ds;
+                } else if !unit {
+                    let direct = S::select(facing & scale.gt(zero), scale, zero);
+                    dn = direct * dn;
+                    ds = direct * ds;
+                }
+            }
+
+            if light.ambient != Vec3A::ZERO {
+                let ka = times(light.ambient, f.ka_od, &mixed.ka_od);
+                for ch in 0..3 {
+                    c[ch] = c[ch] + scale * ka[ch];
+                }
+            }
+            if MODEL != AMBIENT {
+                let kd = times(light.diffuse, f.kd_od, &mixed.kd_od);
+                for ch in 0..3 {
+                    c[ch] = c[ch] + dn * kd[ch];
+                }
+            }
+            if specular_model {
+                let ks = times(light.specular, f.ks_os, &mixed.ks_os);
+                for ch in 0..3 {
+                    c[ch] = c[ch] + ds * ks[ch];
+                }
+            }
+        }
+        let end = (count - lo).min(8);
+        S::store3(&c, &mut out[start + lo..start + lo + end]);
+    }
+}
+
+/// A mixed block's material factors lane by lane, for [`shade_block_fast`].
+struct MixedLanes {
+    base: [Lanes; 3],
+    ka_od: [Lanes; 3],
+    kd_od: [Lanes; 3],
+    ks_os: [Lanes; 3],
+    /// The exponent as a whole number [`pow`] raises by squaring, if it is one.
+    bits: [Option<u32>; LANES],
+    n: Lanes,
+}
+
+impl MixedLanes {
+    fn new() -> MixedLanes {
+        MixedLanes {
+            base: [[0.0; LANES]; 3],
+            ka_od: [[0.0; LANES]; 3],
+            kd_od: [[0.0; LANES]; 3],
+            ks_os: [[0.0; LANES]; 3],
+            bits: [None; LANES],
+            n: [0.0; LANES],
+        }
+    }
+
+    fn gather(&mut self, factors: &[Factors], material: &[u32; LANES]) {
+        for k in 0..LANES {
+            let f = &factors[material[k] as usize];
+            for (lanes, c) in [
+                (&mut self.base, f.base),
+                (&mut self.ka_od, f.ka_od),
+                (&mut self.kd_od, f.kd_od),
+                (&mut self.ks_os, f.ks_os),
+            ] {
+                lanes[0][k] = c.x;
+                lanes[1][k] = c.y;
+                lanes[2][k] = c.z;
+            }
+            self.bits[k] = f.exponent;
+            self.n[k] = f.n;
+        }
+    }
+}
+
+/// Three lanes of vectors, eight points.
+type V3x<S> = [S; 3];
+
+#[inline(always)]
+fn dot8<S: Simd8>(a: &V3x<S>, b: &V3x<S>) -> S {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }

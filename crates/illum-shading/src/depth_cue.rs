@@ -60,6 +60,26 @@ impl DepthCue {
         }
     }
 
+    /// [`DepthCue::apply`] for many colours: `colors[i] = self.apply(colors[i], z0[i])`.
+    ///
+    /// ```
+    /// use illum_shading::{DepthCue, Vec3A};
+    /// let cue = DepthCue { z_front: 10.0, z_back: 40.0, s_front: 1.0, s_back: 0.0, color: Vec3A::ZERO };
+    /// let mut c = [Vec3A::ONE, Vec3A::ONE];
+    /// // s0 = 0.5 halfway, 0 behind the back plane.
+    /// cue.apply_all(&[25.0, 100.0], &mut c);
+    /// assert_eq!(c, [Vec3A::splat(0.5), Vec3A::ZERO]);
+    /// ```
+    ///
+    /// # Panics
+    /// If `z0` is shorter than `colors`.
+    pub fn apply_all(&self, z0: &[f32], colors: &mut [Vec3A]) {
+        assert!(z0.len() >= colors.len(), "fewer depths than colours");
+        for (c, &z0) in colors.iter_mut().zip(z0) {
+            *c = self.apply(*c, z0);
+        }
+    }
+
     /// The depth-cued colour `s0·I + (1 − s0)·I_dc` at distance `z0`.
     #[must_use]
     #[inline]

@@ -59,10 +59,52 @@ impl Fog {
                 (-dz * dz).exp()
             }
         };
-        if f.is_nan() {
-            1.0
-        } else {
-            f.clamp(0.0, 1.0)
+        clamp_factor(f)
+    }
+
+    /// [`Fog::apply`] for many colours: `colors[i] = self.apply(colors[i], z[i])`, the same
+    /// bits, with the factors of a run of points computed together (one loop per curve, which
+    /// the compiler vectorises for the linear one).
+    ///
+    /// ```
+    /// use illum_shading::{Fog, FogMode, Vec3A};
+    /// let fog = Fog { mode: FogMode::Linear { start: 10.0, end: 40.0 }, color: Vec3A::ZERO };
+    /// let mut c = [Vec3A::ONE, Vec3A::ONE, Vec3A::ONE];
+    /// // f = 1 before the start, (40 − 25)/30 = 0.5 halfway, 0 past the end.
+    /// fog.apply_all(&[5.0, 25.0, 50.0], &mut c);
+    /// assert_eq!(c, [Vec3A::ONE, Vec3A::splat(0.5), Vec3A::ZERO]);
+    /// ```
+    ///
+    /// # Panics
+    /// If `z` is shorter than `colors`.
+    pub fn apply_all(&self, z: &[f32], colors: &mut [Vec3A]) {
+        assert!(z.len() >= colors.len(), "fewer depths than colours");
+        const RUN: usize = 64;
+        for (z, colors) in z.chunks(RUN).zip(colors.chunks_mut(RUN)) {
+            let mut f = [0.0f32; RUN];
+            let f = &mut f[..colors.len()];
+            match self.mode {
+                FogMode::Linear { start, end } => {
+                    for (f, &z) in f.iter_mut().zip(z) {
+                        *f = (end - z) / (end - start);
+                    }
+                }
+                FogMode::Exp { density } => {
+                    for (f, &z) in f.iter_mut().zip(z) {
+                        *f = (-density * z).exp();
+                    }
+                }
+                FogMode::Exp2 { density } => {
+                    for (f, &z) in f.iter_mut().zip(z) {
+                        let dz = density * z;
+                        *f = (-dz * dz).exp();
+                    }
+                }
+            }
+            for (c, &f) in colors.iter_mut().zip(f.iter()) {
+                let f = clamp_factor(f);
+                *c = f * *c + (1.0 - f) * self.color;
+            }
         }
     }
 
@@ -72,5 +114,15 @@ impl Fog {
     pub fn apply(&self, c: Vec3A, z: f32) -> Vec3A {
         let f = self.factor(z);
         f * c + (1.0 - f) * self.color
+    }
+}
+
+/// A fog factor clamped to [0, 1], NaN (an undefined curve) taken as 1: no fog.
+#[inline(always)]
+fn clamp_factor(f: f32) -> f32 {
+    if f.is_nan() {
+        1.0
+    } else {
+        f.clamp(0.0, 1.0)
     }
 }

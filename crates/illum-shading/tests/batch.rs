@@ -1,9 +1,11 @@
 //! The batched kernel against the scalar reference: `shade_batch` must give what `shade` gives
-//! for every point, ask for the same shadow tests, and give the same bits on every CPU.
+//! for every point, ask for the same shadow tests, and give the same bits on every CPU; the
+//! batched depths and atmosphere must give the per-point functions' bits.
 
 use illum_shading::{
-    shade, shade_batch, shade_batch_portable, Attenuation, Light, LightSample, Material, Model,
-    PointBatch, Settings, SpecularWeight, SurfacePoint, Unshadowed, Vec3A,
+    shade, shade_batch, shade_batch_portable, Attenuation, DepthCue, Fog, FogMode, Light,
+    LightKind, LightSample, Material, Model, PointBatch, Settings, SpecularWeight, SurfacePoint,
+    Unshadowed, Vec3A,
 };
 use std::collections::BTreeMap;
 
@@ -196,18 +198,24 @@ fn compare(
         .fold(0.0, f32::max)
 }
 
-#[test]
-fn batch_equals_scalar_over_random_scenes() {
-    let mut rng = Rng(0x1234_5678_9abc_def1);
+/// `cases` random scenes through [`compare`]; returns the worst relative difference. With
+/// `fast`, only scenes the kernel's fast path takes: constant `k_s`, no point spot lights.
+fn random_scenes(seed: u64, cases: usize, fast: bool) -> f32 {
+    let mut rng = Rng(seed);
     let mut worst = 0.0f32;
-    for case in 0..3000 {
+    for case in 0..cases {
         let model = Model::ALL[case % Model::ALL.len()];
         let mut settings = Settings::new(model, rng.vec(0.0, 1.0));
-        if case % 3 == 0 {
+        if case % 3 == 0 && !fast {
             settings.specular_weight = SpecularWeight::Fresnel;
         }
         let lights: Vec<Light> = (0..rng.pick(&[0, 1, 2, 4, 5]))
-            .map(|_| random_light(&mut rng))
+            .map(|_| loop {
+                let l = random_light(&mut rng);
+                if !fast || !matches!(l.kind, LightKind::Spot { .. }) {
+                    break l;
+                }
+            })
             .collect();
         let materials: Vec<Material> = (0..rng.pick(&[1, 2, 5]))
             .map(|_| random_material(&mut rng))
@@ -233,10 +241,129 @@ fn batch_equals_scalar_over_random_scenes() {
             .collect();
         worst = worst.max(compare(&settings, &materials, &lights, &points));
     }
+    worst
+}
+
+#[test]
+fn batch_equals_scalar_over_random_scenes() {
+    let worst = random_scenes(0x1234_5678_9abc_def1, 3000, false);
     // Measured: 8.8e-6. The bound allows for n = 200 by repeated squaring, whose relative error
     // grows to about n ulps (200 · 6e-8 = 1.2e-5) against powf's one.
     eprintln!("batch vs scalar: worst relative difference {worst:e}");
     assert!(worst < 2e-5, "worst relative difference {worst}");
+}
+
+#[test]
+fn the_fast_path_equals_scalar_over_random_scenes() {
+    let worst = random_scenes(0x0bad_cafe_f00d_d00d, 2000, true);
+    // Measured: 5.1e-6; the bound and its reason are the test's above.
+    eprintln!("fast path vs scalar: worst relative difference {worst:e}");
+    assert!(worst < 2e-5, "worst relative difference {worst}");
+}
+
+/// A point's colour does not depend on the points that share its block (the rasterizer's
+/// batches and the ray caster's tiles must agree): the whole batch at once against every point
+/// in a batch of its own. `V` is one vector for all points of a Blinn-Phong scene with lights
+/// at infinity, where a block of uniform `V` shares one `H` by design.
+#[test]
+fn a_point_s_colour_does_not_depend_on_its_neighbours() {
+    let mut rng = Rng(0x7e57_0000_0b10_c5ed);
+    for case in 0..600 {
+        let model = Model::ALL[case % Model::ALL.len()];
+        let mut settings = Settings::new(model, rng.vec(0.0, 1.0));
+        if case % 4 == 0 {
+            settings.specular_weight = SpecularWeight::Fresnel;
+        }
+        let lights: Vec<Light> = (0..rng.pick(&[1, 2, 4]))
+            .map(|_| random_light(&mut rng))
+            .collect();
+        let materials: Vec<Material> = (0..rng.pick(&[1, 3]))
+            .map(|_| random_material(&mut rng))
+            .collect();
+        let one_v = matches!(model, Model::BlinnPhong | Model::Gl) || rng.next() < 0.5;
+        let v0 = rng.unit();
+        let points: Vec<(SurfacePoint, u32)> = (0..rng.pick(&[9, 16, 33]))
+            .map(|_| {
+                let v = if one_v { v0 } else { rng.unit() };
+                let m = (rng.next() * materials.len() as f32) as u32 % materials.len() as u32;
+                (SurfacePoint::new(rng.vec(-5.0, 5.0), rng.unit(), v), m)
+            })
+            .collect();
+        let mut batch = PointBatch::default();
+        for (p, m) in &points {
+            batch.push(p, *m);
+        }
+        let mut all = vec![Vec3A::ZERO; points.len()];
+        shade_batch(&settings, &materials, &lights, &batch, Unshadowed, &mut all);
+        for (i, (p, m)) in points.iter().enumerate() {
+            let mut alone = PointBatch::default();
+            alone.push(p, *m);
+            let mut out = [Vec3A::ZERO];
+            shade_batch(&settings, &materials, &lights, &alone, Unshadowed, &mut out);
+            assert_eq!(out[0], all[i], "case {case}, point {i}");
+        }
+    }
+}
+
+/// The batched depths and atmosphere give the bits of the per-point functions they replace.
+#[test]
+fn batched_depths_fog_and_depth_cue_equal_the_per_point_ones() {
+    let mut rng = Rng(0x0005_eed0_ff06);
+    for case in 0..200 {
+        let count = rng.pick(&[1, 5, 16, 17, 40, 100]);
+        let mut batch = PointBatch::default();
+        let mut points = Vec::new();
+        for _ in 0..count {
+            let p = SurfacePoint::new(rng.vec(-50.0, 50.0), rng.unit(), rng.unit());
+            batch.push(&p, 0);
+            points.push(p);
+        }
+        let (eye, forward) = (rng.vec(-5.0, 5.0), rng.unit());
+        let mut z = vec![f32::NAN; count + 3];
+        batch.depths(eye, forward, &mut z);
+        let mut r = vec![f32::NAN; count];
+        batch.distances(eye, &mut r);
+        for (i, p) in points.iter().enumerate() {
+            assert_eq!(z[i].to_bits(), (p.p - eye).dot(forward).to_bits());
+            assert_eq!(r[i].to_bits(), (p.p - eye).length().to_bits());
+        }
+        assert!(
+            z[count..].iter().all(|z| z.is_nan()),
+            "wrote past the batch"
+        );
+        let colors: Vec<Vec3A> = (0..count).map(|_| rng.vec(0.0, 2.0)).collect();
+        let color = rng.vec(0.0, 1.0);
+        let (start, end) = (rng.range(-10.0, 30.0), rng.range(-10.0, 60.0));
+        let density = rng.range(0.0, 0.2);
+        let mode = match case % 4 {
+            0 => FogMode::Linear { start, end },
+            // start = end: f = ±∞ or NaN, clamped.
+            1 => FogMode::Linear { start, end: start },
+            2 => FogMode::Exp { density },
+            _ => FogMode::Exp2 { density },
+        };
+        let fog = Fog { mode, color };
+        let mut fogged = colors.clone();
+        fog.apply_all(&z, &mut fogged);
+        let cue = DepthCue {
+            z_front: start,
+            z_back: start + rng.range(0.1, 40.0),
+            s_front: rng.range(0.5, 1.0),
+            s_back: rng.range(0.0, 0.5),
+            color,
+        };
+        let mut cued = colors.clone();
+        cue.apply_all(&r, &mut cued);
+        for i in 0..count {
+            assert_eq!(
+                fogged[i],
+                fog.apply(colors[i], z[i]),
+                "{mode:?} at z = {}",
+                z[i]
+            );
+            assert_eq!(cued[i], cue.apply(colors[i], r[i]));
+        }
+    }
 }
 
 /// The lecture's Phong grid pixel that `illum explain` shows (crates/illum/tests/teaching.rs),
