@@ -213,7 +213,7 @@ mod floor {
         }
     }
 
-    /// `1/√x` to about 2 ulps: `rsqrt` and one Newton step.
+    /// `1/√x` to within 3 ulps: `rsqrt` and one Newton step.
     #[inline(always)]
     unsafe fn rsqrt_nr(x: __m256) -> __m256 {
         let r = _mm256_rsqrt_ps(x);

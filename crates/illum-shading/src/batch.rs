@@ -12,9 +12,16 @@
 //!
 //! The kernel is written as loops over `[f32; 8]` lanes that the compiler turns into SIMD
 //! code. On x86-64 it is compiled twice, once for the baseline (SSE2, two 4-wide halves) and
-//! once with AVX2 (two 8-wide registers), and the AVX2 copy is chosen at run time when the CPU
-//! has it. No fused multiply-adds are formed (Rust never contracts `a * b + c`), so both copies
-//! give the same bits.
+//! once with AVX2 and FMA (8-wide registers), and the AVX2 copy is chosen at run time when the
+//! CPU has both. The general kernel forms no fused multiply-adds (Rust never contracts
+//! `a * b + c`), so its two copies give the same bits. The fast kernel (below) fuses its dot
+//! products and sums in the AVX2 copy, where the baseline copy rounds every product, so the
+//! two differ in the last places; `tests/batch.rs` holds each copy to the scalar path, with
+//! the same bound and the same shadow questions, rather than to the other's bits. What does
+//! not change with the CPU's choice is that a point's colour never depends on the other points
+//! of its batch. (`rsqrt` with a Newton step in place of the square root and the division was
+//! tried and dropped: its 2.4 ulps, raised to the power `n`, took the renderer's glass sphere
+//! past the 2·10⁻⁵ that `crates/illum/tests/fast_path.rs` allows.)
 //!
 //! A batch is shaded by one of two kernels, chosen for the whole call. The fast one takes what
 //! most renders give it: a constant `k_s` and no point spot light (whose factor needs `powf`
@@ -312,8 +319,9 @@ pub fn shade_batch<V: Visibility>(
     let factors = prepare(settings, materials, batch, out);
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2, the only feature the function enables.
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU has AVX2 and FMA, the features the function enables.
             unsafe { shade_avx2(settings, &factors, lights, batch, &mut visible, out) };
             return;
         }
@@ -322,7 +330,7 @@ pub fn shade_batch<V: Visibility>(
 }
 
 /// [`shade_batch`] with the kernel compiled for the baseline target whatever the CPU has: for
-/// tests that hold the two copies of the kernel to the same bits.
+/// tests that hold both copies of the kernel to the scalar path.
 #[doc(hidden)]
 pub fn shade_batch_portable<V: Visibility>(
     settings: &Settings,
@@ -369,12 +377,12 @@ fn prepare(
         .collect()
 }
 
-/// The kernel compiled with AVX2.
+/// The kernel compiled with AVX2 and FMA.
 ///
 /// # Safety
-/// The CPU must support AVX2.
+/// The CPU must support AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn shade_avx2<V: Visibility>(
     settings: &Settings,
     factors: &[Factors],
@@ -435,6 +443,7 @@ fn blocks<S: Simd, S8: Simd8, V: Visibility, const MODEL: u8>(args: BlockArgs<'_
     for (i, block) in batch.blocks.iter().enumerate() {
         let start = i * LANES;
         let count = (batch.len - start).min(LANES);
+        prefetch(batch.blocks.get(i + 2));
         let f = &factors[block.material[0] as usize];
         if let Some(fast) = fast {
             let h: &[Option<Vec3A>] = if MODEL == BLINN && at_infinity && !block.mixed_v {
@@ -630,6 +639,8 @@ trait Simd8:
         other.gt(self)
     }
     fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
+    /// `self·b + c`: fused (one rounding) where the lanes have FMA, else two roundings.
+    fn mul_add(self, b: Self, c: Self) -> Self;
     /// Write lanes `0..out.len()` of three channels as colours (`out.len() ≤ 8`).
     #[inline(always)]
     fn store3(c: &[Self; 3], out: &mut [Vec3A]) {
@@ -682,11 +693,15 @@ impl Simd8 for Portable<8> {
     fn select(mask: PortableMask<8>, a: Self, b: Self) -> Self {
         Portable::lanes_select(mask, a, b)
     }
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        self * b + c
+    }
 }
 
 /// AVX2 lanes: two 256-bit registers.
 ///
-/// Only [`shade_avx2`], which runs after the CPU was found to have AVX2, makes these values;
+/// Only [`shade_avx2`], which runs after the CPU was found to have AVX2 and FMA, makes these values;
 /// that is what makes the intrinsics below sound.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
@@ -820,7 +835,7 @@ mod avx2 {
                 type Output = F1;
                 #[inline(always)]
                 fn $method(self, o: F1) -> F1 {
-                    // SAFETY: F1 exists only where AVX2 is available (as F8).
+                    // SAFETY: F1 exists only where AVX2 and FMA are available (as F8).
                     unsafe { F1($intrinsic(self.0, o.0)) }
                 }
             }
@@ -878,6 +893,11 @@ mod avx2 {
         #[inline(always)]
         fn select(mask: M1, a: F1, b: F1) -> F1 {
             unsafe { F1(_mm256_blendv_ps(b.0, a.0, mask.0)) }
+        }
+        #[inline(always)]
+        fn mul_add(self, b: F1, c: F1) -> F1 {
+            // SAFETY: F1 exists only where AVX2 and FMA are available.
+            unsafe { F1(_mm256_fmadd_ps(self.0, b.0, c.0)) }
         }
         /// A transpose in registers: `to_array` and eight scalar reads per channel would each
         /// wait for a store to be forwarded to a narrower load.
@@ -1310,19 +1330,30 @@ fn attenuate<S: Simd8>(a: crate::Attenuation, d: S) -> S {
     }
 }
 
-/// `x^bits` by repeated squaring, the squarings of [`pow`]'s uniform case.
+/// `x^bits` by repeated squaring, the squarings of [`pow`]'s uniform case in the same order
+/// (so the same bits), unrolled: each step's branch then goes the same way for a whole call,
+/// which the branch predictor learns, where a loop's exit it mispredicts once per light.
 #[inline(always)]
-fn pow_uniform<S: Simd8>(x: S, mut bits: u32) -> S {
+fn pow_uniform<S: Simd8>(x: S, bits: u32) -> S {
+    const _: () = assert!(MAX_SQUARING_EXPONENT < (1u32 << 13) as f32);
     let mut result = S::splat(1.0);
     let mut power = x;
-    while bits != 0 {
-        if bits & 1 != 0 {
-            result = result * power;
-        }
-        bits >>= 1;
-        if bits != 0 {
+    macro_rules! step {
+        ($($k:literal)*) => {$(
+            let rest = bits >> $k;
+            if rest & 1 != 0 {
+                result = result * power;
+            }
+            if rest >> 1 == 0 {
+                return result;
+            }
             power = power * power;
-        }
+        )*};
+    }
+    step!(0 1 2 3 4 5 6 7 8 9 10 11);
+    // Bit 12, the last.
+    if bits >> 12 & 1 != 0 {
+        result = result * power;
     }
     result
 }
@@ -1385,9 +1416,11 @@ fn shade_block_fast<S: Simd8, V: Visibility, const MODEL: u8, const MIXED: bool>
                     S::splat(light.at.y) - p[1],
                     S::splat(light.at.z) - p[2],
                 ];
-                let d = dot8(&to, &to).sqrt();
-                let finite = d.lt(S::splat(f32::INFINITY));
-                let ok = d.gt(zero) & finite;
+                // d > 0 and d < ∞ as d² is (d = √d², rounded).
+                let d2 = dot8(&to, &to);
+                let finite = d2.lt(S::splat(f32::INFINITY));
+                let ok = d2.gt(zero) & finite;
+                let d = d2.sqrt();
                 let inv = one / d;
                 // L = (P_l − P)/d, or +z at the light and out of range (as `Light::sample`).
                 n_dot_l = S::select(ok, dot8(&n, &to) * inv, n[2]);
@@ -1396,7 +1429,12 @@ fn shade_block_fast<S: Simd8, V: Visibility, const MODEL: u8, const MIXED: bool>
                 } else {
                     zero
                 };
-                distance = S::select(finite, d, S::splat(f32::MAX));
+                let needs_d = !V::ALWAYS_VISIBLE || light.attenuation != crate::Attenuation::None;
+                distance = if needs_d {
+                    S::select(finite, d, S::splat(f32::MAX))
+                } else {
+                    zero
+                };
                 f_att = attenuate(light.attenuation, distance);
                 to_inv = Some((to, inv, ok));
             } else {
@@ -1427,7 +1465,10 @@ fn shade_block_fast<S: Simd8, V: Visibility, const MODEL: u8, const MIXED: bool>
                     dot8(&n, &[S::splat(h.x), S::splat(h.y), S::splat(h.z)])
                 } else {
                     // |L + V|² = 2 + 2 L·V for unit L and V.
-                    let len = (S::splat(2.0) + S::splat(2.0) * l_dot_v).max(zero).sqrt();
+                    let len = l_dot_v
+                        .mul_add(S::splat(2.0), S::splat(2.0))
+                        .max(zero)
+                        .sqrt();
                     S::select(len.gt(zero), (n_dot_l + n_dot_v) / len, zero)
                 };
                 let x = cos.max(zero);
@@ -1495,25 +1536,43 @@ fn shade_block_fast<S: Simd8, V: Visibility, const MODEL: u8, const MIXED: bool>
             if light.ambient != Vec3A::ZERO {
                 let ka = times(light.ambient, f.ka_od, &mixed.ka_od);
                 for ch in 0..3 {
-                    c[ch] = c[ch] + scale * ka[ch];
+                    c[ch] = scale.mul_add(ka[ch], c[ch]);
                 }
             }
             if MODEL != AMBIENT {
                 let kd = times(light.diffuse, f.kd_od, &mixed.kd_od);
                 for ch in 0..3 {
-                    c[ch] = c[ch] + dn * kd[ch];
+                    c[ch] = dn.mul_add(kd[ch], c[ch]);
                 }
             }
             if specular_model {
                 let ks = times(light.specular, f.ks_os, &mixed.ks_os);
                 for ch in 0..3 {
-                    c[ch] = c[ch] + ds * ks[ch];
+                    c[ch] = ds.mul_add(ks[ch], c[ch]);
                 }
             }
         }
         let end = (count - lo).min(8);
         S::store3(&c, &mut out[start + lo..start + lo + end]);
     }
+}
+
+/// Ask for `block`'s cache lines ahead of its use (a batch streams from memory).
+#[inline(always)]
+fn prefetch(block: Option<&Block>) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(block) = block {
+        let at = (block as *const Block).cast::<i8>();
+        for line in (0..std::mem::size_of::<Block>()).step_by(64) {
+            // SAFETY: SSE is part of x86-64; a prefetch has no effect on memory, and the
+            // address is inside `block`.
+            unsafe {
+                std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(at.add(line))
+            };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = block;
 }
 
 /// A mixed block's material factors lane by lane, for [`shade_block_fast`].
@@ -1563,5 +1622,5 @@ type V3x<S> = [S; 3];
 
 #[inline(always)]
 fn dot8<S: Simd8>(a: &V3x<S>, b: &V3x<S>) -> S {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    a[2].mul_add(b[2], a[1].mul_add(b[1], a[0] * b[0]))
 }

@@ -1,6 +1,7 @@
 //! The batched kernel against the scalar reference: `shade_batch` must give what `shade` gives
-//! for every point, ask for the same shadow tests, and give the same bits on every CPU; the
-//! batched depths and atmosphere must give the per-point functions' bits.
+//! for every point and ask for the same shadow tests, in its AVX2 copy and its baseline one
+//! alike, and a point's colour must not depend on its neighbours in the batch; the batched
+//! depths and atmosphere must give the per-point functions' bits.
 
 use illum_shading::{
     shade, shade_batch, shade_batch_portable, Attenuation, DepthCue, Fog, FogMode, Light,
@@ -158,16 +159,26 @@ fn compare(
         assert!((s.f_att - b.f_att).abs() <= 1e-5 * s.f_att.max(1.0));
         assert!((s.spot - b.spot).abs() <= 1e-5);
     }
+    // The baseline kernel (no FMA, exact 1/√x) asks the same and is held to the same bound
+    // below; the AVX2 one may differ from it in the last places.
     let mut portable = vec![Vec3A::ZERO; points.len()];
+    let mut asked_portable = BTreeMap::new();
     shade_batch_portable(
         settings,
         materials,
         lights,
         &batch,
-        |l, i, _| fraction(l, i),
+        |l, i, s: LightSample| {
+            asked_portable.insert((l, i), s);
+            fraction(l, i)
+        },
         &mut portable,
     );
-    assert_eq!(out, portable, "the AVX2 and baseline kernels differ");
+    assert_eq!(
+        asked_scalar.keys().collect::<Vec<_>>(),
+        asked_portable.keys().collect::<Vec<_>>(),
+        "the baseline kernel asked for other shadow tests than the scalar path"
+    );
     // The no-shadow fast path is the closure that always answers 1.
     let mut ones = vec![Vec3A::ZERO; points.len()];
     shade_batch(
@@ -191,11 +202,14 @@ fn compare(
         ones, unshadowed,
         "Unshadowed differs from a visibility of 1"
     );
-    scalar
-        .iter()
-        .zip(&out)
-        .map(|(s, b)| (*s - *b).abs().max_element() / s.abs().max_element().max(1.0))
-        .fold(0.0, f32::max)
+    let worst = |batch: &[Vec3A]| {
+        scalar
+            .iter()
+            .zip(batch)
+            .map(|(s, b)| (*s - *b).abs().max_element() / s.abs().max_element().max(1.0))
+            .fold(0.0, f32::max)
+    };
+    worst(&out).max(worst(&portable))
 }
 
 /// `cases` random scenes through [`compare`]; returns the worst relative difference. With
