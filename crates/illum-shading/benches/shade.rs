@@ -12,8 +12,8 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use illum_shading::{
-    shade, shade_batch, Fog, FogMode, Light, Material, Model, PointBatch, Settings, SurfacePoint,
-    Unshadowed, Vec3A,
+    shade, shade_batch_fog, Fog, FogMode, Light, Material, Model, PointBatch, Settings,
+    SurfacePoint, Unshadowed, Vec3A,
 };
 use std::time::Duration;
 
@@ -95,26 +95,27 @@ fn scalar(
     }
 }
 
-/// Shade `batch` into `out` with the batched path, then fog (`depths` is scratch).
+/// Shade `batch` into `out` with the batched path, fogged as the colours leave the kernel
+/// (`shade_batch_fog`: the bits of `shade_batch`, `PointBatch::depths`, `Fog::apply_all`).
 fn batched(
     settings: &Settings,
     m: &Material,
     lights: &[Light],
     batch: &PointBatch,
     out: &mut [Vec3A],
-    depths: &mut [f32],
 ) {
-    shade_batch(
+    // The eye at the origin looking down −z: z = −p.z, as the scalar case.
+    shade_batch_fog(
         settings,
         std::slice::from_ref(m),
         lights,
         batch,
         Unshadowed,
+        &fog(),
+        Vec3A::ZERO,
+        -Vec3A::Z,
         out,
     );
-    // The eye at the origin looking down −z: z = −p.z, as the scalar case.
-    batch.depths(Vec3A::ZERO, -Vec3A::Z, depths);
-    fog().apply_all(depths, &mut out[..batch.len()]);
 }
 
 /// The floor: a hand-written AVX2 + FMA kernel of exactly this workload — four point (or
@@ -359,10 +360,10 @@ fn benches(c: &mut Criterion) {
                 assert!(worst < 1e-5, "the floor kernel is off by {worst}");
                 // The batched case too, band by band.
                 let mut worst = 0.0f32;
-                let (mut out, mut depths) = (vec![Vec3A::ZERO; W * 8], vec![0.0; W * 8]);
+                let mut out = vec![Vec3A::ZERO; W * 8];
                 let mut at = 0;
                 for batch in batches.iter().flatten() {
-                    batched(&settings, &m, lights, batch, &mut out, &mut depths);
+                    batched(&settings, &m, lights, batch, &mut out);
                     for (o, r) in out[..batch.len()].iter().zip(&reference[at..]) {
                         worst = worst
                             .max((*o - *r).abs().max_element() / r.abs().max_element().max(1.0));
@@ -427,36 +428,20 @@ fn benches(c: &mut Criterion) {
                     |b| {
                         let mut out = vec![Vec3A::ZERO; W * 8];
                         let mut out2 = vec![Vec3A::ZERO; W * 8];
-                        let mut depths = vec![0.0; W * 8];
-                        let mut depths2 = vec![0.0; W * 8];
                         b.iter(|| {
                             if threads == 1 {
                                 for batch in batches.iter().flatten() {
-                                    batched(&settings, &m, lights, batch, &mut out, &mut depths);
+                                    batched(&settings, &m, lights, batch, &mut out);
                                 }
                             } else {
                                 std::thread::scope(|s| {
                                     s.spawn(|| {
                                         for batch in &batches[0] {
-                                            batched(
-                                                &settings,
-                                                &m,
-                                                lights,
-                                                batch,
-                                                &mut out2,
-                                                &mut depths2,
-                                            );
+                                            batched(&settings, &m, lights, batch, &mut out2);
                                         }
                                     });
                                     for batch in &batches[1] {
-                                        batched(
-                                            &settings,
-                                            &m,
-                                            lights,
-                                            batch,
-                                            &mut out,
-                                            &mut depths,
-                                        );
+                                        batched(&settings, &m, lights, batch, &mut out);
                                     }
                                 });
                             }

@@ -37,6 +37,7 @@
 // Lane loops index several arrays at once; iterators would hide that they are lanes.
 #![allow(clippy::needless_range_loop)]
 
+use crate::fog::{Fog, FogMode};
 use crate::light::{Light, LightKind, LightSample};
 use crate::material::Material;
 use crate::model::{Model, Settings, SpecularWeight, SurfacePoint};
@@ -313,20 +314,65 @@ pub fn shade_batch<V: Visibility>(
     materials: &[Material],
     lights: &[Light],
     batch: &PointBatch,
-    mut visible: V,
+    visible: V,
     out: &mut [Vec3A],
 ) {
-    let factors = prepare(settings, materials, batch, out);
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU has AVX2 and FMA, the features the function enables.
-            unsafe { shade_avx2(settings, &factors, lights, batch, &mut visible, out) };
-            return;
-        }
-    }
-    shade_all::<Portable, Portable<8>, V>(settings, &factors, lights, batch, &mut visible, out);
+    run(
+        settings, materials, lights, batch, visible, None, false, out,
+    );
+}
+
+/// [`shade_batch`], then [`Fog::apply`] to each colour at its eye-plane depth
+/// `(P − eye)·forward`, in one pass: the colours leave the kernel fogged. The same bits as
+/// `shade_batch`, [`PointBatch::depths`] and [`Fog::apply_all`] one after the other, without
+/// the two extra passes over the colours — for a caller whose colour is the local model's and
+/// nothing else (no reflection, refraction or clamp between the lighting and the fog).
+///
+/// ```
+/// use illum_shading::{shade_batch_fog, Fog, FogMode, Light, Material, Model, PointBatch,
+///     Settings, SurfacePoint, Unshadowed, Vec3A};
+/// // Ambient only: I = k_a I_a = 0.5. The point is at depth 25 from the eye at the origin
+/// // looking down −z, halfway into linear fog from 10 to 40: f = 0.5, C' = 0.5·0.5 + 0.5·1.
+/// let settings = Settings::new(Model::Ambient, Vec3A::ONE);
+/// let m = Material::lecture(0.5, 0.0, 0.0, 1.0, Vec3A::ONE);
+/// let fog = Fog { mode: FogMode::Linear { start: 10.0, end: 40.0 }, color: Vec3A::ONE };
+/// let mut batch = PointBatch::default();
+/// batch.push(&SurfacePoint::new(Vec3A::new(0.0, 0.0, -25.0), Vec3A::Z, Vec3A::Z), 0);
+/// let mut out = [Vec3A::ZERO];
+/// let (eye, forward) = (Vec3A::ZERO, -Vec3A::Z);
+/// shade_batch_fog(&settings, &[m], &[], &batch, Unshadowed, &fog, eye, forward, &mut out);
+/// assert_eq!(out[0], Vec3A::splat(0.75));
+/// ```
+///
+/// # Panics
+/// As [`shade_batch`].
+#[allow(clippy::too_many_arguments)]
+pub fn shade_batch_fog<V: Visibility>(
+    settings: &Settings,
+    materials: &[Material],
+    lights: &[Light],
+    batch: &PointBatch,
+    visible: V,
+    fog: &Fog,
+    eye: Vec3A,
+    forward: Vec3A,
+    out: &mut [Vec3A],
+) {
+    let fog = EyeFog {
+        fog: *fog,
+        eye,
+        forward,
+    };
+    run(
+        settings,
+        materials,
+        lights,
+        batch,
+        visible,
+        Some(&fog),
+        false,
+        out,
+    );
 }
 
 /// [`shade_batch`] with the kernel compiled for the baseline target whatever the CPU has: for
@@ -337,11 +383,83 @@ pub fn shade_batch_portable<V: Visibility>(
     materials: &[Material],
     lights: &[Light],
     batch: &PointBatch,
+    visible: V,
+    out: &mut [Vec3A],
+) {
+    run(settings, materials, lights, batch, visible, None, true, out);
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run<V: Visibility>(
+    settings: &Settings,
+    materials: &[Material],
+    lights: &[Light],
+    batch: &PointBatch,
     mut visible: V,
+    fog: Option<&EyeFog>,
+    portable: bool,
     out: &mut [Vec3A],
 ) {
     let factors = prepare(settings, materials, batch, out);
-    shade_all::<Portable, Portable<8>, V>(settings, &factors, lights, batch, &mut visible, out);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if !portable
+            && std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU has AVX2 and FMA, the features the function enables.
+            unsafe { shade_avx2(settings, &factors, lights, batch, &mut visible, fog, out) };
+            return;
+        }
+    }
+    let _ = portable;
+    shade_all::<Portable, Portable<8>, V>(
+        settings,
+        &factors,
+        lights,
+        batch,
+        &mut visible,
+        fog,
+        out,
+    );
+}
+
+/// Fog as [`shade_batch_fog`] applies it.
+#[derive(Clone, Copy)]
+struct EyeFog {
+    fog: Fog,
+    eye: Vec3A,
+    forward: Vec3A,
+}
+
+impl EyeFog {
+    /// Fog the colours `c` of points `p`, eight at a time: [`Fog::apply`] at
+    /// [`PointBatch::depths`]'s depth, operation for operation.
+    #[inline(always)]
+    fn apply<S: Simd8>(&self, p: &V3x<S>, c: &mut V3x<S>) {
+        let (e, fw) = (self.eye, self.forward);
+        let z = (p[0] - S::splat(e.x)) * S::splat(fw.x)
+            + (p[1] - S::splat(e.y)) * S::splat(fw.y)
+            + (p[2] - S::splat(e.z)) * S::splat(fw.z);
+        let f = match self.fog.mode {
+            FogMode::Linear { start, end } => (S::splat(end) - z) / S::splat(end - start),
+            _ => {
+                let zs = z.to_array();
+                S::load(&std::array::from_fn(|k| self.fog.factor(zs[k])))
+            }
+        };
+        // NaN → 1, else f32::clamp(f, 0, 1) (which keeps a −0).
+        let (zero, one) = (S::splat(0.0), S::splat(1.0));
+        let t = S::select(f.lt(zero), zero, f);
+        let t = S::select(t.gt(one), one, t);
+        // t is in [0, 1] unless f was NaN.
+        let f = S::select(t.lt(S::splat(2.0)), t, one);
+        let g = one - f;
+        let color = self.fog.color;
+        c[0] = f * c[0] + g * S::splat(color.x);
+        c[1] = f * c[1] + g * S::splat(color.y);
+        c[2] = f * c[2] + g * S::splat(color.z);
+    }
 }
 
 fn prepare(
@@ -389,9 +507,10 @@ unsafe fn shade_avx2<V: Visibility>(
     lights: &[Light],
     batch: &PointBatch,
     visible: &mut V,
+    fog: Option<&EyeFog>,
     out: &mut [Vec3A],
 ) {
-    shade_all::<avx2::F8, avx2::F1, V>(settings, factors, lights, batch, visible, out);
+    shade_all::<avx2::F8, avx2::F1, V>(settings, factors, lights, batch, visible, fog, out);
 }
 
 /// Every block: by [`shade_block_fast`] where it applies, else by [`shade_block`].
@@ -402,6 +521,7 @@ fn shade_all<S: Simd, S8: Simd8, V: Visibility>(
     lights: &[Light],
     batch: &PointBatch,
     visible: &mut V,
+    fog: Option<&EyeFog>,
     out: &mut [Vec3A],
 ) {
     let fast = if settings.specular_weight == SpecularWeight::Constant {
@@ -412,7 +532,7 @@ fn shade_all<S: Simd, S8: Simd8, V: Visibility>(
     let fast = fast.as_deref();
     // Direct calls (not a function pointer), so each inlines into its caller and is compiled
     // with the caller's target features.
-    let args = (settings, factors, lights, fast, batch, visible, out);
+    let args = (settings, factors, lights, fast, batch, visible, fog, out);
     match settings.model {
         Model::Ambient => blocks::<S, S8, V, AMBIENT>(args),
         Model::Lambert => blocks::<S, S8, V, LAMBERT>(args),
@@ -429,12 +549,13 @@ type BlockArgs<'a, V> = (
     Option<&'a [FastLight]>,
     &'a PointBatch,
     &'a mut V,
+    Option<&'a EyeFog>,
     &'a mut [Vec3A],
 );
 
 #[inline(always)]
 fn blocks<S: Simd, S8: Simd8, V: Visibility, const MODEL: u8>(args: BlockArgs<'_, V>) {
-    let (settings, factors, lights, fast, batch, visible, out) = args;
+    let (settings, factors, lights, fast, batch, visible, fog, out) = args;
     // H per light at infinity for the last uniform V seen (Blinn-Phong).
     let mut halfway: Vec<Option<Vec3A>> = Vec::new();
     let mut halfway_v = None;
@@ -468,17 +589,24 @@ fn blocks<S: Simd, S8: Simd8, V: Visibility, const MODEL: u8>(args: BlockArgs<'_
             if block.mixed {
                 mixed.gather(factors, &block.material);
                 shade_block_fast::<S8, V, MODEL, true>(
-                    fast, f, bits, &mixed, h, block, start, count, visible, out,
+                    fast, f, bits, &mixed, h, block, start, count, visible, fog, out,
                 );
             } else {
                 shade_block_fast::<S8, V, MODEL, false>(
-                    fast, f, bits, &mixed, h, block, start, count, visible, out,
+                    fast, f, bits, &mixed, h, block, start, count, visible, fog, out,
                 );
             }
         } else {
             let color =
                 shade_block::<S, V>(settings, factors, lights, block, start, count, visible);
-            S::store3(&color, &mut out[start..start + count]);
+            let out = &mut out[start..start + count];
+            S::store3(&color, out);
+            if let Some(fog) = fog {
+                for (k, o) in out.iter_mut().enumerate() {
+                    let p = Vec3A::new(block.p[0][k], block.p[1][k], block.p[2][k]);
+                    *o = fog.fog.apply(*o, (p - fog.eye).dot(fog.forward));
+                }
+            }
         }
     }
 }
@@ -1376,6 +1504,7 @@ fn shade_block_fast<S: Simd8, V: Visibility, const MODEL: u8, const MIXED: bool>
     start: usize,
     count: usize,
     visible: &mut V,
+    fog: Option<&EyeFog>,
     out: &mut [Vec3A],
 ) {
     let specular_model = MODEL == PHONG || MODEL == BLINN;
@@ -1551,6 +1680,9 @@ fn shade_block_fast<S: Simd8, V: Visibility, const MODEL: u8, const MIXED: bool>
                     c[ch] = ds.mul_add(ks[ch], c[ch]);
                 }
             }
+        }
+        if let Some(fog) = fog {
+            fog.apply(&p, &mut c);
         }
         let end = (count - lo).min(8);
         S::store3(&c, &mut out[start + lo..start + lo + end]);

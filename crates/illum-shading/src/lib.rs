@@ -64,7 +64,9 @@ mod viewer;
 
 pub use ambient::ambient;
 pub use attenuation::{Attenuation, MIN_DENOMINATOR};
-pub use batch::{shade_batch, shade_batch_portable, PointBatch, Unshadowed, Visibility, LANES};
+pub use batch::{
+    shade_batch, shade_batch_fog, shade_batch_portable, PointBatch, Unshadowed, Visibility, LANES,
+};
 pub use blinn_phong::{blinn_phong, halfway};
 pub use depth_cue::DepthCue;
 pub use fog::{Fog, FogMode};

@@ -319,6 +319,68 @@ fn a_point_s_colour_does_not_depend_on_its_neighbours() {
     }
 }
 
+/// `shade_batch_fog` is `shade_batch`, `PointBatch::depths` and `Fog::apply_all`, bit for bit,
+/// in both kernels (spot lights and Fresnel weights take the general one) and every fog curve.
+#[test]
+fn fogged_batches_equal_shading_then_fog() {
+    let mut rng = Rng(0x0f09_f09f_0000_0001);
+    for case in 0..600 {
+        let model = Model::ALL[case % Model::ALL.len()];
+        let mut settings = Settings::new(model, rng.vec(0.0, 1.0));
+        if case % 3 == 0 {
+            settings.specular_weight = SpecularWeight::Fresnel;
+        }
+        let lights: Vec<Light> = (0..rng.pick(&[0, 1, 4]))
+            .map(|_| random_light(&mut rng))
+            .collect();
+        let materials: Vec<Material> = (0..rng.pick(&[1, 3]))
+            .map(|_| random_material(&mut rng))
+            .collect();
+        let mut batch = PointBatch::default();
+        for _ in 0..rng.pick(&[1, 8, 9, 16, 40]) {
+            let m = (rng.next() * materials.len() as f32) as u32 % materials.len() as u32;
+            batch.push(
+                &SurfacePoint::new(rng.vec(-30.0, 30.0), rng.unit(), rng.unit()),
+                m,
+            );
+        }
+        let (start, end) = (rng.range(-10.0, 20.0), rng.range(-10.0, 50.0));
+        let density = rng.range(0.0, 0.3);
+        let mode = match case % 4 {
+            0 => FogMode::Linear { start, end },
+            1 => FogMode::Linear { start, end: start },
+            2 => FogMode::Exp { density },
+            _ => FogMode::Exp2 { density },
+        };
+        let fog = Fog {
+            mode,
+            color: rng.vec(0.0, 1.0),
+        };
+        let (eye, forward) = (rng.vec(-5.0, 5.0), rng.unit());
+        let n = batch.len();
+        let mut fused = vec![Vec3A::ZERO; n];
+        illum_shading::shade_batch_fog(
+            &settings, &materials, &lights, &batch, Unshadowed, &fog, eye, forward, &mut fused,
+        );
+        let mut apart = vec![Vec3A::ZERO; n];
+        shade_batch(
+            &settings, &materials, &lights, &batch, Unshadowed, &mut apart,
+        );
+        let mut z = vec![0.0; n];
+        batch.depths(eye, forward, &mut z);
+        fog.apply_all(&z, &mut apart);
+        for i in 0..n {
+            assert_eq!(
+                fused[i].to_array().map(f32::to_bits),
+                apart[i].to_array().map(f32::to_bits),
+                "case {case} ({mode:?}), point {i}: {} vs {}",
+                fused[i],
+                apart[i]
+            );
+        }
+    }
+}
+
 /// The batched depths and atmosphere give the bits of the per-point functions they replace.
 #[test]
 fn batched_depths_fog_and_depth_cue_equal_the_per_point_ones() {
