@@ -561,6 +561,10 @@ fn blocks<S: Simd, S8: Simd8, V: Visibility, const MODEL: u8>(args: BlockArgs<'_
     let mut halfway_v = None;
     let at_infinity = fast.is_some_and(|f| f.iter().any(|l| !l.point));
     let mut mixed = MixedLanes::new();
+    // Per light, its colours times the material's (diffuse, specular, ambient), for the last
+    // uniform block's material: read from memory by the kernel, not formed per block.
+    let mut colors: Vec<[Vec3A; 3]> = Vec::new();
+    let mut colors_of = None;
     for (i, block) in batch.blocks.iter().enumerate() {
         let start = i * LANES;
         let count = (batch.len - start).min(LANES);
@@ -589,11 +593,33 @@ fn blocks<S: Simd, S8: Simd8, V: Visibility, const MODEL: u8>(args: BlockArgs<'_
             if block.mixed {
                 mixed.gather(factors, &block.material);
                 shade_block_fast::<S8, V, MODEL, true>(
-                    fast, f, bits, &mixed, h, block, start, count, visible, fog, out,
+                    fast,
+                    f,
+                    bits,
+                    &mixed,
+                    &[],
+                    h,
+                    block,
+                    start,
+                    count,
+                    visible,
+                    fog,
+                    out,
                 );
             } else {
+                if colors_of != Some(block.material[0]) {
+                    colors.clear();
+                    colors.extend(fast.iter().map(|l| {
+                        [
+                            l.diffuse * f.kd_od,
+                            l.specular * f.ks_os,
+                            l.ambient * f.ka_od,
+                        ]
+                    }));
+                    colors_of = Some(block.material[0]);
+                }
                 shade_block_fast::<S8, V, MODEL, false>(
-                    fast, f, bits, &mixed, h, block, start, count, visible, fog, out,
+                    fast, f, bits, &mixed, &colors, h, block, start, count, visible, fog, out,
                 );
             }
         } else {
@@ -1499,6 +1525,7 @@ fn shade_block_fast<S: Simd8, V: Visibility, const MODEL: u8, const MIXED: bool>
     f: &Factors,
     bits: Option<u32>,
     mixed: &MixedLanes,
+    colors: &[[Vec3A; 3]],
     halfway: &[Option<Vec3A>],
     block: &Block,
     start: usize,
@@ -1523,7 +1550,7 @@ fn shade_block_fast<S: Simd8, V: Visibility, const MODEL: u8, const MIXED: bool>
             [S::splat(f.base.x), S::splat(f.base.y), S::splat(f.base.z)]
         };
         // A light's colour times the material's: the same product lane by lane either way.
-        let times = |light: Vec3A, uniform: Vec3A, lanes_of: &[Lanes; 3]| -> V3x<S> {
+        let times = |light: Vec3A, uniform: &Vec3A, lanes_of: &[Lanes; 3]| -> V3x<S> {
             if MIXED {
                 let m = lanes(lanes_of);
                 [
@@ -1532,8 +1559,11 @@ fn shade_block_fast<S: Simd8, V: Visibility, const MODEL: u8, const MIXED: bool>
                     S::splat(light.z) * m[2],
                 ]
             } else {
-                let k = light * uniform;
-                [S::splat(k.x), S::splat(k.y), S::splat(k.z)]
+                [
+                    S::splat(uniform.x),
+                    S::splat(uniform.y),
+                    S::splat(uniform.z),
+                ]
             }
         };
         for (index, light) in lights.iter().enumerate() {
@@ -1663,19 +1693,19 @@ fn shade_block_fast<S: Simd8, V: Visibility, const MODEL: u8, const MIXED: bool>
             }
 
             if light.ambient != Vec3A::ZERO {
-                let ka = times(light.ambient, f.ka_od, &mixed.ka_od);
+                let ka = times(light.ambient, product(colors, index, 2), &mixed.ka_od);
                 for ch in 0..3 {
                     c[ch] = scale.mul_add(ka[ch], c[ch]);
                 }
             }
             if MODEL != AMBIENT {
-                let kd = times(light.diffuse, f.kd_od, &mixed.kd_od);
+                let kd = times(light.diffuse, product(colors, index, 0), &mixed.kd_od);
                 for ch in 0..3 {
                     c[ch] = dn.mul_add(kd[ch], c[ch]);
                 }
             }
             if specular_model {
-                let ks = times(light.specular, f.ks_os, &mixed.ks_os);
+                let ks = times(light.specular, product(colors, index, 1), &mixed.ks_os);
                 for ch in 0..3 {
                     c[ch] = ds.mul_add(ks[ch], c[ch]);
                 }
@@ -1747,6 +1777,13 @@ impl MixedLanes {
             self.n[k] = f.n;
         }
     }
+}
+
+/// Light `index`'s colour `which` times the material's, or zero where there is no table (a
+/// mixed block, which multiplies lane by lane).
+#[inline(always)]
+fn product(colors: &[[Vec3A; 3]], index: usize, which: usize) -> &Vec3A {
+    colors.get(index).map_or(&Vec3A::ZERO, |c| &c[which])
 }
 
 /// Three lanes of vectors, eight points.
