@@ -1,9 +1,12 @@
 //! The batched kernel against the scalar reference: `shade_batch` must give what `shade` gives
-//! for every point, ask for the same shadow tests, and give the same bits on every CPU.
+//! for every point and ask for the same shadow tests, in its AVX2 copy and its baseline one
+//! alike, and a point's colour must not depend on its neighbours in the batch; the batched
+//! depths and atmosphere must give the per-point functions' bits.
 
 use illum_shading::{
-    shade, shade_batch, shade_batch_portable, Attenuation, Light, LightSample, Material, Model,
-    PointBatch, Settings, SpecularWeight, SurfacePoint, Unshadowed, Vec3A,
+    shade, shade_batch, shade_batch_portable, Attenuation, DepthCue, Fog, FogMode, Light,
+    LightKind, LightSample, Material, Model, PointBatch, Settings, SpecularWeight, SurfacePoint,
+    Unshadowed, Vec3A,
 };
 use std::collections::BTreeMap;
 
@@ -156,16 +159,26 @@ fn compare(
         assert!((s.f_att - b.f_att).abs() <= 1e-5 * s.f_att.max(1.0));
         assert!((s.spot - b.spot).abs() <= 1e-5);
     }
+    // The baseline kernel (no FMA, exact 1/√x) asks the same and is held to the same bound
+    // below; the AVX2 one may differ from it in the last places.
     let mut portable = vec![Vec3A::ZERO; points.len()];
+    let mut asked_portable = BTreeMap::new();
     shade_batch_portable(
         settings,
         materials,
         lights,
         &batch,
-        |l, i, _| fraction(l, i),
+        |l, i, s: LightSample| {
+            asked_portable.insert((l, i), s);
+            fraction(l, i)
+        },
         &mut portable,
     );
-    assert_eq!(out, portable, "the AVX2 and baseline kernels differ");
+    assert_eq!(
+        asked_scalar.keys().collect::<Vec<_>>(),
+        asked_portable.keys().collect::<Vec<_>>(),
+        "the baseline kernel asked for other shadow tests than the scalar path"
+    );
     // The no-shadow fast path is the closure that always answers 1.
     let mut ones = vec![Vec3A::ZERO; points.len()];
     shade_batch(
@@ -189,25 +202,34 @@ fn compare(
         ones, unshadowed,
         "Unshadowed differs from a visibility of 1"
     );
-    scalar
-        .iter()
-        .zip(&out)
-        .map(|(s, b)| (*s - *b).abs().max_element() / s.abs().max_element().max(1.0))
-        .fold(0.0, f32::max)
+    let worst = |batch: &[Vec3A]| {
+        scalar
+            .iter()
+            .zip(batch)
+            .map(|(s, b)| (*s - *b).abs().max_element() / s.abs().max_element().max(1.0))
+            .fold(0.0, f32::max)
+    };
+    worst(&out).max(worst(&portable))
 }
 
-#[test]
-fn batch_equals_scalar_over_random_scenes() {
-    let mut rng = Rng(0x1234_5678_9abc_def1);
+/// `cases` random scenes through [`compare`]; returns the worst relative difference. With
+/// `fast`, only scenes the kernel's fast path takes: constant `k_s`, no point spot lights.
+fn random_scenes(seed: u64, cases: usize, fast: bool) -> f32 {
+    let mut rng = Rng(seed);
     let mut worst = 0.0f32;
-    for case in 0..3000 {
+    for case in 0..cases {
         let model = Model::ALL[case % Model::ALL.len()];
         let mut settings = Settings::new(model, rng.vec(0.0, 1.0));
-        if case % 3 == 0 {
+        if case % 3 == 0 && !fast {
             settings.specular_weight = SpecularWeight::Fresnel;
         }
         let lights: Vec<Light> = (0..rng.pick(&[0, 1, 2, 4, 5]))
-            .map(|_| random_light(&mut rng))
+            .map(|_| loop {
+                let l = random_light(&mut rng);
+                if !fast || !matches!(l.kind, LightKind::Spot { .. }) {
+                    break l;
+                }
+            })
             .collect();
         let materials: Vec<Material> = (0..rng.pick(&[1, 2, 5]))
             .map(|_| random_material(&mut rng))
@@ -233,10 +255,191 @@ fn batch_equals_scalar_over_random_scenes() {
             .collect();
         worst = worst.max(compare(&settings, &materials, &lights, &points));
     }
+    worst
+}
+
+#[test]
+fn batch_equals_scalar_over_random_scenes() {
+    let worst = random_scenes(0x1234_5678_9abc_def1, 3000, false);
     // Measured: 8.8e-6. The bound allows for n = 200 by repeated squaring, whose relative error
     // grows to about n ulps (200 · 6e-8 = 1.2e-5) against powf's one.
     eprintln!("batch vs scalar: worst relative difference {worst:e}");
     assert!(worst < 2e-5, "worst relative difference {worst}");
+}
+
+#[test]
+fn the_fast_path_equals_scalar_over_random_scenes() {
+    let worst = random_scenes(0x0bad_cafe_f00d_d00d, 2000, true);
+    // Measured: 5.1e-6; the bound and its reason are the test's above.
+    eprintln!("fast path vs scalar: worst relative difference {worst:e}");
+    assert!(worst < 2e-5, "worst relative difference {worst}");
+}
+
+/// A point's colour does not depend on the points that share its block (the rasterizer's
+/// batches and the ray caster's tiles must agree): the whole batch at once against every point
+/// in a batch of its own. `V` is one vector for all points of a Blinn-Phong scene with lights
+/// at infinity, where a block of uniform `V` shares one `H` by design.
+#[test]
+fn a_point_s_colour_does_not_depend_on_its_neighbours() {
+    let mut rng = Rng(0x7e57_0000_0b10_c5ed);
+    for case in 0..600 {
+        let model = Model::ALL[case % Model::ALL.len()];
+        let mut settings = Settings::new(model, rng.vec(0.0, 1.0));
+        if case % 4 == 0 {
+            settings.specular_weight = SpecularWeight::Fresnel;
+        }
+        let lights: Vec<Light> = (0..rng.pick(&[1, 2, 4]))
+            .map(|_| random_light(&mut rng))
+            .collect();
+        let materials: Vec<Material> = (0..rng.pick(&[1, 3]))
+            .map(|_| random_material(&mut rng))
+            .collect();
+        let one_v = matches!(model, Model::BlinnPhong | Model::Gl) || rng.next() < 0.5;
+        let v0 = rng.unit();
+        let points: Vec<(SurfacePoint, u32)> = (0..rng.pick(&[9, 16, 33]))
+            .map(|_| {
+                let v = if one_v { v0 } else { rng.unit() };
+                let m = (rng.next() * materials.len() as f32) as u32 % materials.len() as u32;
+                (SurfacePoint::new(rng.vec(-5.0, 5.0), rng.unit(), v), m)
+            })
+            .collect();
+        let mut batch = PointBatch::default();
+        for (p, m) in &points {
+            batch.push(p, *m);
+        }
+        let mut all = vec![Vec3A::ZERO; points.len()];
+        shade_batch(&settings, &materials, &lights, &batch, Unshadowed, &mut all);
+        for (i, (p, m)) in points.iter().enumerate() {
+            let mut alone = PointBatch::default();
+            alone.push(p, *m);
+            let mut out = [Vec3A::ZERO];
+            shade_batch(&settings, &materials, &lights, &alone, Unshadowed, &mut out);
+            assert_eq!(out[0], all[i], "case {case}, point {i}");
+        }
+    }
+}
+
+/// `shade_batch_fog` is `shade_batch`, `PointBatch::depths` and `Fog::apply_all`, bit for bit,
+/// in both kernels (spot lights and Fresnel weights take the general one) and every fog curve.
+#[test]
+fn fogged_batches_equal_shading_then_fog() {
+    let mut rng = Rng(0x0f09_f09f_0000_0001);
+    for case in 0..600 {
+        let model = Model::ALL[case % Model::ALL.len()];
+        let mut settings = Settings::new(model, rng.vec(0.0, 1.0));
+        if case % 3 == 0 {
+            settings.specular_weight = SpecularWeight::Fresnel;
+        }
+        let lights: Vec<Light> = (0..rng.pick(&[0, 1, 4]))
+            .map(|_| random_light(&mut rng))
+            .collect();
+        let materials: Vec<Material> = (0..rng.pick(&[1, 3]))
+            .map(|_| random_material(&mut rng))
+            .collect();
+        let mut batch = PointBatch::default();
+        for _ in 0..rng.pick(&[1, 8, 9, 16, 40]) {
+            let m = (rng.next() * materials.len() as f32) as u32 % materials.len() as u32;
+            batch.push(
+                &SurfacePoint::new(rng.vec(-30.0, 30.0), rng.unit(), rng.unit()),
+                m,
+            );
+        }
+        let (start, end) = (rng.range(-10.0, 20.0), rng.range(-10.0, 50.0));
+        let density = rng.range(0.0, 0.3);
+        let mode = match case % 4 {
+            0 => FogMode::Linear { start, end },
+            1 => FogMode::Linear { start, end: start },
+            2 => FogMode::Exp { density },
+            _ => FogMode::Exp2 { density },
+        };
+        let fog = Fog {
+            mode,
+            color: rng.vec(0.0, 1.0),
+        };
+        let (eye, forward) = (rng.vec(-5.0, 5.0), rng.unit());
+        let n = batch.len();
+        let mut fused = vec![Vec3A::ZERO; n];
+        illum_shading::shade_batch_fog(
+            &settings, &materials, &lights, &batch, Unshadowed, &fog, eye, forward, &mut fused,
+        );
+        let mut apart = vec![Vec3A::ZERO; n];
+        shade_batch(
+            &settings, &materials, &lights, &batch, Unshadowed, &mut apart,
+        );
+        let mut z = vec![0.0; n];
+        batch.depths(eye, forward, &mut z);
+        fog.apply_all(&z, &mut apart);
+        for i in 0..n {
+            assert_eq!(
+                fused[i].to_array().map(f32::to_bits),
+                apart[i].to_array().map(f32::to_bits),
+                "case {case} ({mode:?}), point {i}: {} vs {}",
+                fused[i],
+                apart[i]
+            );
+        }
+    }
+}
+
+/// The batched depths and atmosphere give the bits of the per-point functions they replace.
+#[test]
+fn batched_depths_fog_and_depth_cue_equal_the_per_point_ones() {
+    let mut rng = Rng(0x0005_eed0_ff06);
+    for case in 0..200 {
+        let count = rng.pick(&[1, 5, 16, 17, 40, 100]);
+        let mut batch = PointBatch::default();
+        let mut points = Vec::new();
+        for _ in 0..count {
+            let p = SurfacePoint::new(rng.vec(-50.0, 50.0), rng.unit(), rng.unit());
+            batch.push(&p, 0);
+            points.push(p);
+        }
+        let (eye, forward) = (rng.vec(-5.0, 5.0), rng.unit());
+        let mut z = vec![f32::NAN; count + 3];
+        batch.depths(eye, forward, &mut z);
+        let mut r = vec![f32::NAN; count];
+        batch.distances(eye, &mut r);
+        for (i, p) in points.iter().enumerate() {
+            assert_eq!(z[i].to_bits(), (p.p - eye).dot(forward).to_bits());
+            assert_eq!(r[i].to_bits(), (p.p - eye).length().to_bits());
+        }
+        assert!(
+            z[count..].iter().all(|z| z.is_nan()),
+            "wrote past the batch"
+        );
+        let colors: Vec<Vec3A> = (0..count).map(|_| rng.vec(0.0, 2.0)).collect();
+        let color = rng.vec(0.0, 1.0);
+        let (start, end) = (rng.range(-10.0, 30.0), rng.range(-10.0, 60.0));
+        let density = rng.range(0.0, 0.2);
+        let mode = match case % 4 {
+            0 => FogMode::Linear { start, end },
+            // start = end: f = ±∞ or NaN, clamped.
+            1 => FogMode::Linear { start, end: start },
+            2 => FogMode::Exp { density },
+            _ => FogMode::Exp2 { density },
+        };
+        let fog = Fog { mode, color };
+        let mut fogged = colors.clone();
+        fog.apply_all(&z, &mut fogged);
+        let cue = DepthCue {
+            z_front: start,
+            z_back: start + rng.range(0.1, 40.0),
+            s_front: rng.range(0.5, 1.0),
+            s_back: rng.range(0.0, 0.5),
+            color,
+        };
+        let mut cued = colors.clone();
+        cue.apply_all(&r, &mut cued);
+        for i in 0..count {
+            assert_eq!(
+                fogged[i],
+                fog.apply(colors[i], z[i]),
+                "{mode:?} at z = {}",
+                z[i]
+            );
+            assert_eq!(cued[i], cue.apply(colors[i], r[i]));
+        }
+    }
 }
 
 /// The lecture's Phong grid pixel that `illum explain` shows (crates/illum/tests/teaching.rs),
