@@ -612,94 +612,112 @@ impl<'a> Rasterizer<'a> {
         let cancelled = || options.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
         let done = AtomicU64::new(0);
         let n = self.n;
-        let tiles: Vec<(TileRect, Vec<Vec3A>)> = (0..self.bins.len())
-            .into_par_iter()
-            .map_init(
-                || {
-                    let shading = (Vec::new(), Vec::new(), Vec::new(), ShadeScratch::default());
-                    (Vec::new(), Vec::new(), shading)
-                },
-                |(depth, ids, (rays, hits, shaded, scratch)), t| {
-                    if cancelled() {
-                        return (self.tile_rect(t), Vec::new());
-                    }
-                    let tile = self.visibility(t, depth, ids);
-                    let stride = tile.width();
-                    let (px0, py0) = (tile.x0 / n, tile.y0 / n);
-                    let (px1, py1) = (tile.x1 / n, tile.y1 / n);
-                    rays.clear();
-                    hits.clear();
-                    // A sample that sees nothing is shaded as a miss, which reads no ray: it
-                    // gets a placeholder instead of its camera ray.
-                    let unused = crate::geometry::Ray {
-                        origin: Vec3A::ZERO,
-                        dir: Vec3A::Z,
-                    };
-                    for py in py0..py1 {
-                        for px in px0..px1 {
-                            for b in 0..n {
-                                for a in 0..n {
-                                    let (sx, sy) = (px * n + a, py * n + b);
-                                    let i =
-                                        (sy - tile.y0) as usize * stride + (sx - tile.x0) as usize;
-                                    let (ray, hit) = match ids[i] {
-                                        NONE => (unused, None),
-                                        id => {
-                                            let (x, y) = self.position(sx, sy);
-                                            let ray = self.frame.ray(x, y);
-                                            (ray, self.hit(id, sx, sy, &ray))
-                                        }
-                                    };
-                                    hits.push(hit);
-                                    rays.push(ray);
-                                }
+        let mut film = Film::new(w, h);
+        let out = TileWriter {
+            pixels: film.pixels.as_mut_ptr(),
+            width: w as usize,
+            len: film.pixels.len(),
+        };
+        (0..self.bins.len()).into_par_iter().for_each_init(
+            || {
+                let shading = (Vec::new(), Vec::new(), Vec::new(), ShadeScratch::default());
+                (Vec::new(), Vec::new(), shading)
+            },
+            |(depth, ids, (rays, hits, shaded, scratch)), t| {
+                if cancelled() {
+                    return;
+                }
+                let tile = self.visibility(t, depth, ids);
+                let stride = tile.width();
+                let (px0, py0) = (tile.x0 / n, tile.y0 / n);
+                let (px1, py1) = (tile.x1 / n, tile.y1 / n);
+                rays.clear();
+                hits.clear();
+                // A sample that sees nothing is shaded as a miss, which reads no ray: it
+                // gets a placeholder instead of its camera ray.
+                let unused = crate::geometry::Ray {
+                    origin: Vec3A::ZERO,
+                    dir: Vec3A::Z,
+                };
+                for py in py0..py1 {
+                    for px in px0..px1 {
+                        for b in 0..n {
+                            for a in 0..n {
+                                let (sx, sy) = (px * n + a, py * n + b);
+                                let i = (sy - tile.y0) as usize * stride + (sx - tile.x0) as usize;
+                                let (ray, hit) = match ids[i] {
+                                    NONE => (unused, None),
+                                    id => {
+                                        let (x, y) = self.position(sx, sy);
+                                        let ray = self.frame.ray(x, y);
+                                        (ray, self.hit(id, sx, sy, &ray))
+                                    }
+                                };
+                                hits.push(hit);
+                                rays.push(ray);
                             }
                         }
                     }
-                    shaded.resize(rays.len(), Vec3A::ZERO);
-                    tracer.shade_hits(rays, hits, shaded, scratch);
-                    let per_pixel = (n * n) as usize;
-                    let colors: Vec<Vec3A> = shaded
-                        .chunks(per_pixel)
-                        .map(|c| {
-                            // As `Tracer::pixel`: the sample itself when N = 1.
-                            if n == 1 {
-                                c[0]
-                            } else {
-                                c.iter().fold(Vec3A::ZERO, |a, &b| a + b) / per_pixel as f32
-                            }
-                        })
-                        .collect();
-                    let pixels = u64::from(px1 - px0) * u64::from(py1 - py0);
-                    let finished = done.fetch_add(pixels, Ordering::Relaxed) + pixels;
-                    if let Some(p) = options.progress {
-                        p((finished / u64::from(w)) as u32);
+                }
+                shaded.resize(rays.len(), Vec3A::ZERO);
+                tracer.shade_hits(rays, hits, shaded, scratch);
+                let per_pixel = (n * n) as usize;
+                let pixel = |c: &[Vec3A]| {
+                    // As `Tracer::pixel`: the sample itself when N = 1.
+                    if n == 1 {
+                        c[0]
+                    } else {
+                        c.iter().fold(Vec3A::ZERO, |a, &b| a + b) / per_pixel as f32
                     }
-                    // Pixel rectangle, for assembling.
-                    (
-                        TileRect {
-                            x0: px0,
-                            y0: py0,
-                            x1: px1,
-                            y1: py1,
-                        },
-                        colors,
-                    )
-                },
-            )
-            .collect();
+                };
+                let tw = (px1 - px0) as usize;
+                for (row, samples) in shaded.chunks(tw * per_pixel).enumerate() {
+                    let start = (py0 as usize + row) * w as usize + px0 as usize;
+                    // SAFETY: tiles are disjoint rectangles of the film, each written by
+                    // the one task that renders it, and the row lies inside the film.
+                    unsafe {
+                        out.write(start, samples.chunks(per_pixel).map(pixel));
+                    }
+                }
+                let pixels = u64::from(px1 - px0) * u64::from(py1 - py0);
+                let finished = done.fetch_add(pixels, Ordering::Relaxed) + pixels;
+                if let Some(p) = options.progress {
+                    p((finished / u64::from(w)) as u32);
+                }
+            },
+        );
         if cancelled() {
             return Err(Cancelled);
         }
-        let mut film = Film::new(w, h);
-        for (tile, colors) in tiles {
-            for (row, chunk) in colors.chunks(tile.width()).enumerate() {
-                let start = (tile.y0 as usize + row) * w as usize + tile.x0 as usize;
-                film.pixels[start..start + chunk.len()].copy_from_slice(chunk);
-            }
-        }
         debug_assert_eq!(film.pixels.len(), (w * h) as usize);
         Ok(film)
+    }
+}
+
+/// Where the tiles of a render put their pixels: the film's buffer, shared by the tasks that
+/// render its disjoint tiles, so each writes its own rows in place (in parallel, first touching
+/// its pages itself) instead of returning them to be copied in on one thread.
+struct TileWriter {
+    pixels: *mut Vec3A,
+    width: usize,
+    len: usize,
+}
+
+// SAFETY: every use writes a range only one task writes (see `TileWriter::write`).
+unsafe impl Sync for TileWriter {}
+
+impl TileWriter {
+    /// Write `colors` from pixel index `start` on, along one row.
+    ///
+    /// # Safety
+    /// No other thread may read or write those pixels meanwhile.
+    unsafe fn write(&self, start: usize, colors: impl ExactSizeIterator<Item = Vec3A>) {
+        let n = colors.len();
+        assert!(start % self.width + n <= self.width && start + n <= self.len);
+        for (i, c) in colors.enumerate() {
+            // SAFETY: in bounds (checked above); exclusive by the caller's promise.
+            unsafe { self.pixels.add(start + i).write(c) };
+        }
     }
 }
 
