@@ -113,15 +113,16 @@ impl PointBatch {
         let b = self.blocks.last_mut().expect("a block was just pushed");
         b.mixed |= material != b.material[0];
         b.mixed_v |= point.v != Vec3A::new(b.v[0][0], b.v[1][0], b.v[2][0]);
-        for (lanes, value) in [
-            (&mut b.p, point.p),
-            (&mut b.n, point.n),
-            (&mut b.v, point.v),
-        ] {
-            lanes[0][k] = value.x;
-            lanes[1][k] = value.y;
-            lanes[2][k] = value.z;
-        }
+        // Written out: a loop over (lanes, value) pairs cost twice the stores' instructions.
+        b.p[0][k] = point.p.x;
+        b.p[1][k] = point.p.y;
+        b.p[2][k] = point.p.z;
+        b.n[0][k] = point.n.x;
+        b.n[1][k] = point.n.y;
+        b.n[2][k] = point.n.z;
+        b.v[0][k] = point.v.x;
+        b.v[1][k] = point.v.y;
+        b.v[2][k] = point.v.z;
         b.material[k] = material;
         self.len += 1;
     }
