@@ -101,6 +101,42 @@ impl PacketPoints {
     }
 }
 
+/// [`Sphere::intersect`]'s steps on four rays (origins `o`, unit directions `d`) and a sphere
+/// (centre `c`, radius² `r2`), in its order and with glam's dot product order ((x + y) + z):
+/// f = o − c, b = −f·d, perp = f + b d, disc = r² − |perp|², and where disc > 0 the roots c/q
+/// and q, q = b + signum(b)·√disc (√disc > 0, so copying b's sign is exact). `None` when no lane
+/// of `lanes` (a 4-bit mask) has disc > 0.
+#[inline(always)]
+fn sphere_roots(
+    o: [Vec4; 3],
+    d: [Vec4; 3],
+    c: [Vec4; 3],
+    r2: Vec4,
+    lanes: u32,
+) -> Option<(BVec4A, Vec4, Vec4)> {
+    let [dx, dy, dz] = d;
+    let (fx, fy, fz) = (o[0] - c[0], o[1] - c[1], o[2] - c[2]);
+    let b = -(fx * dx + fy * dy + fz * dz);
+    let (px, py, pz) = (fx + b * dx, fy + b * dy, fz + b * dz);
+    let disc = r2 - (px * px + py * py + pz * pz);
+    let maybe = disc.cmpgt(Vec4::ZERO);
+    if maybe.bitmask() & lanes == 0 {
+        return None;
+    }
+    let cc = (fx * fx + fy * fy + fz * fz) - r2;
+    let q = b + sqrt4(disc).copysign(b);
+    Some((maybe, cc / q, q))
+}
+
+/// [`Plane::intersect`]'s steps on four rays and a plane (normal `n` through `q`): where
+/// `denom = n·d ≠ 0`, and `t = (q − o)·n / denom`.
+#[inline(always)]
+fn plane_t(o: [Vec4; 3], d: [Vec4; 3], n: [Vec4; 3], q: [Vec4; 3]) -> (BVec4A, Vec4) {
+    let denom = n[0] * d[0] + n[1] * d[1] + n[2] * d[2];
+    let t = ((q[0] - o[0]) * n[0] + (q[1] - o[1]) * n[1] + (q[2] - o[2]) * n[2]) / denom;
+    (denom.cmpne(Vec4::ZERO), t)
+}
+
 /// The four lanes of group `g` of a 16-lane mask.
 #[inline(always)]
 fn group_bits(mask: u16, g: usize) -> u32 {
@@ -225,23 +261,11 @@ impl ShadowPacket {
             if live == 0 {
                 continue;
             }
-            let (dx, dy, dz) = (self.dx[g], self.dy[g], self.dz[g]);
-            // f = o − c, b = −f·d, perp = f + b d, disc = r² − |perp|²: Sphere::intersect's
-            // steps, with glam's dot product order ((x + y) + z).
-            let fx = self.ox[g] - cx;
-            let fy = self.oy[g] - cy;
-            let fz = self.oz[g] - cz;
-            let b = -(fx * dx + fy * dy + fz * dz);
-            let (px, py, pz) = (fx + b * dx, fy + b * dy, fz + b * dz);
-            let disc = r2 - (px * px + py * py + pz * pz);
-            let maybe = disc.cmpgt(Vec4::ZERO);
-            if maybe.bitmask() & live == 0 {
+            let o = [self.ox[g], self.oy[g], self.oz[g]];
+            let d = [self.dx[g], self.dy[g], self.dz[g]];
+            let Some((maybe, a, q)) = sphere_roots(o, d, [cx, cy, cz], r2, live) else {
                 continue;
-            }
-            let c = (fx * fx + fy * fy + fz * fz) - r2;
-            // q = b + signum(b)·√disc: √disc > 0, so the sign is copied exactly.
-            let q = b + sqrt4(disc).copysign(b);
-            let a = c / q;
+            };
             // The roots are c/q and q (in either order); q = 0 gives (0, 0), which misses.
             let t_max = self.t_max[g];
             let inside = |t: Vec4| t.cmpgt(Vec4::ZERO) & t.cmplt(t_max);
@@ -267,11 +291,10 @@ impl ShadowPacket {
             if group_bits(self.live, g) == 0 {
                 continue;
             }
-            // denom = n·d, t = (q − o)·n / denom, as Plane::intersect.
-            let denom = nx * self.dx[g] + ny * self.dy[g] + nz * self.dz[g];
-            let t =
-                ((qx - self.ox[g]) * nx + (qy - self.oy[g]) * ny + (qz - self.oz[g]) * nz) / denom;
-            let hit = denom.cmpne(Vec4::ZERO) & t.cmpgt(Vec4::ZERO) & t.cmplt(self.t_max[g]);
+            let o = [self.ox[g], self.oy[g], self.oz[g]];
+            let d = [self.dx[g], self.dy[g], self.dz[g]];
+            let (crosses, t) = plane_t(o, d, [nx, ny, nz], [qx, qy, qz]);
+            let hit = crosses & t.cmpgt(Vec4::ZERO) & t.cmplt(self.t_max[g]);
             self.block(g, hit);
         }
     }
@@ -398,20 +421,11 @@ impl ClosestPacket {
         );
         let r2 = Vec4::splat(s.radius * s.radius);
         for g in 0..self.count.div_ceil(4) {
-            let (dx, dy, dz) = (self.dx[g], self.dy[g], self.dz[g]);
-            let fx = self.ox[g] - cx;
-            let fy = self.oy[g] - cy;
-            let fz = self.oz[g] - cz;
-            let b = -(fx * dx + fy * dy + fz * dz);
-            let (px, py, pz) = (fx + b * dx, fy + b * dy, fz + b * dz);
-            let disc = r2 - (px * px + py * py + pz * pz);
-            let maybe = disc.cmpgt(Vec4::ZERO);
-            if !maybe.any() {
+            let o = [self.ox[g], self.oy[g], self.oz[g]];
+            let d = [self.dx[g], self.dy[g], self.dz[g]];
+            let Some((maybe, a, q)) = sphere_roots(o, d, [cx, cy, cz], r2, 0xF) else {
                 continue;
-            }
-            let c = (fx * fx + fy * fy + fz * fz) - r2;
-            let q = b + sqrt4(disc).copysign(b);
-            let a = c / q;
+            };
             // (t0, t1) = (a, q) if a < q, else (q, a); (0, 0) when q = 0, which misses.
             let first = a.cmplt(q);
             let t0 = Vec4::select(first, a, q);
@@ -438,10 +452,10 @@ impl ClosestPacket {
             Vec4::splat(p.point.z),
         );
         for g in 0..self.count.div_ceil(4) {
-            let denom = nx * self.dx[g] + ny * self.dy[g] + nz * self.dz[g];
-            let t =
-                ((qx - self.ox[g]) * nx + (qy - self.oy[g]) * ny + (qz - self.oz[g]) * nz) / denom;
-            let hit = denom.cmpne(Vec4::ZERO) & t.cmpgt(Vec4::ZERO) & t.cmplt(self.t[g]);
+            let o = [self.ox[g], self.oy[g], self.oz[g]];
+            let d = [self.dx[g], self.dy[g], self.dz[g]];
+            let (crosses, t) = plane_t(o, d, [nx, ny, nz], [qx, qy, qz]);
+            let hit = crosses & t.cmpgt(Vec4::ZERO) & t.cmplt(self.t[g]);
             self.take(g, hit, t, object);
         }
     }
@@ -482,11 +496,8 @@ mod tests {
         }
     }
 
-    /// Random packets of rays aimed near spheres and planes, grazing, starting inside, on the
-    /// surface, short and infinite: every lane's answer is the scalar `occludes`'s.
-    #[test]
-    fn packets_answer_as_the_scalar_tests() {
-        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    /// A mesh of one triangle, (−1, −1, 0), (1, −1, 0), (0, 1, 0).
+    fn triangle() -> Shape {
         let corners = [
             Vec3A::new(-1.0, -1.0, 0.0),
             Vec3A::new(1.0, -1.0, 0.0),
@@ -497,13 +508,21 @@ mod tests {
             n: None,
             material: 0,
         };
-        let mesh = Shape::Mesh(Arc::new(Mesh::new(
+        Shape::Mesh(Arc::new(Mesh::new(
             &corners,
             &[],
             &[face],
             &Transform::default(),
             "triangle".into(),
-        )));
+        )))
+    }
+
+    /// Random packets of rays aimed near spheres and planes, grazing, starting inside, on the
+    /// surface, short and infinite: every lane's answer is the scalar `occludes`'s.
+    #[test]
+    fn packets_answer_as_the_scalar_tests() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let mesh = triangle();
         let (mut checked, mut hits) = (0, 0);
         for round in 0..4000 {
             let sphere = Sphere {
@@ -613,23 +632,7 @@ mod tests {
     #[test]
     fn closest_packets_find_the_scalar_hits() {
         let mut rng = Rng(0x853c_49e6_748f_ea9b);
-        let corners = [
-            Vec3A::new(-1.0, -1.0, 0.0),
-            Vec3A::new(1.0, -1.0, 0.0),
-            Vec3A::new(0.0, 1.0, 0.0),
-        ];
-        let face = Face {
-            v: [0, 1, 2],
-            n: None,
-            material: 0,
-        };
-        let mesh = Shape::Mesh(Arc::new(Mesh::new(
-            &corners,
-            &[],
-            &[face],
-            &Transform::default(),
-            "triangle".into(),
-        )));
+        let mesh = triangle();
         let (mut hits, mut rays_seen) = (0, 0);
         for round in 0..1500 {
             let shapes: Vec<Shape> = (0..6)
