@@ -1,7 +1,8 @@
-//! Shadow rays in packets: the rays of up to sixteen neighbouring hits towards one light,
-//! tested against each object together, four lanes at a time.
+//! Rays in packets of sixteen, tested against each object together, four lanes at a time:
+//! the shadow rays of neighbouring hits towards one light ([`ShadowPacket`]) and a block's
+//! camera rays ([`ClosestPacket`]).
 //!
-//! Every test gives, lane by lane, exactly the answer of the scalar `occludes` it replaces:
+//! Every test gives, lane by lane, exactly the answer of the scalar test it replaces:
 //! the sphere and plane tests repeat [`Sphere::intersect`]'s and [`Plane::intersect`]'s float
 //! operations in the same order (IEEE operations give the same bits in a SIMD lane as in a
 //! scalar register), and meshes are asked ray by ray. A packet only saves the per-ray
@@ -17,14 +18,9 @@ const GROUPS: usize = PACKET / 4;
 
 /// Up to [`PACKET`] shadow rays as structure of arrays, each with its reach `t_max` (the ray
 /// is blocked by anything with `t` in (0, `t_max`)), and which of them are blocked so far.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Default)]
 pub(super) struct ShadowPacket {
-    ox: [Vec4; GROUPS],
-    oy: [Vec4; GROUPS],
-    oz: [Vec4; GROUPS],
-    dx: [Vec4; GROUPS],
-    dy: [Vec4; GROUPS],
-    dz: [Vec4; GROUPS],
+    lanes: RayLanes,
     t_max: [Vec4; GROUPS],
     /// Lanes holding a ray.
     rays: u16,
@@ -32,21 +28,61 @@ pub(super) struct ShadowPacket {
     live: u16,
 }
 
-impl Default for ShadowPacket {
-    fn default() -> ShadowPacket {
-        let zero = [Vec4::ZERO; GROUPS];
-        ShadowPacket {
-            ox: zero,
-            oy: zero,
-            oz: zero,
-            dx: zero,
-            dy: zero,
-            dz: zero,
-            t_max: zero,
-            rays: 0,
-            live: 0,
+/// Up to [`PACKET`] rays as structure of arrays: per group of four lanes, the origins' and
+/// the directions' x, y and z.
+#[derive(Clone, Copy, Default)]
+struct RayLanes {
+    o: [[Vec4; 3]; GROUPS],
+    d: [[Vec4; 3]; GROUPS],
+}
+
+impl RayLanes {
+    /// `rays` in lanes `0..rays.len()`, the rest zero.
+    #[inline]
+    fn of(rays: &[Ray]) -> RayLanes {
+        debug_assert!(rays.len() <= PACKET);
+        // Gathered as plain floats, axis by axis, then loaded: element stores into the
+        // vectors cost more.
+        let mut at = [[[0.0f32; 4]; GROUPS]; 6];
+        for (i, r) in rays.iter().enumerate() {
+            let (g, k) = (i / 4, i % 4);
+            for (c, v) in at.iter_mut().zip([
+                r.origin.x, r.origin.y, r.origin.z, r.dir.x, r.dir.y, r.dir.z,
+            ]) {
+                c[g][k] = v;
+            }
+        }
+        let [ox, oy, oz, dx, dy, dz] = at.map(|c| c.map(Vec4::from_array));
+        RayLanes {
+            o: std::array::from_fn(|g| [ox[g], oy[g], oz[g]]),
+            d: std::array::from_fn(|g| [dx[g], dy[g], dz[g]]),
         }
     }
+
+    #[inline]
+    fn set(&mut self, lane: usize, ray: &Ray) {
+        let (g, k) = (lane / 4, lane % 4);
+        for axis in 0..3 {
+            self.o[g][axis][k] = ray.origin[axis];
+            self.d[g][axis][k] = ray.dir[axis];
+        }
+    }
+
+    #[inline]
+    fn ray(&self, lane: usize) -> Ray {
+        let (g, k) = (lane / 4, lane % 4);
+        let at = |v: &[Vec4; 3]| Vec3A::new(v[0][k], v[1][k], v[2][k]);
+        Ray {
+            origin: at(&self.o[g]),
+            dir: at(&self.d[g]),
+        }
+    }
+}
+
+/// `v` in every lane, by axis.
+#[inline(always)]
+fn splat3(v: Vec3A) -> [Vec4; 3] {
+    [Vec4::splat(v.x), Vec4::splat(v.y), Vec4::splat(v.z)]
 }
 
 /// The square root of each lane (IEEE, as `f32::sqrt`).
@@ -147,14 +183,8 @@ impl ShadowPacket {
     /// Put `ray`, reaching to `t_max`, in lane `lane`.
     #[inline]
     pub fn set(&mut self, lane: usize, ray: &Ray, t_max: f32) {
-        let (g, k) = (lane / 4, lane % 4);
-        self.ox[g][k] = ray.origin.x;
-        self.oy[g][k] = ray.origin.y;
-        self.oz[g][k] = ray.origin.z;
-        self.dx[g][k] = ray.dir.x;
-        self.dy[g][k] = ray.dir.y;
-        self.dz[g][k] = ray.dir.z;
-        self.t_max[g][k] = t_max;
+        self.lanes.set(lane, ray);
+        self.t_max[lane / 4][lane % 4] = t_max;
         self.rays |= 1 << lane;
         self.live |= 1 << lane;
     }
@@ -181,10 +211,8 @@ impl ShadowPacket {
                 facing & distance.cmpgt(Vec4::ZERO) & distance.cmplt(Vec4::splat(f32::INFINITY));
             let lanes = (points.count - 4 * g).min(4);
             let bits = (ok.bitmask() & ((1 << lanes) - 1)) as u16;
-            [self.ox[g], self.oy[g], self.oz[g]] = points.origin[g];
-            self.dx[g] = lx;
-            self.dy[g] = ly;
-            self.dz[g] = lz;
+            self.lanes.o[g] = points.origin[g];
+            self.lanes.d[g] = [lx, ly, lz];
             self.t_max[g] = (distance - Vec4::splat(epsilon)).max(Vec4::ZERO);
             self.rays |= bits << (4 * g);
             self.live |= bits << (4 * g);
@@ -212,14 +240,7 @@ impl ShadowPacket {
     /// The ray in lane `lane` and its reach.
     #[inline]
     pub fn ray(&self, lane: usize) -> (Ray, f32) {
-        let (g, k) = (lane / 4, lane % 4);
-        (
-            Ray {
-                origin: Vec3A::new(self.ox[g][k], self.oy[g][k], self.oz[g][k]),
-                dir: Vec3A::new(self.dx[g][k], self.dy[g][k], self.dz[g][k]),
-            },
-            self.t_max[g][k],
-        )
+        (self.lanes.ray(lane), self.t_max[lane / 4][lane % 4])
     }
 
     #[inline(always)]
@@ -250,20 +271,14 @@ impl ShadowPacket {
     /// Block the live rays `s.intersect(ray, 0, t_max)` finds a hit on.
     #[inline]
     pub fn sphere(&mut self, s: &Sphere) {
-        let (cx, cy, cz) = (
-            Vec4::splat(s.center.x),
-            Vec4::splat(s.center.y),
-            Vec4::splat(s.center.z),
-        );
-        let r2 = Vec4::splat(s.radius * s.radius);
+        let (c, r2) = (splat3(s.center), Vec4::splat(s.radius * s.radius));
         for g in 0..GROUPS {
             let live = group_bits(self.live, g);
             if live == 0 {
                 continue;
             }
-            let o = [self.ox[g], self.oy[g], self.oz[g]];
-            let d = [self.dx[g], self.dy[g], self.dz[g]];
-            let Some((maybe, a, q)) = sphere_roots(o, d, [cx, cy, cz], r2, live) else {
+            let (o, d) = (self.lanes.o[g], self.lanes.d[g]);
+            let Some((maybe, a, q)) = sphere_roots(o, d, c, r2, live) else {
                 continue;
             };
             // The roots are c/q and q (in either order); q = 0 gives (0, 0), which misses.
@@ -277,23 +292,12 @@ impl ShadowPacket {
     /// Block the live rays `p.intersect(ray, 0, t_max)` finds a hit on.
     #[inline]
     pub fn plane(&mut self, p: &Plane) {
-        let (nx, ny, nz) = (
-            Vec4::splat(p.normal.x),
-            Vec4::splat(p.normal.y),
-            Vec4::splat(p.normal.z),
-        );
-        let (qx, qy, qz) = (
-            Vec4::splat(p.point.x),
-            Vec4::splat(p.point.y),
-            Vec4::splat(p.point.z),
-        );
+        let (n, q) = (splat3(p.normal), splat3(p.point));
         for g in 0..GROUPS {
             if group_bits(self.live, g) == 0 {
                 continue;
             }
-            let o = [self.ox[g], self.oy[g], self.oz[g]];
-            let d = [self.dx[g], self.dy[g], self.dz[g]];
-            let (crosses, t) = plane_t(o, d, [nx, ny, nz], [qx, qy, qz]);
+            let (crosses, t) = plane_t(self.lanes.o[g], self.lanes.d[g], n, q);
             let hit = crosses & t.cmpgt(Vec4::ZERO) & t.cmplt(self.t_max[g]);
             self.block(g, hit);
         }
@@ -306,12 +310,7 @@ impl ShadowPacket {
 /// and planes are tested four lanes at a time with their scalar tests' float steps; meshes
 /// ray by ray.
 pub(super) struct ClosestPacket {
-    ox: [Vec4; GROUPS],
-    oy: [Vec4; GROUPS],
-    oz: [Vec4; GROUPS],
-    dx: [Vec4; GROUPS],
-    dy: [Vec4; GROUPS],
-    dz: [Vec4; GROUPS],
+    lanes: RayLanes,
     /// The nearest hit so far (∞: none).
     t: [Vec4; GROUPS],
     /// Per lane: the object hit, and for a mesh the triangle and barycentrics.
@@ -324,17 +323,6 @@ impl ClosestPacket {
     /// A packet of `rays` (at most [`PACKET`]), nothing hit yet.
     #[inline]
     pub fn new(rays: &[Ray]) -> ClosestPacket {
-        debug_assert!(rays.len() <= PACKET);
-        let mut at = [[[0.0f32; 4]; GROUPS]; 6];
-        for (i, r) in rays.iter().enumerate() {
-            let (g, k) = (i / 4, i % 4);
-            for (c, v) in at.iter_mut().zip([
-                r.origin.x, r.origin.y, r.origin.z, r.dir.x, r.dir.y, r.dir.z,
-            ]) {
-                c[g][k] = v;
-            }
-        }
-        let [ox, oy, oz, dx, dy, dz] = at.map(|c| c.map(Vec4::from_array));
         // Lanes past the rays reach nowhere (t < 0 never holds), so they never hold up
         // `all_nearer_than`.
         let mut t = [Vec4::splat(f32::INFINITY); GROUPS];
@@ -342,12 +330,7 @@ impl ClosestPacket {
             t[i / 4][i % 4] = 0.0;
         }
         ClosestPacket {
-            ox,
-            oy,
-            oz,
-            dx,
-            dy,
-            dz,
+            lanes: RayLanes::of(rays),
             t,
             object: [u32::MAX; PACKET],
             shape: [ShapeHit {
@@ -397,10 +380,7 @@ impl ClosestPacket {
             Shape::Mesh(_) => {
                 for i in 0..self.count {
                     let (g, k) = (i / 4, i % 4);
-                    let ray = Ray {
-                        origin: Vec3A::new(self.ox[g][k], self.oy[g][k], self.oz[g][k]),
-                        dir: Vec3A::new(self.dx[g][k], self.dy[g][k], self.dz[g][k]),
-                    };
+                    let ray = self.lanes.ray(i);
                     if let Some(h) = shape.intersect(&ray, 0.0, self.t[g][k]) {
                         self.t[g][k] = h.t;
                         self.object[i] = object;
@@ -414,16 +394,10 @@ impl ClosestPacket {
     /// Try sphere `s`: `s.intersect(ray, 0, t)` lane by lane.
     #[inline]
     pub fn sphere(&mut self, s: &Sphere, object: u32) {
-        let (cx, cy, cz) = (
-            Vec4::splat(s.center.x),
-            Vec4::splat(s.center.y),
-            Vec4::splat(s.center.z),
-        );
-        let r2 = Vec4::splat(s.radius * s.radius);
+        let (c, r2) = (splat3(s.center), Vec4::splat(s.radius * s.radius));
         for g in 0..self.count.div_ceil(4) {
-            let o = [self.ox[g], self.oy[g], self.oz[g]];
-            let d = [self.dx[g], self.dy[g], self.dz[g]];
-            let Some((maybe, a, q)) = sphere_roots(o, d, [cx, cy, cz], r2, 0xF) else {
+            let (o, d) = (self.lanes.o[g], self.lanes.d[g]);
+            let Some((maybe, a, q)) = sphere_roots(o, d, c, r2, 0xF) else {
                 continue;
             };
             // (t0, t1) = (a, q) if a < q, else (q, a); (0, 0) when q = 0, which misses.
@@ -441,20 +415,9 @@ impl ClosestPacket {
     /// Try plane `p`: `p.intersect(ray, 0, t)` lane by lane.
     #[inline]
     pub fn plane(&mut self, p: &Plane, object: u32) {
-        let (nx, ny, nz) = (
-            Vec4::splat(p.normal.x),
-            Vec4::splat(p.normal.y),
-            Vec4::splat(p.normal.z),
-        );
-        let (qx, qy, qz) = (
-            Vec4::splat(p.point.x),
-            Vec4::splat(p.point.y),
-            Vec4::splat(p.point.z),
-        );
+        let (n, q) = (splat3(p.normal), splat3(p.point));
         for g in 0..self.count.div_ceil(4) {
-            let o = [self.ox[g], self.oy[g], self.oz[g]];
-            let d = [self.dx[g], self.dy[g], self.dz[g]];
-            let (crosses, t) = plane_t(o, d, [nx, ny, nz], [qx, qy, qz]);
+            let (crosses, t) = plane_t(self.lanes.o[g], self.lanes.d[g], n, q);
             let hit = crosses & t.cmpgt(Vec4::ZERO) & t.cmplt(self.t[g]);
             self.take(g, hit, t, object);
         }
