@@ -253,6 +253,7 @@ impl Tracer<'_> {
                 shadows.quads.clear();
                 shadows.others.clear();
                 shadows.tile.clear();
+                shadows.tile.resize(lights, None);
                 shadows.group = None;
                 shadows.blocks.clear();
                 shadows.blocks.resize(entries.len().div_ceil(LANES), None);
@@ -380,9 +381,6 @@ impl Tracer<'_> {
         if packet.live() != 0 {
             // First the whole group's (a tile's) candidates towards this light, once; then
             // those of them the block's own, narrower capsule reaches.
-            if sh.tile.len() <= light {
-                sh.tile.resize(light + 1, None);
-            }
             if sh.tile[light].is_none() {
                 let spread = *sh.group.get_or_insert_with(|| Spread::of(entries));
                 let fits = Capsule::around(self, &spread, light).is_some_and(|c| {
