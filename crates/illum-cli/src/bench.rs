@@ -1,12 +1,13 @@
 //! `illum bench`: render the committed benchmark scenes in-process, several times each, through
-//! the library calls `illum render` makes (load and validate the scene, `render_with`, PNG
-//! encode with the default fast compression, atomic write), and print the median time of each
-//! stage. Also the benchmark data that is too big to commit: the 1,000,000-triangle mesh of
+//! the library calls `illum render` makes (load and validate the scene, `render_png` with the
+//! default fast compression, atomic write), and print the median time of each stage. The PNG is
+//! compressed while the render goes on, so "render" ends when the last row is done and
+//! "encode+write" is what is left of the encoding, and the write. Also the benchmark data that is too big to commit: the 1,000,000-triangle mesh of
 //! `benches/scenes/mesh-1m.toml`, generated when missing ([`ensure_bench_data`]).
 
 use crate::Failure;
-use illum::film::{encode_png, write_atomically, Compression};
-use illum::{render_with, RenderOptions, Scene};
+use illum::film::{write_atomically, Compression};
+use illum::{render_png, RenderOptions, Scene};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -169,10 +170,19 @@ fn run_once(path: &Path, output: &Path) -> Result<(Times, Scene), Failure> {
     let start = Instant::now();
     let scene = Scene::load(path).map_err(Failure::bad_input)?;
     let loaded = Instant::now();
-    let film = render_with(&scene, &RenderOptions::default()).map_err(Failure::failed)?;
-    let rendered = Instant::now();
-    let bytes =
-        encode_png(&film, scene.image.encoding, Compression::Fast).map_err(Failure::failed)?;
+    let height = scene.image.height;
+    let finished = std::sync::OnceLock::new();
+    let progress = |rows: u32| {
+        if rows == height {
+            let _ = finished.set(Instant::now());
+        }
+    };
+    let options = RenderOptions {
+        progress: Some(&progress),
+        cancel: None,
+    };
+    let bytes = render_png(&scene, &options, Compression::Fast).map_err(Failure::failed)?;
+    let rendered = finished.get().copied().unwrap_or_else(Instant::now);
     write_atomically(output, &bytes)
         .map_err(|e| Failure::failed(miette::miette!("{}: cannot write: {e}", output.display())))?;
     let written = Instant::now();

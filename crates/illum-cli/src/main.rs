@@ -2,8 +2,8 @@
 //! and calls the `illum` library.
 
 use clap::{Parser, Subcommand, ValueEnum};
-use illum::film::{encode_png, write_atomically, Compression};
-use illum::{render_with, RenderOptions, Scene};
+use illum::film::{write_atomically, Compression};
+use illum::{render_png, RenderOptions, Scene};
 use illum_shading::Model;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -244,13 +244,28 @@ fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
         return Ok(());
     }
     let start = Instant::now();
-    let film = with_progress(scene.image.height, quiet, |options| {
-        render_with(&scene, options)
+    let compression = compression_of(args.compression);
+    let (width, height) = (scene.image.width, scene.image.height);
+    // The render and the PNG encoding overlap: "rendered" is when the last row was done.
+    let finished = std::sync::OnceLock::new();
+    let bytes = with_progress(height, quiet, |options| {
+        let progress = |rows: u32| {
+            if let Some(p) = options.progress {
+                p(rows);
+            }
+            if rows == height {
+                let _ = finished.set(start.elapsed());
+            }
+        };
+        let options = RenderOptions {
+            progress: Some(&progress),
+            cancel: options.cancel,
+        };
+        render_png(&scene, &options, compression)
     })
     .map_err(Failure::failed)?;
-    let rendered = start.elapsed();
-    let compression = compression_of(args.compression);
-    let bytes = encode_png(&film, scene.image.encoding, compression).map_err(Failure::failed)?;
+    let encoded = start.elapsed();
+    let rendered = finished.get().copied().unwrap_or(encoded);
     signals::write_unless_interrupted(&args.output, &bytes).map_err(|e| {
         Failure::failed(miette::miette!(
             "{}: cannot write: {e}",
@@ -259,12 +274,12 @@ fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
     })?;
     if !quiet {
         eprintln!(
-            "illum: wrote {} ({}×{}; loaded in {:.0} ms, rendered in {:.0} ms)",
+            "illum: wrote {} ({width}×{height}; loaded in {:.0} ms, rendered in {:.0} ms, \
+             the PNG done {:.0} ms later)",
             args.output.display(),
-            film.width,
-            film.height,
             loaded.as_secs_f64() * 1e3,
-            rendered.as_secs_f64() * 1e3
+            rendered.as_secs_f64() * 1e3,
+            (encoded - rendered).as_secs_f64() * 1e3
         );
     }
     Ok(())

@@ -31,7 +31,7 @@ pub mod scene;
 
 pub use film::Film;
 pub use limits::Limits;
-pub use render::{render, render_with, RenderOptions};
+pub use render::{render, render_png, render_with, RenderOptions};
 pub use scene::{Encoding, Scene, SceneError};
 
 /// The README's Rust examples, compiled and run as doctests.

@@ -14,6 +14,7 @@ pub use merge::{
     fnv1a64, merge_files, merge_parts, read_part, sidecar_path, MergeError, Part, PartInfo,
     SIDECAR_FORMAT,
 };
+pub(crate) use png::FastRows;
 pub use png::{encode_png, encode_rgb8, Compression, PngError};
 
 use crate::scene::Encoding;
@@ -55,24 +56,34 @@ impl Film {
         let mut out = vec![0; self.pixels.len() * 3];
         out.par_chunks_mut(3 * RGB8_RUN)
             .zip(self.pixels.par_chunks(RGB8_RUN))
-            .for_each(|(out, pixels)| match encoding {
-                // The common case in a loop of its own, which the compiler vectorizes.
-                Encoding::Linear => {
-                    for (o, p) in out.chunks_exact_mut(3).zip(pixels) {
-                        o[0] = linear_byte(p.x);
-                        o[1] = linear_byte(p.y);
-                        o[2] = linear_byte(p.z);
-                    }
-                }
-                Encoding::Srgb => {
-                    for (o, p) in out.chunks_exact_mut(3).zip(pixels) {
-                        o[0] = encode_channel(p.x, encoding);
-                        o[1] = encode_channel(p.y, encoding);
-                        o[2] = encode_channel(p.z, encoding);
-                    }
-                }
-            });
+            .for_each(|(out, pixels)| rgb8_into(pixels, out, encoding));
         out
+    }
+}
+
+/// [`encode_channel`] of every channel of `pixels` into `out` (three bytes a pixel): the
+/// conversion [`Film::to_rgb8`] makes, for a part of an image (a renderer's band of rows).
+///
+/// # Panics
+/// If `out` is not three bytes per pixel.
+pub(crate) fn rgb8_into(pixels: &[Vec3A], out: &mut [u8], encoding: Encoding) {
+    assert_eq!(out.len(), pixels.len() * 3, "three bytes per pixel");
+    match encoding {
+        // The common case in a loop of its own, which the compiler vectorizes.
+        Encoding::Linear => {
+            for (o, p) in out.chunks_exact_mut(3).zip(pixels) {
+                o[0] = linear_byte(p.x);
+                o[1] = linear_byte(p.y);
+                o[2] = linear_byte(p.z);
+            }
+        }
+        Encoding::Srgb => {
+            for (o, p) in out.chunks_exact_mut(3).zip(pixels) {
+                o[0] = encode_channel(p.x, encoding);
+                o[1] = encode_channel(p.y, encoding);
+                o[2] = encode_channel(p.z, encoding);
+            }
+        }
     }
 }
 

@@ -8,6 +8,7 @@ mod raster;
 mod raster_scene;
 mod raycast;
 mod region;
+mod stream;
 
 pub use batched::ShadeScratch;
 pub use passes::{render_passes, Pass, Passes};
@@ -15,6 +16,7 @@ pub use raster::{render_raster, Rasterizer, TILE};
 pub use raster_scene::{raster_scene, SPHERE_SLICES, SPHERE_STACKS};
 pub use raycast::{Candidate, Hit, Sample, SphereQuad, Tracer, EPSILON_SCALE};
 pub use region::{crop, render_region, Region};
+pub use stream::{render_png, RenderPngError};
 
 use crate::film::Film;
 use crate::geometry::Ray;
@@ -87,12 +89,7 @@ pub(crate) fn trace_rect(
             if cancelled() {
                 return;
             }
-            let y0 = r.y0 + (band * tile) as u32;
-            let band_h = (rows.len() / w as usize) as u32;
-            for x0 in (r.x0..r.x1).step_by(tile) {
-                let tw = (r.x1 - x0).min(RAY_TILE);
-                tracer.render_tile(x0, y0, tw, band_h, rows, r, scratch);
-            }
+            let band_h = tracer.render_band(r, band, rows, scratch);
             let n = done.fetch_add(band_h, Ordering::Relaxed) + band_h;
             if let Some(p) = options.progress {
                 p(n);
@@ -131,6 +128,25 @@ struct BandScratch {
 }
 
 impl Tracer<'_> {
+    /// Render band `band` of region `r` (its rows `RAY_TILE · band` on, as many as `rows`
+    /// holds, `rows` being that many whole rows of the region) tile by tile; returns the
+    /// number of rows.
+    fn render_band(
+        &self,
+        r: Region,
+        band: usize,
+        rows: &mut [glam::Vec3A],
+        s: &mut BandScratch,
+    ) -> u32 {
+        let y0 = r.y0 + band as u32 * RAY_TILE;
+        let band_h = (rows.len() / r.width() as usize) as u32;
+        for x0 in (r.x0..r.x1).step_by(RAY_TILE as usize) {
+            let tw = (r.x1 - x0).min(RAY_TILE);
+            self.render_tile(x0, y0, tw, band_h, rows, r, s);
+        }
+        band_h
+    }
+
     /// Render the `tw × th` pixels at (`x0`, `y0`) into `rows`, the band of rows of region `r`
     /// starting at image row `y0`: every sample's ray, its closest hit, then all hits shaded at
     /// once. Each pixel gets the mean of its samples in [`Tracer::sample_positions`]
