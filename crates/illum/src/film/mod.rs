@@ -69,14 +69,7 @@ impl Film {
 pub(crate) fn rgb8_into(pixels: &[Vec3A], out: &mut [u8], encoding: Encoding) {
     assert_eq!(out.len(), pixels.len() * 3, "three bytes per pixel");
     match encoding {
-        // The common case in a loop of its own, which the compiler vectorizes.
-        Encoding::Linear => {
-            for (o, p) in out.chunks_exact_mut(3).zip(pixels) {
-                o[0] = linear_byte(p.x);
-                o[1] = linear_byte(p.y);
-                o[2] = linear_byte(p.z);
-            }
-        }
+        Encoding::Linear => linear_rgb8_into(pixels, out),
         Encoding::Srgb => {
             for (o, p) in out.chunks_exact_mut(3).zip(pixels) {
                 o[0] = encode_channel(p.x, encoding);
@@ -109,6 +102,65 @@ fn zeroed(n: usize) -> Vec<Vec3A> {
         }
         Vec::from_raw_parts(ptr, n, n)
     }
+}
+
+/// `Linear` bytes of `pixels`: [`linear_byte`] of each channel. On x86-64 four pixels at a
+/// time in SSE2 (which every x86-64 has): the same steps on a pixel's four lanes at once,
+/// then packed to bytes, the pad lane dropped.
+fn linear_rgb8_into(pixels: &[Vec3A], out: &mut [u8]) {
+    // SAFETY: SSE2 is part of x86-64: every CPU that runs this build has it.
+    #[cfg(target_arch = "x86_64")]
+    let done = unsafe { linear_rgb8_sse2(pixels, out) };
+    #[cfg(not(target_arch = "x86_64"))]
+    let done = 0;
+    for (o, p) in out[3 * done..].chunks_exact_mut(3).zip(&pixels[done..]) {
+        o[0] = linear_byte(p.x);
+        o[1] = linear_byte(p.y);
+        o[2] = linear_byte(p.z);
+    }
+}
+
+/// The whole groups of four pixels of [`linear_rgb8_into`]; returns how many pixels it did.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "sse2")]
+fn linear_rgb8_sse2(pixels: &[Vec3A], out: &mut [u8]) -> usize {
+    use std::arch::x86_64::{
+        __m128i, _mm_add_ps, _mm_and_si128, _mm_castps_si128, _mm_cmpeq_ps, _mm_cvtsi128_si32,
+        _mm_max_ps, _mm_min_ps, _mm_mul_ps, _mm_packs_epi32, _mm_packus_epi16, _mm_set1_epi32,
+        _mm_set1_ps, _mm_setzero_ps, _mm_srli_si128, _mm_sub_epi32, _mm_sub_ps,
+    };
+    // `unit_to_byte(min(max(c, 0), 1))` on all lanes: max first, whose NaN operand yields the
+    // second (0), as `f32::max` does; the tie mask is −1, so subtracting it adds one.
+    #[target_feature(enable = "sse2")]
+    fn bytes(p: Vec3A) -> __m128i {
+        let c = _mm_min_ps(_mm_max_ps(p.into(), _mm_setzero_ps()), _mm_set1_ps(1.0));
+        let x = _mm_mul_ps(c, _mm_set1_ps(255.0));
+        let z = _mm_add_ps(x, _mm_set1_ps(TWO_23));
+        let t = _mm_sub_ps(z, _mm_set1_ps(TWO_23));
+        let tie = _mm_castps_si128(_mm_cmpeq_ps(_mm_sub_ps(x, t), _mm_set1_ps(0.5)));
+        _mm_sub_epi32(
+            _mm_and_si128(_mm_castps_si128(z), _mm_set1_epi32(0xff)),
+            tie,
+        )
+    }
+    for (o, p) in out.chunks_exact_mut(12).zip(pixels.chunks_exact(4)) {
+        // Sixteen bytes, r g b pad four times (every value is in 0..=255, which the
+        // saturating packs keep).
+        let packed = _mm_packus_epi16(
+            _mm_packs_epi32(bytes(p[0]), bytes(p[1])),
+            _mm_packs_epi32(bytes(p[2]), bytes(p[3])),
+        );
+        let words = [
+            _mm_cvtsi128_si32(packed),
+            _mm_cvtsi128_si32(_mm_srli_si128::<4>(packed)),
+            _mm_cvtsi128_si32(_mm_srli_si128::<8>(packed)),
+            _mm_cvtsi128_si32(_mm_srli_si128::<12>(packed)),
+        ];
+        for (k, w) in words.iter().enumerate() {
+            o[3 * k..3 * k + 3].copy_from_slice(&w.to_le_bytes()[..3]);
+        }
+    }
+    pixels.len() / 4 * 4
 }
 
 /// 2²³: from there up, `f32`s are the integers.
@@ -287,6 +339,36 @@ mod tests {
                 .flat_map(|p| p.to_array().map(|c| reference(c, encoding)))
                 .collect();
             assert_eq!(film.to_rgb8(encoding), expected, "{encoding:?}");
+        }
+    }
+
+    /// The four-pixel SSE2 path and its scalar tail against `f32::round`, on every special
+    /// value, tie and threshold and a sweep of [0, 1.01] (every 4,099th float), with the values
+    /// shifted through each of the four positions of a group; the pad lane holds NaN, ∞ or
+    /// junk, which must not leak into the bytes.
+    #[test]
+    fn linear_bytes_in_groups_of_four_equal_round() {
+        let mut values = specials();
+        let top = 1.01f32.to_bits();
+        values.extend((0..=top / 4099).map(|k| f32::from_bits(k * 4099)));
+        let pads = [f32::NAN, f32::INFINITY, -3.0, 1e30];
+        for shift in 0..4 {
+            let v = &values[shift..];
+            let pixels: Vec<Vec3A> = v
+                .chunks_exact(3)
+                .enumerate()
+                .map(|(i, c)| {
+                    let p = glam::Vec4::new(c[0], c[1], c[2], pads[i % 4]);
+                    Vec3A::from_vec4(p)
+                })
+                .collect();
+            let mut out = vec![7u8; pixels.len() * 3];
+            rgb8_into(&pixels, &mut out, Encoding::Linear);
+            let expected: Vec<u8> = v[..pixels.len() * 3]
+                .iter()
+                .map(|&c| reference(c, Encoding::Linear))
+                .collect();
+            assert!(out == expected, "shift {shift}");
         }
     }
 

@@ -129,8 +129,8 @@ struct BandScratch {
 
 impl Tracer<'_> {
     /// Render band `band` of region `r` (its rows `RAY_TILE · band` on, as many as `rows`
-    /// holds, `rows` being that many whole rows of the region) tile by tile; returns the
-    /// number of rows.
+    /// holds, `rows` being that many whole rows of the region) tile by tile, writing every
+    /// pixel of `rows`; returns the number of rows.
     fn render_band(
         &self,
         r: Region,

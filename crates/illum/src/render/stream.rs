@@ -102,7 +102,8 @@ fn render_rgb8(
                 let Some((k, out)) = bands.lock().map_or(None, |mut b| b.next()) else {
                     return;
                 };
-                pixels.clear();
+                // Every pixel of the band is written (`render_band` covers it with tiles), so
+                // the buffer is only sized, not cleared: clearing it was 33 MB of stores a frame.
                 pixels.resize(out.len() / 3, glam::Vec3A::ZERO);
                 let band_h = tracer.render_band(r, k, pixels, scratch);
                 rgb8_into(pixels, out, encoding);
