@@ -67,6 +67,9 @@ const MAX_SQUARING_EXPONENT: f32 = 4096.0;
 pub struct PointBatch {
     blocks: Vec<Block>,
     len: usize,
+    /// The largest material index pushed (0 when empty), so that the kernel checks the
+    /// indices against the material table once, not by a pass over every block.
+    max_material: u32,
 }
 
 /// Sixteen points in lanes. Lanes past the batch's end repeat its block's first point.
@@ -89,6 +92,7 @@ impl PointBatch {
         PointBatch {
             blocks: Vec::with_capacity(capacity.div_ceil(LANES)),
             len: 0,
+            max_material: 0,
         }
     }
 
@@ -124,6 +128,7 @@ impl PointBatch {
         b.v[1][k] = point.v.y;
         b.v[2][k] = point.v.z;
         b.material[k] = material;
+        self.max_material = self.max_material.max(material);
         self.len += 1;
     }
 
@@ -145,6 +150,7 @@ impl PointBatch {
     pub fn clear(&mut self) {
         self.blocks.clear();
         self.len = 0;
+        self.max_material = 0;
     }
 
     /// The `i`-th point.
@@ -471,11 +477,7 @@ fn prepare(
 ) -> Vec<Factors> {
     assert!(out.len() >= batch.len(), "output shorter than the batch");
     assert!(
-        batch
-            .blocks
-            .iter()
-            .flat_map(|b| b.material)
-            .all(|m| (m as usize) < materials.len()),
+        batch.is_empty() || (batch.max_material as usize) < materials.len(),
         "a material index is out of range"
     );
     materials

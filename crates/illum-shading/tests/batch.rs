@@ -463,3 +463,33 @@ fn batch_reproduces_a_hand_derived_pixel() {
     shade_batch(&settings, &[m], &[light], &batch, Unshadowed, &mut out);
     assert!((out[0].x - 0.487281).abs() < 2e-6, "{}", out[0].x);
 }
+
+/// A material index past the table is refused before anything is shaded, wherever it is in
+/// the batch (here the last point of the second block), and a batch cleared of it is fine.
+#[test]
+fn a_material_index_past_the_table_is_refused_wherever_it_is() {
+    let settings = Settings::new(Model::Phong, Vec3A::splat(0.2));
+    let materials = [Material::lecture(0.1, 0.6, 0.4, 32.0, Vec3A::ONE); 2];
+    let lights = [Light::point(Vec3A::new(0.0, 0.0, 5.0), Vec3A::ONE)];
+    let point = SurfacePoint::new(Vec3A::ZERO, Vec3A::Z, Vec3A::Z);
+    let mut batch = PointBatch::default();
+    for i in 0..32 {
+        batch.push(&point, if i == 31 { 2 } else { i % 2 });
+    }
+    let mut out = vec![Vec3A::ZERO; 32];
+    let refused = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        shade_batch(&settings, &materials, &lights, &batch, Unshadowed, &mut out)
+    }));
+    let message = refused.expect_err("index 2 of a table of 2 must panic");
+    let text = message
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| message.downcast_ref::<String>().cloned())
+        .unwrap_or_default();
+    assert!(text.contains("material index is out of range"), "{text}");
+    assert!(out.iter().all(|&c| c == Vec3A::ZERO), "nothing was shaded");
+    batch.clear();
+    batch.push(&point, 1);
+    shade_batch(&settings, &materials, &lights, &batch, Unshadowed, &mut out);
+    assert!(out[0].x > 0.0);
+}
