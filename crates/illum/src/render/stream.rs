@@ -7,7 +7,7 @@ use crate::render::Region;
 use crate::scene::{Backend, Scene};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
-use std::sync::{mpsc, Mutex};
+use std::sync::Mutex;
 
 /// [`render_png`] failed.
 #[derive(Debug, thiserror::Error, miette::Diagnostic)]
@@ -27,8 +27,9 @@ pub enum RenderPngError {
 /// The ray caster renders bands of [`RAY_TILE`] rows, taken in order by the worker threads;
 /// each band is converted to 8-bit RGB as soon as it is done, so the only full-size buffer is
 /// the 3-byte-a-pixel image (a 16-byte-a-pixel film costs a page fault per 256 pixels, a pass
-/// to convert and a slow unmap). At [`Compression::Fast`] another thread filters and deflates
-/// the finished rows while the rest render. The rasterizer renders its film and encodes it.
+/// to convert and a slow unmap). At [`Compression::Fast`] the worker that finishes the next
+/// band in order filters and deflates it (and the bands after it that are ready) while the
+/// others go on rendering. The rasterizer renders its film and encodes it.
 ///
 /// # Errors
 /// [`RenderPngError::Cancelled`] if the cancel flag was set before the last row finished;
@@ -54,13 +55,19 @@ pub fn render_png(
 }
 
 /// Ray-cast the whole image into 8-bit RGB (as `Film::to_rgb8` would convert it), calling
-/// `on_rows(above, rows)` on another thread with each band's bytes in top-to-bottom order as
-/// they are ready, `above` being the row before them (empty for the first band).
-fn render_rgb8(
+/// `on_rows(above, rows)` with each band's bytes in top-to-bottom order as they are ready,
+/// `above` being the row before them (empty for the first band). The workers call it
+/// themselves, one at a time: the one that finishes the next band in order writes it, and
+/// every band that is ready after it, while the others go on rendering (a thread of its own
+/// would make three busy threads on two cores).
+fn render_rgb8<F>(
     scene: &Scene,
     options: &RenderOptions,
-    mut on_rows: impl FnMut(&[u8], &[u8]) -> Result<(), PngError> + Send,
-) -> Result<Vec<u8>, RenderPngError> {
+    on_rows: F,
+) -> Result<Vec<u8>, RenderPngError>
+where
+    F: FnMut(&[u8], &[u8]) -> Result<(), PngError> + Send,
+{
     let encoding = scene.image.encoding;
     let r = Region::full(scene.image.width, scene.image.height);
     let w = r.width() as usize;
@@ -72,56 +79,87 @@ fn render_rgb8(
     let done = AtomicU32::new(0);
     // The workers take the bands in order, so that they finish in about that order.
     let bands = Mutex::new(rgb.chunks_mut(band_bytes).enumerate());
-    let (sender, receiver) = mpsc::channel::<(usize, &mut [u8])>();
-    let outcome = std::thread::scope(|scope| {
-        let writer = scope.spawn(move || {
-            // Bands arrive in any order; each is passed on once those above it have been.
-            let mut ready: Vec<Option<&[u8]>> = vec![None; count];
-            let mut next = 0;
-            for (k, band) in receiver {
-                ready[k] = Some(&*band);
-                while let Some(&Some(band)) = ready.get(next) {
-                    let above = match next {
-                        0 => &[][..],
-                        _ => ready[next - 1].map_or(&[][..], |b| &b[b.len() - 3 * w..]),
-                    };
-                    on_rows(above, band)?;
-                    next += 1;
-                }
-            }
-            Ok::<bool, PngError>(next == count)
-        });
-        let workers = rayon::current_num_threads().min(count);
-        (0..workers).into_par_iter().for_each_init(
-            || (BandScratch::default(), Vec::new(), sender.clone()),
-            |(scratch, pixels, sender), _| loop {
-                if cancelled() {
-                    return;
-                }
-                // A poisoned lock means another worker panicked; the panic is propagated.
-                let Some((k, out)) = bands.lock().map_or(None, |mut b| b.next()) else {
-                    return;
-                };
-                // Every pixel of the band is written (`render_band` covers it with tiles), so
-                // the buffer is only sized, not cleared: clearing it was 33 MB of stores a frame.
-                pixels.resize(out.len() / 3, glam::Vec3A::ZERO);
-                let band_h = tracer.render_band(r, k, pixels, scratch);
-                rgb8_into(pixels, out, encoding);
-                let n = done.fetch_add(band_h, Ordering::Relaxed) + band_h;
-                if let Some(p) = options.progress {
-                    p(n);
-                }
-                // The writer stops receiving only on an encoder error, reported below.
-                let _ = sender.send((k, out));
-            },
-        );
-        drop(sender);
-        writer.join()
+    let order = Mutex::new(InOrder {
+        ready: vec![None; count],
+        next: 0,
+        sink: Some(on_rows),
+        error: None,
     });
-    match outcome {
-        Ok(Ok(true)) => Ok(rgb),
-        Ok(Ok(false)) => Err(Cancelled.into()),
-        Ok(Err(e)) => Err(e.into()),
-        Err(panic) => std::panic::resume_unwind(panic),
+    let workers = rayon::current_num_threads().min(count);
+    (0..workers).into_par_iter().for_each_init(
+        || (BandScratch::default(), Vec::new()),
+        |(scratch, pixels), _| loop {
+            if cancelled() {
+                return;
+            }
+            // A poisoned lock means another worker panicked; the panic is propagated.
+            let Some((k, out)) = bands.lock().map_or(None, |mut b| b.next()) else {
+                return;
+            };
+            // Every pixel of the band is written (`render_band` covers it with tiles), so the
+            // buffer is only sized, not cleared: clearing it was 33 MB of stores a frame.
+            pixels.resize(out.len() / 3, glam::Vec3A::ZERO);
+            let band_h = tracer.render_band(r, k, pixels, scratch);
+            rgb8_into(pixels, out, encoding);
+            let n = done.fetch_add(band_h, Ordering::Relaxed) + band_h;
+            if let Some(p) = options.progress {
+                p(n);
+            }
+            if !deliver(&order, k, out, 3 * w) {
+                return;
+            }
+        },
+    );
+    let order = order.into_inner().expect("no worker panicked");
+    match order.error {
+        Some(e) => Err(e.into()),
+        None if order.next == count => Ok(rgb),
+        None => Err(Cancelled.into()),
+    }
+}
+
+/// The finished bands and the writer they go to in order.
+struct InOrder<'a, F> {
+    ready: Vec<Option<&'a [u8]>>,
+    /// The first band not yet written.
+    next: usize,
+    /// The writer, taken out while a worker writes with it.
+    sink: Option<F>,
+    error: Option<PngError>,
+}
+
+/// Hand band `k` over; if no other worker is writing, write every band that is ready in order
+/// (outside the lock, one band at a time, looking again after each for bands that arrived
+/// meanwhile). `false` once the writer has failed.
+fn deliver<'a, F>(order: &Mutex<InOrder<'a, F>>, k: usize, band: &'a [u8], row: usize) -> bool
+where
+    F: FnMut(&[u8], &[u8]) -> Result<(), PngError>,
+{
+    let lock = || order.lock().expect("no worker panicked");
+    let mut o = lock();
+    o.ready[k] = Some(band);
+    loop {
+        if o.error.is_some() {
+            return false;
+        }
+        let Some(&Some(band)) = o.ready.get(o.next) else {
+            return true;
+        };
+        // Another worker is writing: it will find this band when it looks again.
+        let Some(mut sink) = o.sink.take() else {
+            return true;
+        };
+        let above = match o.next {
+            0 => &[][..],
+            next => o.ready[next - 1].map_or(&[][..], |b| &b[b.len() - row..]),
+        };
+        drop(o);
+        let written = sink(above, band);
+        o = lock();
+        o.sink = Some(sink);
+        match written {
+            Ok(()) => o.next += 1,
+            Err(e) => o.error = Some(e),
+        }
     }
 }
