@@ -31,6 +31,18 @@ pub enum RenderPngError {
 /// band in order filters and deflates it (and the bands after it that are ready) while the
 /// others go on rendering. The rasterizer renders its film and encodes it.
 ///
+/// ```
+/// use illum::film::{encode_png, Compression};
+/// use illum::{render, render_png, RenderOptions, Scene};
+///
+/// let mut scene = Scene::phong_grid();
+/// (scene.image.width, scene.image.height) = (64, 36);
+/// let png = render_png(&scene, &RenderOptions::default(), Compression::Fast).unwrap();
+/// assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+/// let film = render(&scene);
+/// assert_eq!(png, encode_png(&film, scene.image.encoding, Compression::Fast).unwrap());
+/// ```
+///
 /// # Errors
 /// [`RenderPngError::Cancelled`] if the cancel flag was set before the last row finished;
 /// [`RenderPngError::Png`] if the encoder failed.
