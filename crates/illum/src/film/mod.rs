@@ -104,20 +104,105 @@ fn zeroed(n: usize) -> Vec<Vec3A> {
     }
 }
 
-/// `Linear` bytes of `pixels`: [`linear_byte`] of each channel. On x86-64 four pixels at a
-/// time in SSE2 (which every x86-64 has): the same steps on a pixel's four lanes at once,
-/// then packed to bytes, the pad lane dropped.
+/// `Linear` bytes of `pixels`: [`linear_byte`] of each channel. On x86-64 in SIMD: eight
+/// pixels a step in AVX2 where the CPU has it, then four a step in SSE2 (which every x86-64
+/// has), the same steps on a pixel's four lanes at once, packed to bytes, the pad lane dropped;
+/// the last pixels one by one.
 fn linear_rgb8_into(pixels: &[Vec3A], out: &mut [u8]) {
-    // SAFETY: SSE2 is part of x86-64: every CPU that runs this build has it.
     #[cfg(target_arch = "x86_64")]
-    let done = unsafe { linear_rgb8_sse2(pixels, out) };
+    let avx2 = std::arch::is_x86_feature_detected!("avx2");
     #[cfg(not(target_arch = "x86_64"))]
-    let done = 0;
+    let avx2 = false;
+    linear_rgb8_with(pixels, out, avx2);
+}
+
+/// [`linear_rgb8_into`], with the AVX2 steps or without (the tests take both).
+fn linear_rgb8_with(pixels: &[Vec3A], out: &mut [u8], avx2: bool) {
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx2 {
+            // SAFETY: the caller found AVX2 on this CPU.
+            done = unsafe { linear_rgb8_avx2(pixels, out) };
+        }
+        // SAFETY: SSE2 is part of x86-64: every CPU that runs this build has it.
+        done += unsafe { linear_rgb8_sse2(&pixels[done..], &mut out[3 * done..]) };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = avx2;
     for (o, p) in out[3 * done..].chunks_exact_mut(3).zip(&pixels[done..]) {
         o[0] = linear_byte(p.x);
         o[1] = linear_byte(p.y);
         o[2] = linear_byte(p.z);
     }
+}
+
+/// Groups of eight pixels of [`linear_rgb8_into`] in AVX2, two pixels a register; returns how
+/// many pixels it did. Each group's 24 bytes go out as two 16-byte stores at 0 and 12, the
+/// second overwriting the first's 4 spare bytes and leaving 4 of its own for the next group to
+/// overwrite, so a group runs only where 4 bytes follow its own (the last is left to SSE2).
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn linear_rgb8_avx2(pixels: &[Vec3A], out: &mut [u8]) -> usize {
+    use std::arch::x86_64::{
+        __m256, __m256i, _mm256_add_ps, _mm256_and_si256, _mm256_castps_si256,
+        _mm256_castsi256_si128, _mm256_cmp_ps, _mm256_extracti128_si256, _mm256_max_ps,
+        _mm256_min_ps, _mm256_mul_ps, _mm256_packs_epi32, _mm256_packus_epi16,
+        _mm256_permutevar8x32_epi32, _mm256_set1_epi32, _mm256_set1_ps, _mm256_set_m128,
+        _mm256_setr_epi32, _mm256_setr_epi8, _mm256_setzero_ps, _mm256_shuffle_epi8,
+        _mm256_sub_epi32, _mm256_sub_ps, _mm_storeu_si128, _CMP_EQ_OQ,
+    };
+    // As `linear_rgb8_sse2`'s `bytes`, on two pixels.
+    #[target_feature(enable = "avx2")]
+    fn bytes(p: __m256) -> __m256i {
+        let c = _mm256_min_ps(_mm256_max_ps(p, _mm256_setzero_ps()), _mm256_set1_ps(1.0));
+        let x = _mm256_mul_ps(c, _mm256_set1_ps(255.0));
+        let z = _mm256_add_ps(x, _mm256_set1_ps(TWO_23));
+        let t = _mm256_sub_ps(z, _mm256_set1_ps(TWO_23));
+        let tie = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_EQ_OQ>(
+            _mm256_sub_ps(x, t),
+            _mm256_set1_ps(0.5),
+        ));
+        _mm256_sub_epi32(
+            _mm256_and_si256(_mm256_castps_si256(z), _mm256_set1_epi32(0xff)),
+            tie,
+        )
+    }
+    let groups = if out.len() >= 4 {
+        ((out.len() - 4) / 24).min(pixels.len() / 8)
+    } else {
+        0
+    };
+    // After the packs, the low half holds pixels 0 2 4 6 and the high half 1 3 5 7 (four
+    // bytes each): put them in order, then drop each pixel's pad byte within each half.
+    let order = _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7);
+    #[rustfmt::skip]
+    let squeeze = _mm256_setr_epi8(
+        0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1,
+        0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1,
+    );
+    for g in 0..groups {
+        let p = &pixels[8 * g..8 * g + 8];
+        let pair = |k: usize| bytes(_mm256_set_m128(p[k + 1].into(), p[k].into()));
+        let packed = _mm256_packus_epi16(
+            _mm256_packs_epi32(pair(0), pair(2)),
+            _mm256_packs_epi32(pair(4), pair(6)),
+        );
+        let rgb = _mm256_shuffle_epi8(_mm256_permutevar8x32_epi32(packed, order), squeeze);
+        let dst = &mut out[24 * g..24 * g + 28];
+        // SAFETY: both 16-byte stores are inside `dst` (at 0 and 12 of its 28 bytes).
+        unsafe {
+            _mm_storeu_si128(dst.as_mut_ptr().cast(), _mm256_castsi256_si128(rgb));
+            _mm_storeu_si128(
+                dst.as_mut_ptr().add(12).cast(),
+                _mm256_extracti128_si256::<1>(rgb),
+            );
+        }
+    }
+    8 * groups
 }
 
 /// The whole groups of four pixels of [`linear_rgb8_into`]; returns how many pixels it did.
@@ -342,7 +427,7 @@ mod tests {
         }
     }
 
-    /// The four-pixel SSE2 path and its scalar tail against `f32::round`, on every special
+    /// The eight-pixel AVX2 path, the four-pixel SSE2 path and the scalar tail against `f32::round`, on every special
     /// value, tie and threshold and a sweep of [0, 1.01] (every 4,099th float), with the values
     /// shifted through each of the four positions of a group; the pad lane holds NaN, ∞ or
     /// junk, which must not leak into the bytes.
@@ -362,13 +447,28 @@ mod tests {
                     Vec3A::from_vec4(p)
                 })
                 .collect();
-            let mut out = vec![7u8; pixels.len() * 3];
-            rgb8_into(&pixels, &mut out, Encoding::Linear);
             let expected: Vec<u8> = v[..pixels.len() * 3]
                 .iter()
                 .map(|&c| reference(c, Encoding::Linear))
                 .collect();
+            let mut out = vec![7u8; pixels.len() * 3];
+            rgb8_into(&pixels, &mut out, Encoding::Linear);
             assert!(out == expected, "shift {shift}");
+            // Each SIMD path on its own, and short runs (no whole AVX2 group, one, a tail).
+            #[cfg(target_arch = "x86_64")]
+            let avx2 = [false, std::arch::is_x86_feature_detected!("avx2")];
+            #[cfg(not(target_arch = "x86_64"))]
+            let avx2 = [false];
+            for with in avx2 {
+                for len in [pixels.len(), 1, 3, 4, 7, 8, 9, 11, 16, 17, 27] {
+                    let mut out = vec![7u8; len * 3];
+                    linear_rgb8_with(&pixels[..len], &mut out, with);
+                    assert!(
+                        out == expected[..len * 3],
+                        "shift {shift}, avx2 {with}, {len} pixels"
+                    );
+                }
+            }
         }
     }
 
