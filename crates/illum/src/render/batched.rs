@@ -221,11 +221,17 @@ impl Tracer<'_> {
             let point = SurfacePoint::new(p, n, self.view_at(p, ray, true));
             let g = &mut scratch.groups[model_index(model)];
             g.batch.push(&point, sf.material as u32);
-            let offset = self.offset_at(p);
+            // Only shadow rays start off the surface.
+            let (origin, offset) = if scene.shading.shadows {
+                let offset = self.offset_at(p);
+                (p + n * offset, offset)
+            } else {
+                (p, 0.0)
+            };
             g.entries.push(Entry {
                 sample: i,
                 p,
-                origin: p + n * offset,
+                origin,
                 offset,
                 n,
                 geometric: sf.side * sf.normal,
@@ -300,6 +306,13 @@ impl Tracer<'_> {
                     Unshadowed,
                     &mut g.colors,
                 );
+            }
+            if model != Model::Gl && !self.any_secondary && scene.atmosphere.is_none() {
+                // The lit colour is the sample's colour: nothing to clamp, add or fog.
+                for (e, &c) in g.entries.iter().zip(&g.colors) {
+                    out[e.sample] = c;
+                }
+                continue;
             }
             for (e, &c) in g.entries.iter().zip(&g.colors) {
                 let lit = if model == Model::Gl {

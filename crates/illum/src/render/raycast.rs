@@ -213,6 +213,9 @@ pub struct Tracer<'a> {
     pub(super) epsilon: f32,
     /// Whether any material transmits light (then shadow rays pass through it, attenuated).
     pub(super) transparent: bool,
+    /// Whether a camera hit can spawn a secondary ray: some material reflects or transmits,
+    /// and `max_depth > 0`.
+    pub(super) any_secondary: bool,
     /// Objects without bounds (planes), tested one by one.
     unbounded: Vec<usize>,
     /// A BVH over the bounded objects (spheres, meshes)...
@@ -262,6 +265,11 @@ impl<'a> Tracer<'a> {
                 .materials
                 .iter()
                 .any(|m| m.material.k_t != Vec3A::ZERO),
+            any_secondary: scene.shading.max_depth > 0
+                && scene
+                    .materials
+                    .iter()
+                    .any(|m| m.material.k_r != Vec3A::ZERO || m.material.k_t != Vec3A::ZERO),
         }
     }
 
