@@ -194,8 +194,14 @@ impl Tracer<'_> {
                 for y in y0 + by..y0 + (by + BLOCK as u32).min(th) {
                     for x in x0 + bx..x0 + (bx + BLOCK as u32).min(tw) {
                         s.order.push((x, y));
-                        for (sx, sy) in self.sample_positions(x, y) {
-                            s.rays.push(self.frame.ray(sx, sy));
+                        if n == 1 {
+                            // `sample_positions`' one position, x + (0 + ½)·1, without the
+                            // iterator (a fifth of this loop's instructions).
+                            s.rays.push(self.frame.ray(x as f32 + 0.5, y as f32 + 0.5));
+                        } else {
+                            for (sx, sy) in self.sample_positions(x, y) {
+                                s.rays.push(self.frame.ray(sx, sy));
+                            }
                         }
                     }
                 }
