@@ -41,6 +41,21 @@ impl RayLanes {
     #[inline]
     fn of(rays: &[Ray]) -> RayLanes {
         debug_assert!(rays.len() <= PACKET);
+        let whole = rays.len() / 4;
+        if whole == GROUPS {
+            // Four rays' origins (and directions) as the columns of a matrix, transposed: its
+            // rows are the four x, the four y, the four z (and the pad lanes, dropped).
+            let lanes = |g: usize, v: fn(&Ray) -> Vec3A| {
+                let q = &rays[4 * g..4 * g + 4];
+                let col = |k: usize| v(&q[k]).extend(0.0);
+                let t = glam::Mat4::from_cols(col(0), col(1), col(2), col(3)).transpose();
+                [t.x_axis, t.y_axis, t.z_axis]
+            };
+            return RayLanes {
+                o: std::array::from_fn(|g| lanes(g, |r| r.origin)),
+                d: std::array::from_fn(|g| lanes(g, |r| r.dir)),
+            };
+        }
         // Gathered as plain floats, axis by axis, then loaded: element stores into the
         // vectors cost more.
         let mut at = [[[0.0f32; 4]; GROUPS]; 6];
