@@ -59,7 +59,12 @@ fn batched_render_equals_the_scalar_path_on_every_scene() {
             );
             continue;
         };
-        for samples in [1, 2] {
+        // The scene's own models at 1 and 2 samples, and the OpenGL model (per-vertex clamp)
+        // where its materials allow it (shininess ≤ 128).
+        let mut gl = base.clone();
+        let gl = gl.set_model(illum_shading::Model::Gl).is_ok().then_some(gl);
+        for (samples, base) in [(1, Some(&base)), (2, Some(&base)), (1, gl.as_ref())] {
+            let Some(base) = base else { continue };
             let mut scene = base.clone();
             let aspect = scene.image.height as f32 / scene.image.width as f32;
             scene.image.width = 96;
@@ -67,7 +72,10 @@ fn batched_render_equals_the_scalar_path_on_every_scene() {
             scene.image.samples = samples;
             let (worst, bytes) = compare(&scene);
             let name = file.file_name().unwrap().to_string_lossy();
-            eprintln!("{name:<28} samples {samples}: worst {worst:.2e}, {bytes} bytes differ");
+            let model = scene.shading.settings.model.name();
+            eprintln!(
+                "{name:<28} {model:<11} samples {samples}: worst {worst:.2e}, {bytes} bytes differ"
+            );
             // Measured: worst 1.2e-6; a byte may flip where a value sits on a rounding edge.
             assert!(worst < 2e-5, "{name}: worst difference {worst}");
             assert!(

@@ -153,7 +153,10 @@ impl Capsule {
 #[derive(Default)]
 struct Group {
     batch: PointBatch,
+    /// Per point, what its colour needs besides the kernel's...
     entries: Vec<Entry>,
+    /// ...or, when it needs nothing more, its sample's index alone.
+    samples: Vec<u32>,
     colors: Vec<Vec3A>,
 }
 
@@ -199,7 +202,11 @@ impl Tracer<'_> {
         for g in &mut scratch.groups {
             g.batch.clear();
             g.entries.clear();
+            g.samples.clear();
         }
+        // Without shadows, secondary rays or an atmosphere, a hit's colour needs nothing but
+        // the kernel's (clamped under `gl`): then only the sample's index is kept.
+        let plain = !scene.shading.shadows && !self.any_secondary && scene.atmosphere.is_none();
         // Flat and Gouraud shade a mesh at its centroid or corners: the scalar path.
         let at_the_point = !matches!(
             scene.shading.interpolation,
@@ -221,6 +228,10 @@ impl Tracer<'_> {
             let point = SurfacePoint::new(p, n, self.view_at(p, ray, true));
             let g = &mut scratch.groups[model_index(model)];
             g.batch.push(&point, sf.material as u32);
+            if plain {
+                g.samples.push(i as u32);
+                continue;
+            }
             // Only shadow rays start off the surface.
             let (origin, offset) = if scene.shading.shadows {
                 let offset = self.offset_at(p);
@@ -307,10 +318,14 @@ impl Tracer<'_> {
                     &mut g.colors,
                 );
             }
-            if model != Model::Gl && !self.any_secondary && scene.atmosphere.is_none() {
-                // The lit colour is the sample's colour: nothing to clamp, add or fog.
-                for (e, &c) in g.entries.iter().zip(&g.colors) {
-                    out[e.sample] = c;
+            if plain {
+                // The lit colour is the sample's colour.
+                for (&i, &c) in g.samples.iter().zip(&g.colors) {
+                    out[i as usize] = if model == Model::Gl {
+                        c.clamp(Vec3A::ZERO, Vec3A::ONE)
+                    } else {
+                        c
+                    };
                 }
                 continue;
             }
