@@ -266,6 +266,27 @@ pub trait Visibility {
     const ALWAYS_VISIBLE: bool = false;
     /// The fraction of light `light` that reaches point `point` (1 unoccluded, 0 in shadow).
     fn fraction(&mut self, light: usize, point: usize, sample: LightSample) -> f32;
+
+    /// [`Visibility::fraction`] for points `first + k`, for each bit `k` of `lanes`, into
+    /// `out[k]`; `sample(k)` is point `first + k`'s sample. The kernel asks this once for
+    /// eight neighbouring points instead of once a point. The default asks `fraction` lane by
+    /// lane in order, and an implementation must give what that gives.
+    #[inline(always)]
+    fn fractions(
+        &mut self,
+        light: usize,
+        first: usize,
+        lanes: u8,
+        sample: impl Fn(usize) -> LightSample,
+        out: &mut [f32; 8],
+    ) {
+        let mut bits = lanes;
+        while bits != 0 {
+            let k = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            out[k] = self.fraction(light, first + k, sample(k));
+        }
+    }
 }
 
 impl<F: FnMut(usize, usize, LightSample) -> f32> Visibility for F {
@@ -1673,17 +1694,26 @@ fn shade_block_fast<S: Simd8, V: Visibility, const MODEL: u8, const MIXED: bool>
                         }
                         None => [[light.at.x; 8], [light.at.y; 8], [light.at.z; 8]],
                     };
-                    let mut fraction = [0.0; 8];
+                    let mut lanes = 0u8;
                     for k in 0..(count - lo).min(8) {
                         if ndl[k] > 0.0 && sl[k] > 0.0 {
-                            let sample = LightSample {
-                                l: Vec3A::new(l[0][k], l[1][k], l[2][k]),
-                                distance: dl[k],
-                                f_att: fl[k],
-                                spot: light.spot,
-                            };
-                            fraction[k] = sl[k] * visible.fraction(index, start + lo + k, sample);
+                            lanes |= 1 << k;
                         }
+                    }
+                    let mut fraction = [0.0; 8];
+                    let sample = |k: usize| LightSample {
+                        l: Vec3A::new(l[0][k], l[1][k], l[2][k]),
+                        distance: dl[k],
+                        f_att: fl[k],
+                        spot: light.spot,
+                    };
+                    visible.fractions(index, start + lo, lanes, sample, &mut fraction);
+                    for k in 0..8 {
+                        fraction[k] = if lanes & (1 << k) != 0 {
+                            sl[k] * fraction[k]
+                        } else {
+                            0.0
+                        };
                     }
                     let direct = S::load(&fraction);
                     dn = direct * dn;

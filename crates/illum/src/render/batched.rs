@@ -13,7 +13,7 @@ use crate::geometry::{Ray, Shape, Sphere};
 use crate::scene::Interpolation;
 use illum_shading::{
     shade_batch, LightKind, LightSample, Material, Model, PointBatch, SurfacePoint, Unshadowed,
-    Vec3A, LANES,
+    Vec3A, Visibility, LANES,
 };
 
 /// Reusable buffers for [`Tracer::shade_hits`]: one per thread, kept across tiles so the hot
@@ -276,29 +276,12 @@ impl Tracer<'_> {
                 shadows.blocks.resize(entries.len().div_ceil(LANES), None);
                 shadows.points.clear();
                 shadows.points.resize(entries.len().div_ceil(LANES), None);
-                let visible = |light: usize, i: usize, s: LightSample| {
-                    let key = (i / LANES) * lights + light;
-                    if let Answer::Untested = shadows.state[key] {
-                        shadows.state[key] = self.shadow_packet(entries, i / LANES, light, shadows);
-                    }
-                    let Answer::Tested { rays, blocked } = shadows.state[key] else {
-                        unreachable!("the block was just tested")
-                    };
-                    let bit = 1 << (i % LANES);
-                    if rays & bit == 0 {
-                        self.shadow_fraction(entries[i].origin, &s, &mut last[light])
-                    } else if blocked & bit == 0 {
-                        1.0
-                    } else if self.transparent {
-                        // Something is in the way: which surfaces, and how clear (along the
-                        // ray the packet cast).
-                        let e = &entries[i];
-                        let s = scene.lights[light].sample(e.p);
-                        let (ray, t_max) = self.shadow_ray(e.origin, &s);
-                        self.transmittance(ray, t_max)
-                    } else {
-                        0.0
-                    }
+                let visible = PacketShadows {
+                    tracer: self,
+                    entries,
+                    shadows,
+                    last,
+                    lights,
                 };
                 shade_batch(
                     &settings,
@@ -508,6 +491,96 @@ impl Tracer<'_> {
             self.transmittance(ray, t_max)
         } else {
             0.0
+        }
+    }
+}
+
+/// The shadows of one group's hits as the kernel asks for them: each (block, light) is
+/// answered by one packet, found on first use, and read lane by lane.
+struct PacketShadows<'a, 'b> {
+    tracer: &'b Tracer<'a>,
+    entries: &'b [Entry],
+    shadows: &'b mut Shadows,
+    last: &'b mut [Option<u32>],
+    lights: usize,
+}
+
+impl PacketShadows<'_, '_> {
+    /// Which lanes of block `block` the packet towards `light` cast a ray for, and which of
+    /// those it found blocked.
+    #[inline]
+    fn answer(&mut self, block: usize, light: usize) -> (u16, u16) {
+        let key = block * self.lights + light;
+        if let Answer::Untested = self.shadows.state[key] {
+            self.shadows.state[key] =
+                self.tracer
+                    .shadow_packet(self.entries, block, light, self.shadows);
+        }
+        let Answer::Tested { rays, blocked } = self.shadows.state[key] else {
+            unreachable!("the block was just tested")
+        };
+        (rays, blocked)
+    }
+
+    /// Entry `i`'s fraction of `light`, given its block's answer.
+    #[inline]
+    fn lane(
+        &mut self,
+        light: usize,
+        i: usize,
+        (rays, blocked): (u16, u16),
+        sample: impl FnOnce() -> LightSample,
+    ) -> f32 {
+        let bit = 1 << (i % LANES);
+        if rays & bit == 0 {
+            self.tracer
+                .shadow_fraction(self.entries[i].origin, &sample(), &mut self.last[light])
+        } else if blocked & bit == 0 {
+            1.0
+        } else if self.tracer.transparent {
+            // Something is in the way: which surfaces, and how clear (along the ray the
+            // packet cast).
+            let e = &self.entries[i];
+            let s = self.tracer.scene.lights[light].sample(e.p);
+            let (ray, t_max) = self.tracer.shadow_ray(e.origin, &s);
+            self.tracer.transmittance(ray, t_max)
+        } else {
+            0.0
+        }
+    }
+}
+
+impl Visibility for PacketShadows<'_, '_> {
+    fn fraction(&mut self, light: usize, i: usize, sample: LightSample) -> f32 {
+        let answer = self.answer(i / LANES, light);
+        self.lane(light, i, answer, || sample)
+    }
+
+    /// One answer per block for all the lanes asked (the kernel's eight lie in one block).
+    #[inline]
+    fn fractions(
+        &mut self,
+        light: usize,
+        first: usize,
+        lanes: u8,
+        sample: impl Fn(usize) -> LightSample,
+        out: &mut [f32; 8],
+    ) {
+        let mut answer: Option<(usize, (u16, u16))> = None;
+        let mut bits = lanes;
+        while bits != 0 {
+            let k = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let (i, block) = (first + k, (first + k) / LANES);
+            let a = match answer {
+                Some((b, a)) if b == block => a,
+                _ => {
+                    let a = self.answer(block, light);
+                    answer = Some((block, a));
+                    a
+                }
+            };
+            out[k] = self.lane(light, i, a, || sample(k));
         }
     }
 }
