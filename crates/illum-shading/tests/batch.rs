@@ -493,3 +493,60 @@ fn a_material_index_past_the_table_is_refused_wherever_it_is() {
     shade_batch(&settings, &materials, &lights, &batch, Unshadowed, &mut out);
     assert!(out[0].x > 0.0);
 }
+
+/// A `Visibility` that answers eight points at once (`fractions`, as the renderer's does)
+/// must give the colours of one that answers point by point: the kernel may ask either, and
+/// the two answers are the same function of (light, point).
+#[test]
+fn answering_eight_points_at_once_gives_the_point_by_point_colours() {
+    struct ByEight<'a> {
+        calls: &'a std::cell::Cell<usize>,
+    }
+    impl illum_shading::Visibility for ByEight<'_> {
+        fn fraction(&mut self, light: usize, point: usize, _: LightSample) -> f32 {
+            fraction(light, point)
+        }
+        fn fractions(
+            &mut self,
+            light: usize,
+            first: usize,
+            lanes: u8,
+            _sample: impl Fn(usize) -> LightSample,
+            out: &mut [f32; 8],
+        ) {
+            self.calls.set(self.calls.get() + 1);
+            for (k, o) in out.iter_mut().enumerate() {
+                if lanes & (1 << k) != 0 {
+                    *o = fraction(light, first + k);
+                }
+            }
+        }
+    }
+    let mut rng = Rng(11);
+    let settings = Settings::new(Model::Phong, Vec3A::splat(0.2));
+    let materials = [random_material(&mut rng)];
+    let lights: Vec<Light> = (0..3)
+        .map(|i| Light::point(Vec3A::new(4.0 * i as f32 - 4.0, 3.0, 6.0), Vec3A::ONE))
+        .collect();
+    let mut batch = PointBatch::default();
+    for _ in 0..40 {
+        let n = rng.unit();
+        batch.push(&SurfacePoint::new(rng.vec(-2.0, 2.0), n, Vec3A::Z), 0);
+    }
+    let mut by_point = vec![Vec3A::ZERO; 40];
+    shade_batch(
+        &settings,
+        &materials,
+        &lights,
+        &batch,
+        |l: usize, i: usize, _: LightSample| fraction(l, i),
+        &mut by_point,
+    );
+    let mut by_eight = vec![Vec3A::ZERO; 40];
+    let calls = std::cell::Cell::new(0);
+    let v = ByEight { calls: &calls };
+    shade_batch(&settings, &materials, &lights, &batch, v, &mut by_eight);
+    assert_eq!(by_point, by_eight);
+    // The fast kernel asked once per eight points and light (40 points: 5 groups of 8).
+    assert_eq!(calls.get(), 5 * lights.len());
+}
