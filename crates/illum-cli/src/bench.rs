@@ -7,7 +7,7 @@
 
 use crate::Failure;
 use illum::film::{write_atomically, Compression};
-use illum::{render_png, RenderOptions, Scene};
+use illum::{RenderOptions, Scene};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -170,19 +170,9 @@ fn run_once(path: &Path, output: &Path) -> Result<(Times, Scene), Failure> {
     let start = Instant::now();
     let scene = Scene::load(path).map_err(Failure::bad_input)?;
     let loaded = Instant::now();
-    let height = scene.image.height;
-    let finished = std::sync::OnceLock::new();
-    let progress = |rows: u32| {
-        if rows == height {
-            let _ = finished.set(Instant::now());
-        }
-    };
-    let options = RenderOptions {
-        progress: Some(&progress),
-        cancel: None,
-    };
-    let bytes = render_png(&scene, &options, Compression::Fast).map_err(Failure::failed)?;
-    let rendered = finished.get().copied().unwrap_or_else(Instant::now);
+    let (bytes, rendered) =
+        crate::render_png_timed(&scene, &RenderOptions::default(), Compression::Fast)
+            .map_err(Failure::failed)?;
     write_atomically(output, &bytes)
         .map_err(|e| Failure::failed(miette::miette!("{}: cannot write: {e}", output.display())))?;
     let written = Instant::now();

@@ -246,26 +246,11 @@ fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
     let start = Instant::now();
     let compression = compression_of(args.compression);
     let (width, height) = (scene.image.width, scene.image.height);
-    // The render and the PNG encoding overlap: "rendered" is when the last row was done.
-    let finished = std::sync::OnceLock::new();
-    let bytes = with_progress(height, quiet, |options| {
-        let progress = |rows: u32| {
-            if let Some(p) = options.progress {
-                p(rows);
-            }
-            if rows == height {
-                let _ = finished.set(start.elapsed());
-            }
-        };
-        let options = RenderOptions {
-            progress: Some(&progress),
-            cancel: options.cancel,
-        };
-        render_png(&scene, &options, compression)
+    let (bytes, rendered) = with_progress(height, quiet, |options| {
+        render_png_timed(&scene, options, compression)
     })
     .map_err(Failure::failed)?;
-    let encoded = start.elapsed();
-    let rendered = finished.get().copied().unwrap_or(encoded);
+    let (rendered, encoded) = (rendered - start, start.elapsed());
     signals::write_unless_interrupted(&args.output, &bytes).map_err(|e| {
         Failure::failed(miette::miette!(
             "{}: cannot write: {e}",
@@ -283,6 +268,33 @@ fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
         );
     }
     Ok(())
+}
+
+/// [`render_png`], and when its last row was done: the PNG is encoded while the render goes
+/// on, so that is where "rendered" ends (the time of the return if no row was reported).
+/// `options`' progress is passed on.
+pub(crate) fn render_png_timed(
+    scene: &Scene,
+    options: &RenderOptions,
+    compression: Compression,
+) -> Result<(Vec<u8>, Instant), illum::render::RenderPngError> {
+    let height = scene.image.height;
+    let finished = std::sync::OnceLock::new();
+    let progress = |rows: u32| {
+        if let Some(p) = options.progress {
+            p(rows);
+        }
+        if rows == height {
+            let _ = finished.set(Instant::now());
+        }
+    };
+    let options = RenderOptions {
+        progress: Some(&progress),
+        cancel: options.cancel,
+    };
+    let bytes = render_png(scene, &options, compression)?;
+    let rendered = finished.get().copied().unwrap_or_else(Instant::now);
+    Ok((bytes, rendered))
 }
 
 /// The options that change a loaded scene (--width, --height, --model, --backend), in one

@@ -196,7 +196,10 @@ impl Tracer<'_> {
                         s.order.push((x, y));
                         if n == 1 {
                             // `sample_positions`' one position, x + (0 + ½)·1, without the
-                            // iterator (a fifth of this loop's instructions).
+                            // iterator (a fifth of this loop's instructions). Measured: plain
+                            // nested loops for every N still cost 454 M instructions on the
+                            // grid against this case's 422 M. fast_path holds both to the
+                            // scalar `pixel`, which uses `sample_positions`.
                             s.rays.push(self.frame.ray(x as f32 + 0.5, y as f32 + 0.5));
                         } else {
                             for (sx, sy) in self.sample_positions(x, y) {

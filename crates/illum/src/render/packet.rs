@@ -56,8 +56,10 @@ impl RayLanes {
                 d: std::array::from_fn(|g| lanes(g, |r| r.dir)),
             };
         }
-        // Gathered as plain floats, axis by axis, then loaded: element stores into the
-        // vectors cost more.
+        // A partial packet (image edges, shadow blocks): gathered as plain floats, axis by
+        // axis, then loaded (element stores into the vectors cost more). The transpose with
+        // zero columns past the last ray gives the same lanes, but its per-column checks cost
+        // the full packets 3 % of the grid's instructions.
         let mut at = [[[0.0f32; 4]; GROUPS]; 6];
         for (i, r) in rays.iter().enumerate() {
             let (g, k) = (i / 4, i % 4);
