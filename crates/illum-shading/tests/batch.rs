@@ -275,6 +275,28 @@ fn the_fast_path_equals_scalar_over_random_scenes() {
     assert!(worst < 2e-5, "worst relative difference {worst}");
 }
 
+/// Case `case`'s settings (its model from the case number, `I_a` at random, a Fresnel weight
+/// every `fresnel_every` cases), `lights` random lights and `materials` random materials,
+/// drawn from `rng` in that order.
+fn random_setup(
+    rng: &mut Rng,
+    case: usize,
+    fresnel_every: usize,
+    lights: &[usize],
+    materials: &[usize],
+) -> (Settings, Vec<Light>, Vec<Material>) {
+    let model = Model::ALL[case % Model::ALL.len()];
+    let mut settings = Settings::new(model, rng.vec(0.0, 1.0));
+    if case % fresnel_every == 0 {
+        settings.specular_weight = SpecularWeight::Fresnel;
+    }
+    let lights = (0..rng.pick(lights)).map(|_| random_light(rng)).collect();
+    let materials = (0..rng.pick(materials))
+        .map(|_| random_material(rng))
+        .collect();
+    (settings, lights, materials)
+}
+
 /// A point's colour does not depend on the points that share its block (the rasterizer's
 /// batches and the ray caster's tiles must agree): the whole batch at once against every point
 /// in a batch of its own. `V` is one vector for all points of a Blinn-Phong scene with lights
@@ -283,17 +305,8 @@ fn the_fast_path_equals_scalar_over_random_scenes() {
 fn a_point_s_colour_does_not_depend_on_its_neighbours() {
     let mut rng = Rng(0x7e57_0000_0b10_c5ed);
     for case in 0..600 {
-        let model = Model::ALL[case % Model::ALL.len()];
-        let mut settings = Settings::new(model, rng.vec(0.0, 1.0));
-        if case % 4 == 0 {
-            settings.specular_weight = SpecularWeight::Fresnel;
-        }
-        let lights: Vec<Light> = (0..rng.pick(&[1, 2, 4]))
-            .map(|_| random_light(&mut rng))
-            .collect();
-        let materials: Vec<Material> = (0..rng.pick(&[1, 3]))
-            .map(|_| random_material(&mut rng))
-            .collect();
+        let (settings, lights, materials) = random_setup(&mut rng, case, 4, &[1, 2, 4], &[1, 3]);
+        let model = settings.model;
         let one_v = matches!(model, Model::BlinnPhong | Model::Gl) || rng.next() < 0.5;
         let v0 = rng.unit();
         let points: Vec<(SurfacePoint, u32)> = (0..rng.pick(&[9, 16, 33]))
@@ -325,17 +338,7 @@ fn a_point_s_colour_does_not_depend_on_its_neighbours() {
 fn fogged_batches_equal_shading_then_fog() {
     let mut rng = Rng(0x0f09_f09f_0000_0001);
     for case in 0..600 {
-        let model = Model::ALL[case % Model::ALL.len()];
-        let mut settings = Settings::new(model, rng.vec(0.0, 1.0));
-        if case % 3 == 0 {
-            settings.specular_weight = SpecularWeight::Fresnel;
-        }
-        let lights: Vec<Light> = (0..rng.pick(&[0, 1, 4]))
-            .map(|_| random_light(&mut rng))
-            .collect();
-        let materials: Vec<Material> = (0..rng.pick(&[1, 3]))
-            .map(|_| random_material(&mut rng))
-            .collect();
+        let (settings, lights, materials) = random_setup(&mut rng, case, 3, &[0, 1, 4], &[1, 3]);
         let mut batch = PointBatch::default();
         for _ in 0..rng.pick(&[1, 8, 9, 16, 40]) {
             let m = (rng.next() * materials.len() as f32) as u32 % materials.len() as u32;
