@@ -22,3 +22,11 @@ apt_install() {
   fi
   as_root apt-get install -y -q "$@"
 }
+
+# The folder cargo builds into, as cargo itself reports it: CARGO_TARGET_DIR, a config's
+# build.target-dir, or the workspace's target/. Binaries are found there, never at a
+# hard-coded target/.
+cargo_target_dir() {
+  cargo metadata --format-version 1 --no-deps |
+    sed -n 's/.*"target_directory":"\([^"]*\)".*/\1/p'
+}

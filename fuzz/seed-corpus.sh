@@ -1,22 +1,20 @@
 #!/usr/bin/env bash
 # Seed fuzz/corpus/<target>/ from the example scenes and the OBJ/MTL edge cases:
 #   scene: scenes/*.toml
-#   mtl:   every .mtl of ../shared/data/obj-edge-cases/ and scenes/models/
+#   mtl:   every .mtl of tests/data/obj-edge-cases/ and scenes/models/
 #   obj:   every .obj there up to 64 KiB, each followed by a NUL byte and the MTL text it names
 #          first (the obj target answers every `mtllib` with the text after the NUL)
 #   shade: nothing (its input is arbitrary floats; libFuzzer starts from empty)
-# The corpus is not committed (fuzz/.gitignore): run this before fuzzing. Set ILLUM_TEST_DATA to
-# the `data` folder when shared/ is not beside the project.
+# The corpus is not committed (fuzz/.gitignore): run this before fuzzing.
 set -euo pipefail
 cd "$(dirname "$0")"
 root=$(cd .. && pwd)
-data=${ILLUM_TEST_DATA:-$root/../shared/data}
-edge=$data/obj-edge-cases
+edge=$root/tests/data/obj-edge-cases
 mkdir -p corpus/scene corpus/mtl corpus/obj corpus/shade
 
 cp "$root"/scenes/*.toml corpus/scene/
 for dir in "$edge" "$root/scenes/models"; do
-  [ -d "$dir" ] || { echo "seed-corpus: $dir is missing, skipped" >&2; continue; }
+  [ -d "$dir" ] || { echo "seed-corpus: $dir is missing: it is part of the repository" >&2; exit 1; }
   for f in "$dir"/*.mtl; do
     [ -e "$f" ] && cp "$f" "corpus/mtl/$(basename "$f")"
   done

@@ -61,7 +61,7 @@ EOF
 if ! pinned_ok "$py"; then
   if ! "$py" -m pip install -q -r "$reqs" || ! pinned_ok "$py"; then
     # Debian's Python is externally managed (PEP 668): use a virtual environment.
-    venv=$root/target/gl-reference-venv
+    venv=$(cargo_target_dir)/gl-reference-venv
     if [ ! -x "$venv/bin/python" ]; then
       "$py" -m venv "$venv" 2>/dev/null || { apt_install python3-venv && "$py" -m venv "$venv"; }
     fi
@@ -73,7 +73,7 @@ pinned_ok "$py" || { echo "gl-mesa: cannot get the packages of $reqs for $py" >&
 "$py" tools/gl-reference/gl_reference.py --version
 
 cargo build --release --quiet --bin illum
-illum=$root/target/release/illum
+illum=$(cargo_target_dir)/release/illum
 
 start=$(date +%s)
 PYTHON=$py SEED=$seed CASES=$cases VERTICES=10 TOL=5e-5 \

@@ -36,7 +36,7 @@ fi
 (cd tests/browser && npm ci --no-audit --no-fund --loglevel=error)
 
 cargo build --release --quiet --bin illum
-illum=$root/target/release/illum
+illum=$(cargo_target_dir)/release/illum
 
 log=$(mktemp)
 "$illum" lab --port 0 --quiet >"$log" 2>&1 &

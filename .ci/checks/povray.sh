@@ -31,7 +31,7 @@ fi
 povray --version 2>&1 | grep -m1 'POV-Ray 3\.7' || { echo "povray: need POV-Ray 3.7" >&2; exit 1; }
 
 cargo build --release --quiet --bin illum
-illum=$root/target/release/illum
+illum=$(cargo_target_dir)/release/illum
 
 work=$(mktemp -d)
 if [ "${KEEP:-}" = 1 ]; then echo "povray: work files in $work"; else trap 'rm -rf "$work"' EXIT; fi

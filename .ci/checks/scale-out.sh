@@ -10,8 +10,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 root=$(pwd)
+CHECK=scale-out
+# shellcheck source=../lib.sh
+. .ci/lib.sh
 cargo build -q -p illum-cli
-illum=$root/target/debug/illum
+illum=$(cargo_target_dir)/debug/illum
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 same() { cmp "$1" "$2" && echo "scale-out: $3: identical to the full render"; }

@@ -28,7 +28,7 @@ const pageErrors = [];
 const requests = [];
 
 async function startServer() {
-  const bin = process.env.ILLUM || path.join(here, "../../target/release/illum");
+  const bin = process.env.ILLUM || path.join(process.env.CARGO_TARGET_DIR || path.join(here, "../../target"), "release/illum");
   server = spawn(bin, ["lab", "--port", "0"], { cwd: path.join(here, "../.."), stdio: ["ignore", "pipe", "inherit"] });
   return await new Promise((resolve, reject) => {
     let out = "";

@@ -29,6 +29,7 @@ Exit status: 0, or 1 if any render failed. Image disagreement is reported, not f
 differences are described in tools/bench/to_pov.py).
 """
 import argparse
+import json
 import os
 import resource
 import shutil
@@ -43,6 +44,13 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, HERE)
 import compare_images  # noqa: E402
 import to_pov  # noqa: E402
+
+
+def cargo_target_dir():
+    """The folder cargo builds into (CARGO_TARGET_DIR, a config's target-dir, or target/)."""
+    out = subprocess.run(["cargo", "metadata", "--format-version", "1", "--no-deps"], cwd=ROOT,
+                         check=True, capture_output=True, text=True).stdout
+    return json.loads(out)["target_directory"]
 
 
 def scene_size(path, width, height):
@@ -81,7 +89,7 @@ def main():
     if not a.no_build:
         subprocess.run(["cargo", "build", "--release", "--quiet", "--bin", "illum"], cwd=ROOT,
                        check=True)
-    illum = os.path.join(ROOT, "target", "release", "illum")
+    illum = os.path.join(cargo_target_dir(), "release", "illum")
     scenes = []
     if a.scenes:
         scenes = [(s, None, None) for s in a.scenes]

@@ -257,7 +257,7 @@ fn a_broken_obj_exits_2_naming_file_and_line() {
     assert!(stderr(&o).contains("bad.obj:2:7:"), "{}", stderr(&o));
     assert_points_at(&stderr(&o), "bad.obj:2:7", "v 1 0 nan", "nan");
     // So does a face error in a file with a byte-order mark and CRLF lines, and one in the
-    // OBJ edge cases (when the shared test data is there).
+    // OBJ edge cases (committed in tests/data/).
     std::fs::write(
         d.join("crlf.obj"),
         "\u{feff}v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 0\r\n",
@@ -266,22 +266,17 @@ fn a_broken_obj_exits_2_naming_file_and_line() {
     let o = illum(&d, &["render", "crlf.obj"]);
     assert_eq!(o.status.code(), Some(2));
     assert_points_at(&stderr(&o), "crlf.obj:4:7", "f 1 2 0", "0");
-    let zero = std::env::var_os("ILLUM_TEST_DATA")
-        .map_or_else(
-            || Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
-            PathBuf::from,
-        )
-        .join("obj-edge-cases/issue-140-zero-face-idx.obj");
-    if zero.exists() {
-        let o = illum(&d, &["render", zero.to_str().unwrap()]);
-        assert_eq!(o.status.code(), Some(2));
-        assert_points_at(
-            &stderr(&o),
-            "issue-140-zero-face-idx.obj:16:3",
-            "f 0/0/0 1/1/0 3/3/0",
-            "0/0/0",
-        );
-    }
+    let zero = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/obj-edge-cases/issue-140-zero-face-idx.obj");
+    assert!(zero.is_file(), "{} is missing: it is part of the repository", zero.display());
+    let o = illum(&d, &["render", zero.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_points_at(
+        &stderr(&o),
+        "issue-140-zero-face-idx.obj:16:3",
+        "f 0/0/0 1/1/0 3/3/0",
+        "0/0/0",
+    );
     std::fs::write(d.join("empty.obj"), "v 0 0 0\n").unwrap();
     let o = illum(&d, &["render", "empty.obj"]);
     assert_eq!(o.status.code(), Some(2));

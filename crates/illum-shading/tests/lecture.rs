@@ -1,5 +1,5 @@
-//! Every formula of the lecture (`shared/spec/local-illumination.md`) and of the semantics in
-//! `SCENE.md`, checked against values derived by hand.
+//! Every formula of the lecture ("Models of Local Illumination") and of the semantics in
+//! `docs/scene-format.md`, checked against values derived by hand.
 //!
 //! Each expected number is written out in a comment and either typed in as a literal or
 //! computed from the closed form in f64 — never by calling the crate. Geometry is chosen from
@@ -1505,7 +1505,7 @@ fn gl_model_matches_the_opengl_equation() {
 
 #[test]
 fn default_material_is_opengls() {
-    // SCENE.md defaults: ka 0.2, kd 0.8, ks 0, n 0, white. Lit head-on with I_a = I_p = 1:
+    // docs/scene-format.md defaults: ka 0.2, kd 0.8, ks 0, n 0, white. Lit head-on with I_a = I_p = 1:
     // 0.2·1 + 0.8·1 + 0·1 = 1.0 (n = 0 must not leak a highlight through k_s = 0).
     let m = Material::default();
     close3(m.k_a * m.o_d, grey(0.2));

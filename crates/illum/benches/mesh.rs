@@ -1,5 +1,5 @@
-//! Mesh benchmarks: BVH build and ray casting on the Stanford bunny (69,451 triangles), read
-//! from `../shared/data/models/` beside the checkout.
+//! Mesh benchmarks: BVH build and ray casting on the Stanford bunny (69,451 triangles), from
+//! `scenes/models/`.
 //!
 //! `cargo bench -p illum --bench mesh`
 
@@ -10,7 +10,7 @@ use std::time::Duration;
 
 fn bunny() -> illum::mesh::obj::ObjModel {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/models/stanford-bunny.obj");
+        .join("../../scenes/models/stanford-bunny.obj");
     illum::mesh::obj::load_obj(&path)
         .unwrap_or_else(|e| panic!("the benchmark needs {}: {e}", path.display()))
 }

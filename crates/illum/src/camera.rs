@@ -32,7 +32,7 @@ pub struct Camera {
 }
 
 impl Default for Camera {
-    /// SCENE.md's default: perspective, eye (0, 0, 5), looking at the origin, fov_y 45°.
+    /// the scene format's (docs/scene-format.md) default: perspective, eye (0, 0, 5), looking at the origin, fov_y 45°.
     fn default() -> Camera {
         Camera {
             projection: Projection::Perspective { fov_y: 45.0 },

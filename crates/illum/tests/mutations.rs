@@ -1,13 +1,10 @@
-//! Bad input never crashes: every file of `../shared/data/obj-edge-cases/` and every mutated
+//! Bad input never crashes: every file of `tests/data/obj-edge-cases/` and every mutated
 //! variant of every example scene of `scenes/` is either rejected with a located, non-empty
 //! message or accepted and rendered (a tiny image) without NaN, and never panics.
 //!
 //! The mutations are deterministic: for each line of each scene, the line deleted; and for each
 //! `key = value` line, the value swapped for one of another type, for out-of-range and boundary
 //! numbers, for NaN and the infinities, and for huge numbers (beyond f32, and the largest f32).
-//!
-//! The data folder is `shared/data/` beside the project root; set `ILLUM_TEST_DATA` to read it
-//! from elsewhere.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
@@ -50,16 +47,12 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
+/// `sub` of the repository's root, which must exist: the data is committed.
 fn data_dir(sub: &str) -> PathBuf {
-    let data = match std::env::var_os("ILLUM_TEST_DATA") {
-        Some(dir) => PathBuf::from(dir),
-        None => root().join("../shared/data"),
-    };
-    let dir = data.join(sub);
+    let dir = root().join(sub);
     assert!(
         dir.is_dir(),
-        "test data folder {} is missing: expected `shared/data/{sub}` beside the project root, \
-         or set ILLUM_TEST_DATA to the `data` folder",
+        "test data folder {} is missing: it is part of the repository",
         dir.display()
     );
     dir
@@ -209,7 +202,7 @@ fn every_mutant_of_every_example_scene_is_rejected_with_a_message_or_renders() {
 
 #[test]
 fn every_obj_and_mtl_edge_case_loads_or_is_rejected_with_a_message() {
-    let dir = data_dir("obj-edge-cases");
+    let dir = data_dir("tests/data/obj-edge-cases");
     let mut tally = Tally::default();
     let objs = files(&dir, "obj");
     let mtls = files(&dir, "mtl");

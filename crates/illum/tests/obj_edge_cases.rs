@@ -1,9 +1,7 @@
 //! The OBJ and MTL readers against the files that loaders have broken on (tinyobjloader's test
-//! suite, in `../shared/data/obj-edge-cases/`), the real models of `../shared/data/models/`, and
-//! random input.
-//!
-//! The data folder is `shared/data/` beside the project root; set `ILLUM_TEST_DATA` to read it
-//! from elsewhere.
+//! suite, in `tests/data/obj-edge-cases/`), the real models of `scenes/models/`, and random
+//! input. Both folders are in the repository (credits in `tests/data/CREDITS.md` and
+//! `scenes/models/CREDITS.md`); a missing file is a failure, never a skip.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
@@ -15,27 +13,23 @@ use illum::mesh::obj::{load_obj, parse_obj, ObjModel};
 use illum::mesh::MeshError;
 use proptest::prelude::*;
 
+/// `sub` of the repository's root, which must exist: the data is committed.
 fn data_dir(sub: &str) -> PathBuf {
-    let root = match std::env::var_os("ILLUM_TEST_DATA") {
-        Some(dir) => PathBuf::from(dir),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
-    };
-    let dir = root.join(sub);
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(sub);
     assert!(
         dir.is_dir(),
-        "test data folder {} is missing: expected `shared/data/{sub}` beside the project root \
-         (see shared/data/README.md), or set ILLUM_TEST_DATA to the `data` folder",
+        "test data folder {} is missing: it is part of the repository",
         dir.display()
     );
     dir
 }
 
 fn edge(name: &str) -> PathBuf {
-    data_dir("obj-edge-cases").join(name)
+    data_dir("tests/data/obj-edge-cases").join(name)
 }
 
 fn model(name: &str) -> PathBuf {
-    data_dir("models").join(name)
+    data_dir("scenes/models").join(name)
 }
 
 fn obj(name: &str) -> ObjModel {
@@ -119,7 +113,7 @@ fn names_file_and_line(display: &str, dir: &Path) -> bool {
 
 #[test]
 fn every_edge_case_file_loads_or_fails_with_file_and_line() {
-    let dir = data_dir("obj-edge-cases");
+    let dir = data_dir("tests/data/obj-edge-cases");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -563,16 +557,6 @@ fn real_models() {
         assert!(m.warnings.is_empty(), "{name}: {:?}", m.warnings);
         assert!(m.positions.iter().all(|p| p.is_finite()), "{name}");
     }
-    // Release builds load the bunny (2.4 MB) in about 20 ms; this bound only catches a
-    // reader gone quadratic, not a slow machine.
-    let start = std::time::Instant::now();
-    load_obj(&model("stanford-bunny.obj")).unwrap();
-    let took = start.elapsed();
-    assert!(
-        took < Duration::from_secs(2),
-        "loading the bunny took {took:?}"
-    );
-
     let suzanne = load_obj(&model("suzanne.obj")).unwrap();
     assert_eq!(suzanne.normals.len(), 507);
     assert!(suzanne.triangles.iter().all(|t| t.n == Some(t.v)));

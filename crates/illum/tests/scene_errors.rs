@@ -224,7 +224,7 @@ fn defaults_follow_scene_md() {
 
 #[test]
 fn colour_form_equals_coefficient_form() {
-    // Ka = ka·color, Kd = kd·color, Ks = ks·specular_color (SCENE.md)
+    // Ka = ka·color, Kd = kd·color, Ks = ks·specular_color (docs/scene-format.md)
     let a = Scene::from_toml("a.toml", "[material.m]\nka = 0.1\nkd = 0.5\nks = 0.4\nn = 9\ncolor = [1, 0.5, 0.25]\nspecular_color = [0.5, 1, 1]\n").unwrap();
     let b = Scene::from_toml("b.toml", "[material.m]\nKa = [0.1, 0.05, 0.025]\nKd = [0.5, 0.25, 0.125]\nKs = [0.2, 0.4, 0.4]\nNs = 9\n").unwrap();
     let (ma, mb) = (a.materials[0].material, b.materials[0].material);

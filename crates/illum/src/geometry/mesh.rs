@@ -68,7 +68,7 @@ impl PartialEq for Mesh {
     }
 }
 
-/// Scale, then rotate about x, y and z in that order (degrees), then translate (SCENE.md).
+/// Scale, then rotate about x, y and z in that order (degrees), then translate (docs/scene-format.md).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Transform {
     /// Per-axis scale (all components non-zero).

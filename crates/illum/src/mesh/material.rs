@@ -18,7 +18,7 @@ pub struct MtlShading {
     pub illum: u32,
 }
 
-/// Map an MTL material onto illum's shading, as DESIGN.md prescribes:
+/// Map an MTL material onto illum's shading (docs/scene-format.md, "Meshes"):
 ///
 /// | `illum` | meaning in the MTL spec | here |
 /// |---|---|---|

@@ -1,4 +1,4 @@
-//! The built-in scene, built in code from SCENE.md's description (not read from
+//! The built-in scene, built in code from the scene format's (docs/scene-format.md) description (not read from
 //! `scenes/phong-grid.toml`), so a test comparing the two checks both.
 
 use super::*;
