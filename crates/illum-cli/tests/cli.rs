@@ -3,7 +3,7 @@
 mod common;
 
 use common::{illum, temp_dir};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Output;
 
 fn png_size(path: &Path) -> (u32, u32) {
