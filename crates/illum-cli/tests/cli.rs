@@ -268,7 +268,11 @@ fn a_broken_obj_exits_2_naming_file_and_line() {
     assert_points_at(&stderr(&o), "crlf.obj:4:7", "f 1 2 0", "0");
     let zero = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../tests/data/obj-edge-cases/issue-140-zero-face-idx.obj");
-    assert!(zero.is_file(), "{} is missing: it is part of the repository", zero.display());
+    assert!(
+        zero.is_file(),
+        "{} is missing: it is part of the repository",
+        zero.display()
+    );
     let o = illum(&d, &["render", zero.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert_points_at(

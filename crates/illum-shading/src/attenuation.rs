@@ -1,5 +1,7 @@
 //! Attenuation of a light with distance.
 
+use crate::lanes::Lane;
+
 /// Denominators below this are taken as this, so that a point exactly at a light (d = 0 with
 /// `d0 = 0` or `kc = 0`) gets a large finite factor instead of infinity.
 pub const MIN_DENOMINATOR: f32 = 1e-6;
@@ -18,12 +20,12 @@ pub const MIN_DENOMINATOR: f32 = 1e-6;
 ///
 /// ```
 /// use illum_shading::Attenuation;
-/// assert_eq!(Attenuation::None.factor(10.0), 1.0);
-/// assert_eq!(Attenuation::Elementary { d0: 1.0 }.factor(3.0), 0.25);          // 1/(3 + 1)
+/// assert_eq!(Attenuation::None.factor(10.0f32), 1.0);
+/// assert_eq!(Attenuation::Elementary { d0: 1.0 }.factor(3.0f32), 0.25);          // 1/(3 + 1)
 /// let f_att = Attenuation::Clamped { kc: 1.0, kl: 0.5, kq: 0.25 };
-/// assert_eq!(f_att.factor(2.0), 1.0 / 3.0);                                    // 1/(1 + 1 + 1)
-/// assert_eq!(Attenuation::Clamped { kc: 0.5, kl: 0.0, kq: 0.0 }.factor(2.0), 1.0); // min(1, 2)
-/// assert_eq!(Attenuation::OpenGl { kc: 0.5, kl: 0.0, kq: 0.0 }.factor(2.0), 2.0);  // no clamp
+/// assert_eq!(f_att.factor(2.0f32), 1.0 / 3.0);                                    // 1/(1 + 1 + 1)
+/// assert_eq!(Attenuation::Clamped { kc: 0.5, kl: 0.0, kq: 0.0 }.factor(2.0f32), 1.0); // min(1, 2)
+/// assert_eq!(Attenuation::OpenGl { kc: 0.5, kl: 0.0, kq: 0.0 }.factor(2.0f32), 2.0);  // no clamp
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Attenuation {
@@ -57,19 +59,25 @@ pub enum Attenuation {
 }
 
 impl Attenuation {
-    /// The attenuation factor at distance `d ≥ 0`.
+    /// The attenuation factor at distance `d ≥ 0`, for one point (`f32`) or a batch's lanes:
+    /// the function the scalar path and every lane of the batched kernel call.
     #[must_use]
-    #[inline]
-    pub fn factor(&self, d: f32) -> f32 {
+    #[inline(always)]
+    pub fn factor<S: Lane>(&self, d: S) -> S {
+        let (one, min) = (S::splat(1.0), S::splat(MIN_DENOMINATOR));
         match *self {
-            Attenuation::None => 1.0,
-            Attenuation::Elementary { d0 } => 1.0 / (d + d0).max(MIN_DENOMINATOR),
+            Attenuation::None => one,
+            Attenuation::Elementary { d0 } => one / (d + S::splat(d0)).max(min),
             Attenuation::Clamped { kc, kl, kq } => {
-                (1.0 / (kc + kl * d + kq * d * d).max(MIN_DENOMINATOR)).min(1.0)
+                (one / quadratic(kc, kl, kq, d).max(min)).min(one)
             }
-            Attenuation::OpenGl { kc, kl, kq } => {
-                1.0 / (kc + kl * d + kq * d * d).max(MIN_DENOMINATOR)
-            }
+            Attenuation::OpenGl { kc, kl, kq } => one / quadratic(kc, kl, kq, d).max(min),
         }
     }
+}
+
+/// `k_c + k_l d + k_q d²`, summed left to right.
+#[inline(always)]
+fn quadratic<S: Lane>(kc: f32, kl: f32, kq: f32, d: S) -> S {
+    S::splat(kc) + S::splat(kl) * d + S::splat(kq) * d * d
 }

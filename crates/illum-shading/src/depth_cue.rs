@@ -1,5 +1,6 @@
 //! The lecture's atmospheric attenuation (depth cueing).
 
+use crate::lanes::Lane;
 use glam::Vec3A;
 
 /// Depth cueing: `I' = s0·I + (1 − s0)·I_dc` with
@@ -16,12 +17,12 @@ use glam::Vec3A;
 /// use illum_shading::{DepthCue, Vec3A};
 /// let cue = DepthCue { z_front: 10.0, z_back: 40.0, s_front: 1.0, s_back: 0.0, color: Vec3A::splat(0.5) };
 /// // z0 = 25 is halfway: s0 = 0 + (25 − 40)(1 − 0)/(10 − 40) = 0.5
-/// assert_eq!(cue.s0(25.0), 0.5);
+/// assert_eq!(cue.s0(25.0f32), 0.5);
 /// // I = 1: I' = 0.5·1 + 0.5·0.5 = 0.75
 /// assert_eq!(cue.apply(Vec3A::ONE, 25.0), Vec3A::splat(0.75));
 /// // in front of z_f and behind z_b the scale stays at s_f and s_b
-/// assert_eq!(cue.s0(2.0), 1.0);
-/// assert_eq!(cue.s0(100.0), 0.0);
+/// assert_eq!(cue.s0(2.0f32), 1.0);
+/// assert_eq!(cue.s0(100.0f32), 0.0);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DepthCue {
@@ -38,26 +39,27 @@ pub struct DepthCue {
 }
 
 impl DepthCue {
-    /// The scale `s0` at distance `z0`.
+    /// The scale `s0` at distance `z0`, for one point (`f32`) or a batch's lanes.
     #[must_use]
-    #[inline]
-    pub fn s0(&self, z0: f32) -> f32 {
+    #[inline(always)]
+    pub fn s0<S: Lane>(&self, z0: S) -> S {
         let (lo, hi) = if self.z_front <= self.z_back {
             (self.z_front, self.z_back)
         } else {
             (self.z_back, self.z_front)
         };
-        let z0 = z0.clamp(lo, hi);
-        let s0 = self.s_back
-            + (z0 - self.z_back) * (self.s_front - self.s_back) / (self.z_front - self.z_back);
-        if s0.is_finite() {
-            s0
-        } else {
-            // Scales near the f32 limit overflow the product above; the same interpolation as
-            // weights in [0, 1] stays finite.
-            let t = (z0 - self.z_back) / (self.z_front - self.z_back);
-            self.s_back * (1.0 - t) + self.s_front * t
-        }
+        // f32::clamp(z0, lo, hi), NaN kept.
+        let z0 = S::select(z0.lt(S::splat(lo)), S::splat(lo), z0);
+        let z0 = S::select(z0.gt(S::splat(hi)), S::splat(hi), z0);
+        let (z_f, z_b) = (S::splat(self.z_front), S::splat(self.z_back));
+        let (s_f, s_b) = (S::splat(self.s_front), S::splat(self.s_back));
+        let s0 = s_b + (z0 - z_b) * (s_f - s_b) / (z_f - z_b);
+        // Scales near the f32 limit overflow the product above; the same interpolation as
+        // weights in [0, 1] stays finite.
+        let t = (z0 - z_b) / (z_f - z_b);
+        let weighted = s_b * (S::splat(1.0) - t) + s_f * t;
+        let finite = s0.lt(S::splat(f32::INFINITY)) & s0.gt(S::splat(f32::NEG_INFINITY));
+        S::select(finite, s0, weighted)
     }
 
     /// [`DepthCue::apply`] for many colours: `colors[i] = self.apply(colors[i], z0[i])`.
@@ -85,6 +87,24 @@ impl DepthCue {
     #[inline]
     pub fn apply(&self, i: Vec3A, z0: f32) -> Vec3A {
         let s0 = self.s0(z0);
-        s0 * i + (1.0 - s0) * self.color
+        Vec3A::new(
+            fade(s0, i.x, self.color.x),
+            fade(s0, i.y, self.color.y),
+            fade(s0, i.z, self.color.z),
+        )
     }
+}
+
+/// The atmosphere's blend of one channel, `s·I + (1 − s)·C`: what remains of the colour `I`
+/// at scale `s`, and the atmosphere's colour `C` in the rest. The depth cue's `s0` and fog's
+/// `f` both fade this way.
+///
+/// ```
+/// use illum_shading::fade;
+/// assert_eq!(fade(0.25f32, 1.0, 0.5), 0.625); // 0.25·1 + 0.75·0.5
+/// ```
+#[must_use]
+#[inline(always)]
+pub fn fade<S: Lane>(s: S, i: S, c: f32) -> S {
+    s * i + (S::splat(1.0) - s) * S::splat(c)
 }

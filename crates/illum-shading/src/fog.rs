@@ -1,5 +1,7 @@
 //! OpenGL fog.
 
+use crate::depth_cue::fade;
+use crate::lanes::Lane;
 use glam::Vec3A;
 
 /// How the fog factor falls with distance (OpenGL 1.5 §3.10, `GL_FOG_MODE`).
@@ -32,11 +34,11 @@ pub enum FogMode {
 /// ```
 /// use illum_shading::{Fog, FogMode, Vec3A};
 /// let fog = Fog { mode: FogMode::Linear { start: 10.0, end: 40.0 }, color: Vec3A::ZERO };
-/// assert_eq!(fog.factor(25.0), 0.5); // (40 − 25)/(40 − 10)
+/// assert_eq!(fog.factor(25.0f32), 0.5); // (40 − 25)/(40 − 10)
 /// let fog = Fog { mode: FogMode::Exp { density: 0.5 }, color: Vec3A::ZERO };
-/// assert!((fog.factor(2.0) - (-1f32).exp()).abs() < 1e-7); // e^(−0.5·2)
+/// assert!((fog.factor(2.0f32) - (-1f32).exp()).abs() < 1e-7); // e^(−0.5·2)
 /// let fog = Fog { mode: FogMode::Exp2 { density: 0.5 }, color: Vec3A::ZERO };
-/// assert!((fog.factor(4.0) - (-4f32).exp()).abs() < 1e-7); // e^(−(0.5·4)²)
+/// assert!((fog.factor(4.0f32) - (-4f32).exp()).abs() < 1e-7); // e^(−(0.5·4)²)
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Fog {
@@ -47,24 +49,24 @@ pub struct Fog {
 }
 
 impl Fog {
-    /// The fog factor `f` at eye-plane distance `z`, clamped to [0, 1].
+    /// The fog factor `f` at eye-plane distance `z`, clamped to [0, 1] (NaN, an undefined
+    /// curve, taken as 1: no fog), for one point (`f32`) or a batch's lanes. The exponential
+    /// curves are evaluated lane by lane with `f32::exp`.
     #[must_use]
-    #[inline]
-    pub fn factor(&self, z: f32) -> f32 {
+    #[inline(always)]
+    pub fn factor<S: Lane>(&self, z: S) -> S {
         let f = match self.mode {
-            FogMode::Linear { start, end } => (end - z) / (end - start),
-            FogMode::Exp { density } => (-density * z).exp(),
-            FogMode::Exp2 { density } => {
+            FogMode::Linear { start, end } => (S::splat(end) - z) / S::splat(end - start),
+            FogMode::Exp { density } => z.map(|z| (-density * z).exp()),
+            FogMode::Exp2 { density } => z.map(|z| {
                 let dz = density * z;
                 (-dz * dz).exp()
-            }
+            }),
         };
         clamp_factor(f)
     }
 
-    /// [`Fog::apply`] for many colours: `colors[i] = self.apply(colors[i], z[i])`, the same
-    /// bits, with the factors of a run of points computed together (one loop per curve, which
-    /// the compiler vectorises for the linear one).
+    /// [`Fog::apply`] for many colours: `colors[i] = self.apply(colors[i], z[i])`.
     ///
     /// ```
     /// use illum_shading::{Fog, FogMode, Vec3A};
@@ -79,32 +81,8 @@ impl Fog {
     /// If `z` is shorter than `colors`.
     pub fn apply_all(&self, z: &[f32], colors: &mut [Vec3A]) {
         assert!(z.len() >= colors.len(), "fewer depths than colours");
-        const RUN: usize = 64;
-        for (z, colors) in z.chunks(RUN).zip(colors.chunks_mut(RUN)) {
-            let mut f = [0.0f32; RUN];
-            let f = &mut f[..colors.len()];
-            match self.mode {
-                FogMode::Linear { start, end } => {
-                    for (f, &z) in f.iter_mut().zip(z) {
-                        *f = (end - z) / (end - start);
-                    }
-                }
-                FogMode::Exp { density } => {
-                    for (f, &z) in f.iter_mut().zip(z) {
-                        *f = (-density * z).exp();
-                    }
-                }
-                FogMode::Exp2 { density } => {
-                    for (f, &z) in f.iter_mut().zip(z) {
-                        let dz = density * z;
-                        *f = (-dz * dz).exp();
-                    }
-                }
-            }
-            for (c, &f) in colors.iter_mut().zip(f.iter()) {
-                let f = clamp_factor(f);
-                *c = f * *c + (1.0 - f) * self.color;
-            }
+        for (c, &z) in colors.iter_mut().zip(z) {
+            *c = self.apply(*c, z);
         }
     }
 
@@ -113,16 +91,21 @@ impl Fog {
     #[inline]
     pub fn apply(&self, c: Vec3A, z: f32) -> Vec3A {
         let f = self.factor(z);
-        f * c + (1.0 - f) * self.color
+        Vec3A::new(
+            fade(f, c.x, self.color.x),
+            fade(f, c.y, self.color.y),
+            fade(f, c.z, self.color.z),
+        )
     }
 }
 
-/// A fog factor clamped to [0, 1], NaN (an undefined curve) taken as 1: no fog.
+/// A fog factor clamped to [0, 1], NaN taken as 1: `f32::clamp(f, 0, 1)` (which keeps a −0)
+/// where `f` is a number.
 #[inline(always)]
-fn clamp_factor(f: f32) -> f32 {
-    if f.is_nan() {
-        1.0
-    } else {
-        f.clamp(0.0, 1.0)
-    }
+fn clamp_factor<S: Lane>(f: S) -> S {
+    let (zero, one) = (S::splat(0.0), S::splat(1.0));
+    let t = S::select(f.lt(zero), zero, f);
+    let t = S::select(t.gt(one), one, t);
+    // t is in [0, 1] unless f was NaN.
+    S::select(t.lt(S::splat(2.0)), t, one)
 }

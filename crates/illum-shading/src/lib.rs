@@ -53,8 +53,10 @@ mod attenuation;
 mod batch;
 mod blinn_phong;
 mod depth_cue;
+mod exponent;
 mod fog;
 mod lambert;
+mod lanes;
 mod light;
 mod material;
 mod model;
@@ -65,18 +67,21 @@ mod viewer;
 pub use ambient::ambient;
 pub use attenuation::{Attenuation, MIN_DENOMINATOR};
 pub use batch::{
-    shade_batch, shade_batch_fog, shade_batch_portable, PointBatch, Unshadowed, Visibility, LANES,
+    shade_batch, shade_batch_fog, shade_batch_portable, shade_batch_recorded, NoRecord, PointBatch,
+    Record, Unshadowed, Visibility, LANES,
 };
-pub use blinn_phong::{blinn_phong, halfway};
-pub use depth_cue::DepthCue;
+pub use blinn_phong::{blinn_phong, halfway, n_dot_h};
+pub use depth_cue::{fade, DepthCue};
+pub use exponent::{Exponent, Raise, MAX_SQUARING_EXPONENT};
 pub use fog::{Fog, FogMode};
 pub use glam::Vec3A;
 pub use lambert::lambert;
+pub use lanes::{dot, splat3, Lane, Lanes3};
 pub use light::{Light, LightKind, LightSample, Spot};
 pub use material::Material;
 pub use model::{
     shade, shade_each, LightTerms, Model, Settings, Shade, SpecularWeight, SurfacePoint,
 };
 pub use optics::{reflect, reflect_dir, refract, schlick, schlick_f0};
-pub use phong::phong;
+pub use phong::{phong, r_dot_v};
 pub use viewer::Viewer;

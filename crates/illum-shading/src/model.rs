@@ -1,10 +1,13 @@
 //! The lighting equation: one function, [`shade`], for every model.
 
 use crate::ambient::ambient;
-use crate::blinn_phong::halfway;
+use crate::blinn_phong::{blinn_phong, halfway, n_dot_h};
+use crate::exponent::Exponent;
+use crate::lambert::lambert;
 use crate::light::{Light, LightSample};
 use crate::material::Material;
 use crate::optics::{reflect, schlick, schlick_f0};
+use crate::phong::{phong, r_dot_v};
 use glam::Vec3A;
 
 /// Which terms of the lecture's equation are evaluated, and which specular factor.
@@ -276,22 +279,28 @@ where
     let n_dot_l = point.n.dot(sample.l);
     let lit = n_dot_l > 0.0 && scale > 0.0;
 
-    let (mirror, cos_spec) = match settings.model {
-        Model::Ambient | Model::Lambert => (Vec3A::ZERO, 0.0),
+    // The formulas the batched kernel runs, on one point: R·V and N·H from dot products, the
+    // exponent raised as `Exponent` says. `R` and `H` themselves are only for the record.
+    let (n_dot_v, l_dot_v) = (point.n.dot(point.v), sample.l.dot(point.v));
+    let exponent = Exponent::of(m.n);
+    let (mirror, cos_spec, spec) = match settings.model {
+        Model::Ambient | Model::Lambert => (Vec3A::ZERO, 0.0, 0.0),
         Model::Phong => {
-            let r = reflect(point.n, sample.l);
-            (r, r.dot(point.v))
+            let cos = r_dot_v(n_dot_l, n_dot_v, l_dot_v);
+            (
+                reflect(point.n, sample.l),
+                cos,
+                phong(n_dot_l, cos, &exponent),
+            )
         }
         Model::BlinnPhong | Model::Gl => {
-            let h = halfway(sample.l, point.v);
-            (h, point.n.dot(h))
+            let cos = n_dot_h(n_dot_l, n_dot_v, l_dot_v);
+            (
+                halfway(sample.l, point.v),
+                cos,
+                blinn_phong(n_dot_l, cos, &exponent),
+            )
         }
-    };
-    let has_specular = !matches!(settings.model, Model::Ambient | Model::Lambert);
-    let spec = if has_specular && n_dot_l > 0.0 {
-        cos_spec.max(0.0).powf(m.n)
-    } else {
-        0.0
     };
     let specular_weight = match settings.specular_weight {
         SpecularWeight::Constant => m.k_s,
@@ -308,7 +317,7 @@ where
     let diffuse = if settings.model == Model::Ambient {
         Vec3A::ZERO
     } else {
-        direct * light.diffuse * m.k_d * m.o_d * n_dot_l.max(0.0)
+        direct * light.diffuse * m.k_d * m.o_d * lambert(n_dot_l)
     };
     let specular = direct * light.specular * specular_weight * m.o_s * spec;
     LightTerms {

@@ -8,10 +8,24 @@
 //! N·L = 0.8 and R = 2N(N·L) − L = (0, 0, 1.6) − (0.6, 0, 0.8) = (−0.6, 0, 0.8).
 
 use illum_shading::{
-    ambient, blinn_phong, halfway, lambert, phong, reflect, reflect_dir, refract, schlick,
-    schlick_f0, shade, shade_each, Attenuation, DepthCue, Fog, FogMode, Light, LightTerms,
+    ambient, blinn_phong, halfway, lambert, n_dot_h, phong, r_dot_v, reflect, reflect_dir, refract,
+    schlick, schlick_f0, shade, shade_each, Attenuation, DepthCue, Fog, FogMode, Light, LightTerms,
     Material, Model, Settings, Shade, SpecularWeight, Spot, SurfacePoint, Vec3A, Viewer,
 };
+
+/// The lecture's vector forms of the formulas, through the crate's own functions: `N·L`,
+/// `R·V` and `N·H` from the vectors, then [`lambert`], [`phong`] and [`blinn_phong`].
+fn lambert_v(n: Vec3A, l: Vec3A) -> f32 {
+    lambert(n.dot(l))
+}
+
+fn phong_v(n: Vec3A, l: Vec3A, v: Vec3A, e: f32) -> f32 {
+    phong(n.dot(l), r_dot_v(n.dot(l), n.dot(v), l.dot(v)), &e)
+}
+
+fn blinn_v(n: Vec3A, l: Vec3A, v: Vec3A, e: f32) -> f32 {
+    blinn_phong(n.dot(l), n_dot_h(n.dot(l), n.dot(v), l.dot(v)), &e)
+}
 
 /// Relative tolerance for f32 results (with a tiny absolute floor for values near 0).
 const REL: f64 = 1e-6;
@@ -115,9 +129,9 @@ fn ambient_coloured() {
 #[test]
 fn lambert_factor_is_cos_theta() {
     // N = (0,0,1): L along N → cos 0° = 1; L at 60° → cos 60° = 0.5; at 90° → 0.
-    close(lambert(Vec3A::Z, Vec3A::Z), 1.0);
-    close(lambert(Vec3A::Z, at_angle(60.0)), 0.5);
-    assert_eq!(lambert(Vec3A::Z, Vec3A::X), 0.0);
+    close(lambert_v(Vec3A::Z, Vec3A::Z), 1.0);
+    close(lambert_v(Vec3A::Z, at_angle(60.0)), 0.5);
+    assert_eq!(lambert_v(Vec3A::Z, Vec3A::X), 0.0);
 }
 
 #[test]
@@ -196,14 +210,14 @@ fn reflect_vector_by_hand() {
 fn phong_specular_by_hand() {
     let l = Vec3A::new(0.6, 0.0, 0.8);
     // R = (−0.6, 0, 0.8) (see reflect_vector_by_hand). V = (0,0,1): R·V = 0.8, n = 3 → 0.512
-    close(phong(Vec3A::Z, l, Vec3A::Z, 3.0), 0.512);
+    close(phong_v(Vec3A::Z, l, Vec3A::Z, 3.0), 0.512);
     // V exactly along R = (−0.6, 0, 0.8): R·V = 1 → 1 for any n
-    close(phong(Vec3A::Z, l, Vec3A::new(-0.6, 0.0, 0.8), 27.0), 1.0);
+    close(phong_v(Vec3A::Z, l, Vec3A::new(-0.6, 0.0, 0.8), 27.0), 1.0);
     // V = (0.6, 0, 0.8) (the viewer beside the light): R·V = −0.36 + 0.64 = 0.28, n = 2 → 0.0784
-    close(phong(Vec3A::Z, l, Vec3A::new(0.6, 0.0, 0.8), 2.0), 0.0784);
+    close(phong_v(Vec3A::Z, l, Vec3A::new(0.6, 0.0, 0.8), 2.0), 0.0784);
     // V = (0.8, 0, 0.6): R·V = −0.48 + 0.48 = 0 → 0; V = (1, 0, 0): R·V = −0.6 < 0 → clamped to 0
-    close(phong(Vec3A::Z, l, Vec3A::new(0.8, 0.0, 0.6), 1.0), 0.0);
-    assert_eq!(phong(Vec3A::Z, l, Vec3A::X, 1.0), 0.0);
+    close(phong_v(Vec3A::Z, l, Vec3A::new(0.8, 0.0, 0.6), 1.0), 0.0);
+    assert_eq!(phong_v(Vec3A::Z, l, Vec3A::X, 1.0), 0.0);
 
     // Through shade() with the elementary denominator: d = 5, d0 = 1, k_s = 0.5, I_p = 1, n = 3
     // → I_s = 0.5 · 0.512 / 6 = 0.04266666…
@@ -271,12 +285,12 @@ fn halfway_by_hand() {
 fn blinn_phong_by_hand() {
     // N·H = 1.8/√3.6 = √0.9, so (N·H)^10 = 0.9^5 = 0.59049
     let l = Vec3A::new(0.6, 0.0, 0.8);
-    close(blinn_phong(Vec3A::Z, l, Vec3A::Z, 10.0), 0.59049);
+    close(blinn_v(Vec3A::Z, l, Vec3A::Z, 10.0), 0.59049);
     // N·H^2 = 0.9
-    close(blinn_phong(Vec3A::Z, l, Vec3A::Z, 2.0), 0.9);
+    close(blinn_v(Vec3A::Z, l, Vec3A::Z, 2.0), 0.9);
     // Mirror configuration L = (−0.6,0,0.8), V = (0.6,0,0.8): H = (0,0,1.6)/1.6 = N → 1
     close(
-        blinn_phong(
+        blinn_v(
             Vec3A::Z,
             Vec3A::new(-0.6, 0.0, 0.8),
             Vec3A::new(0.6, 0.0, 0.8),
@@ -285,7 +299,7 @@ fn blinn_phong_by_hand() {
         1.0,
     );
     // The same geometry in Phong is R·V = 0.8 (not √0.9): the two models differ.
-    close(phong(Vec3A::Z, l, Vec3A::Z, 10.0), 0.107_374_182_4);
+    close(phong_v(Vec3A::Z, l, Vec3A::Z, 10.0), 0.107_374_182_4);
 
     // The lecture's formula with one light, no attenuation:
     // I = k_a I_a + [k_d N·L + k_s (N·H)^n] I_ls = 0.1 + 0.45·0.8 + 0.5·0.59049 = 0.755245
@@ -1010,7 +1024,14 @@ fn specular_weight_fresnel_replaces_k_s() {
     settings.specular_weight = SpecularWeight::Fresnel;
     let mut terms = Vec::new();
     let s = shade_each(&settings, &m, &[light], &sp, no_shadows, |t| terms.push(*t));
-    close3(s.specular, [0.07, 0.035, 0.0175]);
+    // R·V = 2(N·L)(N·V) − L·V (and N·H below) is 1 to within an ulp (1.2e-7), and the power
+    // multiplies that by n = 27: 3.2e-6 relative at most.
+    let within_27_ulps = |s: Vec3A| {
+        for (c, e) in s.to_array().into_iter().zip([0.07, 0.035, 0.0175]) {
+            close_tol(c, e, 27.0 * 1.2e-7);
+        }
+    };
+    within_27_ulps(s.specular);
     close3(terms[0].specular_weight, grey(0.07));
     // The constant weight gives k_s O_s = 0.9·O_s = (0.9, 0.45, 0.225)
     settings.specular_weight = SpecularWeight::Constant;
@@ -1020,7 +1041,7 @@ fn specular_weight_fresnel_replaces_k_s() {
     settings.model = Model::BlinnPhong;
     settings.specular_weight = SpecularWeight::Fresnel;
     let s = shade(&settings, &m, &[light], &sp, no_shadows);
-    close3(s.specular, [0.07, 0.035, 0.0175]);
+    within_27_ulps(s.specular);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1036,17 +1057,17 @@ fn light_behind_gives_no_diffuse_and_no_highlight() {
     let l = Vec3A::new(0.6, 0.0, -0.8);
     let v = Vec3A::new(-0.96, 0.0, 0.28);
     close(reflect(n, l).dot(v), 0.352);
-    assert_eq!(phong(n, l, v, 3.0), 0.0);
+    assert_eq!(phong_v(n, l, v, 3.0), 0.0);
     assert_eq!(
-        phong(n, l, v, 0.0),
+        phong_v(n, l, v, 0.0),
         0.0,
         "n = 0 must not turn into 0^0 = 1 here"
     );
-    assert_eq!(lambert(n, l), 0.0);
+    assert_eq!(lambert_v(n, l), 0.0);
     // Blinn: V = z → L + V = (0.6, 0, 0.2), N·H = 0.2/√0.4 = 0.316 > 0, yet no highlight.
     assert!(n.dot(halfway(l, Vec3A::Z)) > 0.0);
-    assert_eq!(blinn_phong(n, l, Vec3A::Z, 3.0), 0.0);
-    assert_eq!(blinn_phong(n, l, Vec3A::Z, 0.0), 0.0);
+    assert_eq!(blinn_v(n, l, Vec3A::Z, 3.0), 0.0);
+    assert_eq!(blinn_v(n, l, Vec3A::Z, 0.0), 0.0);
 
     let light = Light::point(Vec3A::new(3.0, 0.0, -4.0), Vec3A::ONE);
     let m = Material::lecture(0.1, 0.45, 0.5, 3.0, Vec3A::ONE);
@@ -1088,9 +1109,9 @@ fn n_dot_l_exactly_zero() {
     // not even with n = 0 (which would make 0^0 = 1).
     let light = Light::directional(-Vec3A::X, Vec3A::ONE);
     let m = Material::lecture(0.1, 0.45, 0.5, 0.0, Vec3A::ONE);
-    assert_eq!(lambert(Vec3A::Z, Vec3A::X), 0.0);
-    assert_eq!(phong(Vec3A::Z, Vec3A::X, Vec3A::Z, 0.0), 0.0);
-    assert_eq!(blinn_phong(Vec3A::Z, Vec3A::X, Vec3A::Z, 0.0), 0.0);
+    assert_eq!(lambert_v(Vec3A::Z, Vec3A::X), 0.0);
+    assert_eq!(phong_v(Vec3A::Z, Vec3A::X, Vec3A::Z, 0.0), 0.0);
+    assert_eq!(blinn_v(Vec3A::Z, Vec3A::X, Vec3A::Z, 0.0), 0.0);
     for model in [Model::Lambert, Model::Phong, Model::BlinnPhong, Model::Gl] {
         let s = shade(
             &Settings::new(model, Vec3A::ONE),
@@ -1117,8 +1138,8 @@ fn exponent_zero_gives_k_s_wherever_lit() {
         Vec3A::X,
         at_angle(-30.0),
     ] {
-        close(phong(Vec3A::Z, l, v, 0.0), 1.0);
-        close(blinn_phong(Vec3A::Z, l, v, 0.0), 1.0);
+        close(phong_v(Vec3A::Z, l, v, 0.0), 1.0);
+        close(blinn_v(Vec3A::Z, l, v, 0.0), 1.0);
         let m = Material::lecture(0.0, 0.0, 0.5, 0.0, Vec3A::ONE);
         for model in [Model::Phong, Model::BlinnPhong] {
             let s = shade1(model, Vec3A::ONE, &m, &[light_345(1.0)], &origin_up(v));
@@ -1135,20 +1156,20 @@ fn exponent_200() {
     let z: f32 = 0.992_187_5;
     let v = Vec3A::new((1.0 - z * z).sqrt(), 0.0, z);
     close(
-        phong(Vec3A::Z, Vec3A::Z, v, 200.0),
+        phong_v(Vec3A::Z, Vec3A::Z, v, 200.0),
         0.992_187_5f64.powi(200),
     );
     // R·V = 0.75 → 0.75^200 = 1.0206e−25: tiny but still a normal f32 (no flush to 0)
     let v = Vec3A::new((1.0f32 - 0.5625).sqrt(), 0.0, 0.75);
-    let s = phong(Vec3A::Z, Vec3A::Z, v, 200.0);
+    let s = phong_v(Vec3A::Z, Vec3A::Z, v, 200.0);
     close(s, 0.75f64.powi(200));
     // Head-on the highlight is 1 whatever n.
-    close(phong(Vec3A::Z, Vec3A::Z, Vec3A::Z, 200.0), 1.0);
+    close(phong_v(Vec3A::Z, Vec3A::Z, Vec3A::Z, 200.0), 1.0);
     // Blinn: L = z, V as above with z-component 0.9921875 → N·H = cos(α/2) where
     // cos α = 0.9921875: cos(α/2) = √((1 + cos α)/2) = √0.99609375 → ^200 = 0.99609375^100
     let v = Vec3A::new((1.0 - z * z).sqrt(), 0.0, z);
     close_tol(
-        blinn_phong(Vec3A::Z, Vec3A::Z, v, 200.0),
+        blinn_v(Vec3A::Z, Vec3A::Z, v, 200.0),
         0.996_093_75f64.powi(100),
         2e-6,
     );
@@ -1202,9 +1223,9 @@ fn halfway_when_light_opposite_viewer() {
     let l = Vec3A::new(0.6, 0.0, 0.8);
     assert_eq!(halfway(l, -l), Vec3A::ZERO);
     // N·L = 0.8 > 0 but the viewer is behind the surface (V = −L): no highlight for n > 0 …
-    assert_eq!(blinn_phong(Vec3A::Z, l, -l, 3.0), 0.0);
+    assert_eq!(blinn_v(Vec3A::Z, l, -l, 3.0), 0.0);
     // … and 0^0 = 1 for n = 0 (documented: "n = 0 gives 1 wherever the light is in front").
-    assert_eq!(blinn_phong(Vec3A::Z, l, -l, 0.0), 1.0);
+    assert_eq!(blinn_v(Vec3A::Z, l, -l, 0.0), 1.0);
     // In shade() it stays finite: k_a = 0.1, k_d = 0.45, k_s = 0.5, n = 3:
     // 0.1 + 0.45·0.8 + 0 = 0.46
     let m = Material::lecture(0.1, 0.45, 0.5, 3.0, Vec3A::ONE);

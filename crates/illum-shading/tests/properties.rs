@@ -1,10 +1,21 @@
 //! Invariants of the shading core over random (bounded, finite) inputs.
 
 use illum_shading::{
-    blinn_phong, halfway, phong, reflect, refract, schlick, schlick_f0, shade, shade_each,
-    Attenuation, DepthCue, Fog, FogMode, Light, LightTerms, Material, Model, Settings,
+    blinn_phong, halfway, n_dot_h, phong, r_dot_v, reflect, refract, schlick, schlick_f0, shade,
+    shade_each, Attenuation, DepthCue, Fog, FogMode, Light, LightTerms, Material, Model, Settings,
     SpecularWeight, SurfacePoint, Vec3A,
 };
+
+/// The lecture's vector forms of the formulas, through the crate's own functions: `N·L`,
+/// `R·V` and `N·H` from the vectors, then [`phong`] and [`blinn_phong`].
+fn phong_v(n: Vec3A, l: Vec3A, v: Vec3A, e: f32) -> f32 {
+    phong(n.dot(l), r_dot_v(n.dot(l), n.dot(v), l.dot(v)), &e)
+}
+
+fn blinn_v(n: Vec3A, l: Vec3A, v: Vec3A, e: f32) -> f32 {
+    blinn_phong(n.dot(l), n_dot_h(n.dot(l), n.dot(v), l.dot(v)), &e)
+}
+
 use proptest::prelude::*;
 
 /// A unit vector, uniform over the sphere (Archimedes: z uniform in [−1, 1], azimuth uniform).
@@ -243,8 +254,8 @@ proptest! {
 
     #[test]
     fn specular_factors_in_unit_interval(l in unit(), v in unit(), n in unit(), e in 0.0f32..=200.0) {
-        let p = phong(n, l, v, e);
-        let b = blinn_phong(n, l, v, e);
+        let p = phong_v(n, l, v, e);
+        let b = blinn_v(n, l, v, e);
         prop_assert!(in_01(p), "phong {p}");
         prop_assert!(in_01(b), "blinn {b}");
         if n.dot(l) <= 0.0 {

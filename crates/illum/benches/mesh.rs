@@ -9,8 +9,7 @@ use std::path::Path;
 use std::time::Duration;
 
 fn bunny() -> illum::mesh::obj::ObjModel {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenes/models/stanford-bunny.obj");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/models/stanford-bunny.obj");
     illum::mesh::obj::load_obj(&path)
         .unwrap_or_else(|e| panic!("the benchmark needs {}: {e}", path.display()))
 }

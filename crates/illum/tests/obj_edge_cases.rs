@@ -15,7 +15,9 @@ use proptest::prelude::*;
 
 /// `sub` of the repository's root, which must exist: the data is committed.
 fn data_dir(sub: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(sub);
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(sub);
     assert!(
         dir.is_dir(),
         "test data folder {} is missing: it is part of the repository",
