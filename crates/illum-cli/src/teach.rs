@@ -2,7 +2,7 @@
 
 use crate::{Failure, ModelArg};
 use illum::film::{encode_exr, encode_png, write_atomically, Compression, Film};
-use illum::render::{render_passes, Pass};
+use illum::teach::passes::{render_passes, Pass};
 use illum::{RenderOptions, Scene};
 use std::path::{Path, PathBuf};
 

@@ -111,7 +111,7 @@ impl PointBatch {
     }
 
     /// Add a point shaded with `materials[material]`.
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, point: &SurfacePoint, material: u32) {
         debug_assert!(
             self.uniform_view.is_none_or(|v| v == point.v),
@@ -700,9 +700,9 @@ fn blocks<S: Lane + Store3, V: Visibility, R: Record, const MODEL: u8>(k: Kernel
             colors.clear();
             colors.extend(k.lights.iter().map(|l| {
                 [
-                    l.diffuse * f.kd_od,
-                    l.specular * f.specular,
-                    l.ambient * f.ka_od,
+                    fold(l.diffuse, f.kd_od),
+                    fold(l.specular, f.specular),
+                    fold(l.ambient, f.ka_od),
                 ]
             }));
             colors_of = Some(block.material[0]);
@@ -815,14 +815,16 @@ fn shade_half<S: Lane + Store3, V: Visibility, R: Record, const MODEL: u8, const
     let uniform_exponent = f.exponent;
     // The terms summed apart, for the record.
     let (mut ambient, mut diffuse, mut specular) = ([zero; 3], [zero; 3], [zero; 3]);
-    // A light's colour times the material's: the same product lane by lane either way.
+    // A light's colour times the material's: the same product lane by lane either way
+    // (`fold`'s, kept finite).
     let times = |light: Vec3A, uniform: &Vec3A, lanes_of: &[Lanes16; 3]| -> Lanes3<S> {
         if MIXED {
             let m = at.lanes3::<S>(lanes_of);
+            let max = S::splat(f32::MAX);
             [
-                S::splat(light.x) * m[0],
-                S::splat(light.y) * m[1],
-                S::splat(light.z) * m[2],
+                (S::splat(light.x) * m[0]).min(max),
+                (S::splat(light.y) * m[1]).min(max),
+                (S::splat(light.z) * m[2]).min(max),
             ]
         } else {
             splat3(*uniform)
@@ -1176,6 +1178,14 @@ impl MixedLanes {
             self.exponent[k] = f.exponent;
         }
     }
+}
+
+/// A light's colour times a material's factor, as the kernel folds them once per block: the
+/// product, kept finite (`f32::MAX` where it overflows), so that a point the light does not
+/// reach gets 0 × it = 0 and not 0 × ∞ = NaN, as the unfolded product `(0 · I_p) · k_d O_d` would.
+#[inline(always)]
+fn fold(light: Vec3A, material: Vec3A) -> Vec3A {
+    (light * material).min(Vec3A::splat(f32::MAX))
 }
 
 /// Light `index`'s colour `which` times the material's, or zero where there is no table (a

@@ -5,7 +5,7 @@
 //! `cargo bench -p illum --bench raster`
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use illum::render::{raster_scene, Rasterizer};
+use illum::raster::{raster_scene, Rasterizer};
 use illum::scene::Backend;
 use illum::{render, Scene};
 use std::path::Path;

@@ -11,7 +11,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use illum::geometry::{Bvh, Ray};
-use illum::render::Tracer;
+use illum::visibility::Tracer;
 use illum::Scene;
 use std::hint::black_box;
 use std::path::{Path, PathBuf};

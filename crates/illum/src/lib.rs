@@ -19,15 +19,21 @@
 #![deny(missing_docs)]
 
 pub mod camera;
-pub mod explain;
-pub mod figures;
 pub mod film;
 pub mod geometry;
 pub mod gl;
+pub mod integrator;
 pub mod limits;
 pub mod mesh;
+pub mod raster;
+mod raycast;
 pub mod render;
 pub mod scene;
+pub mod teach;
+pub mod visibility;
+
+pub use teach::{explain, figures};
+pub use visibility::Hit;
 
 pub use film::Film;
 pub use limits::Limits;

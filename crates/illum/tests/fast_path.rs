@@ -1,10 +1,27 @@
-//! The render's fast path against the scalar reference: `render()` (tiles, hits shaded in
-//! batches by `Tracer::shade_hits`) must give every pixel the colour `Tracer::pixel` (one
-//! sample at a time through `shade_hit`) gives it, on every example and benchmark scene.
+//! The render's fast path against the scalar reference, on every example and benchmark scene:
+//! `render()` (camera rays in packets, shadow rays in packets, the batched SIMD kernel) against
+//! [`Integrator::pixel`] with the [`OnePoint`] shading (every camera and shadow ray alone
+//! through the BVH, `shade_each` point by point). Both compose samples by the same integrator,
+//! so this holds the visibility packets and the kernel to their one-at-a-time forms.
+//!
+//! The one tolerance, stated here once: every channel within [`TOLERANCE`] relative to
+//! max(1, |reference|), and the same byte in at least 99.99 % of pixels. The two paths run the
+//! same formulas; what differs is the light's direction (a division in `Light::sample`, a
+//! reciprocal and products in the kernel) and the AVX2 kernel's fused multiply-adds, a few
+//! units in the last place, which the specular power multiplies by up to n.
 
-use illum::render::{render, Tracer};
+use illum::integrator::{Integrator, OnePoint};
+use illum::render::render;
 use illum::Scene;
 use std::path::{Path, PathBuf};
+
+/// Relative to max(1, |reference|): a `cos` of about 1 one unit in the last place apart
+/// (2⁻²⁴ = 6e-8 relative) raised to the power n = 300, the mirror ball's, is 300 × 6e-8 =
+/// 1.8e-5. Measured: 1.6e-5 (mirror-ball.toml), every other scene below 1.1e-5.
+const TOLERANCE: f32 = 2e-5;
+
+/// The share of pixels whose bytes must be equal (DESIGN.md: ≥ 99.99 %).
+const SAME_BYTES: f64 = 0.9999;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -24,19 +41,20 @@ fn scene_files() -> Vec<PathBuf> {
     files
 }
 
-/// Largest difference of any channel between the fast and the scalar path, and the number
-/// of pixels whose 8-bit value differs.
+/// Largest relative difference of any channel between the fast path and the reference, and
+/// the number of pixels whose 8-bit value differs.
 fn compare(scene: &Scene) -> (f32, usize) {
     let film = render(scene);
-    let tracer = Tracer::new(scene);
+    let reference = Integrator::with_shading(scene, OnePoint);
     let (mut worst, mut bytes) = (0.0f32, 0usize);
     for y in 0..scene.image.height {
         for x in 0..scene.image.width {
             let fast = film.get(x, y);
-            let scalar = tracer.pixel(x, y);
-            worst = worst.max((fast - scalar).abs().max_element());
+            let slow = reference.pixel(x, y);
+            let rel = (fast - slow).abs().max_element() / slow.abs().max_element().max(1.0);
+            worst = worst.max(rel);
             let q = |c: glam::Vec3A| (c.clamp(glam::Vec3A::ZERO, glam::Vec3A::ONE) * 255.0).round();
-            if q(fast) != q(scalar) {
+            if q(fast) != q(slow) {
                 bytes += 1;
             }
         }
@@ -45,10 +63,10 @@ fn compare(scene: &Scene) -> (f32, usize) {
 }
 
 #[test]
-fn batched_render_equals_the_scalar_path_on_every_scene() {
+fn the_fast_path_equals_the_scalar_reference_on_every_scene() {
     let files = scene_files();
     assert!(files.len() >= 20, "found {} scenes", files.len());
-    let mut worst_all = 0.0f32;
+    let (mut worst_all, mut bytes_all, mut pixels_all) = (0.0f32, 0usize, 0usize);
     for file in &files {
         let Ok(base) = Scene::load(file) else {
             // Benchmark data not generated (the 1M-triangle mesh): nothing to compare.
@@ -76,14 +94,22 @@ fn batched_render_equals_the_scalar_path_on_every_scene() {
             eprintln!(
                 "{name:<28} {model:<11} samples {samples}: worst {worst:.2e}, {bytes} bytes differ"
             );
-            // Measured: worst 1.2e-6; a byte may flip where a value sits on a rounding edge.
-            assert!(worst < 2e-5, "{name}: worst difference {worst}");
             assert!(
-                bytes * 1000 <= (scene.image.width * scene.image.height) as usize,
-                "{name}: {bytes} pixels differ by a byte"
+                worst <= TOLERANCE,
+                "{name}: worst relative difference {worst}"
             );
             worst_all = worst_all.max(worst);
+            bytes_all += bytes;
+            pixels_all += (scene.image.width * scene.image.height) as usize;
         }
     }
-    eprintln!("worst over all scenes: {worst_all:.2e}");
+    let same = 1.0 - bytes_all as f64 / pixels_all as f64;
+    eprintln!(
+        "worst over all scenes: {worst_all:.2e}; {bytes_all} of {pixels_all} pixels differ by a byte"
+    );
+    assert!(
+        same >= SAME_BYTES,
+        "only {:.4} % of pixels have the same bytes",
+        same * 100.0
+    );
 }

@@ -3,8 +3,10 @@
 
 use illum::film::Film;
 use illum::geometry::Shape;
-use illum::render::{raster_scene, Hit, Rasterizer, Tracer};
+use illum::integrator::{Integrator, Scratch};
+use illum::raster::{raster_scene, Rasterizer};
 use illum::scene::{Backend, Interpolation};
+use illum::Hit;
 use illum::{render, Scene};
 use std::path::{Path, PathBuf};
 
@@ -234,7 +236,7 @@ fn interpenetrating_triangles_meet_on_their_line_of_intersection() {
     ] {
         let scene = mesh_scene(&format!("cross-{name}"), &head, &[&a, &b]);
         let hits = Rasterizer::new(&scene).hits();
-        let tracer = Tracer::new(&scene);
+        let tracer = Integrator::new(&scene);
         let mut checked = 0;
         for j in 0..h {
             for i in 0..w {
@@ -354,20 +356,20 @@ fn compare(scene: &Scene) -> Agreement {
     let raster = Rasterizer::new(&derived);
     let raster_hits = raster.hits();
     let raster_film = raster.render(&Default::default()).unwrap();
-    let tracer = Tracer::new(&derived);
+    let tracer = Integrator::new(&derived);
     let ray_hits: Vec<Option<Hit>> = (0..w * h)
         .map(|k| {
             let ray = tracer
                 .frame()
                 .ray((k % w) as f32 + 0.5, (k / w) as f32 + 0.5);
-            tracer.closest_hit(&ray, 0.0, f32::INFINITY)
+            tracer.camera_hit(&ray)
         })
         .collect();
     let mut ray_scene = derived.clone();
     ray_scene.backend = Backend::Raytrace;
     let ray_film = render(&ray_scene);
-    // The rasterizer's film is exactly its hits, shaded by the batched path (whatever the
-    // batches), and within rounding what the scalar path gives them.
+    // The rasterizer's film is exactly its hits, shaded by the integrator (whatever the
+    // batches); tests/fast_path.rs holds the integrator to the scalar reference.
     let rays: Vec<_> = (0..w * h)
         .map(|k| {
             tracer
@@ -376,17 +378,8 @@ fn compare(scene: &Scene) -> Agreement {
         })
         .collect();
     let mut shaded = vec![glam::Vec3A::ZERO; w * h];
-    tracer.shade_hits(
-        &rays,
-        &raster_hits,
-        &mut shaded,
-        &mut illum::render::ShadeScratch::default(),
-    );
+    tracer.shade_samples(&rays, &raster_hits, &mut shaded, &mut Scratch::default());
     assert_eq!(shaded, raster_film.pixels);
-    for (k, hit) in raster_hits.iter().enumerate() {
-        let scalar = tracer.shade_hit(&rays[k], *hit, 0, false).color;
-        assert!((scalar - raster_film.pixels[k]).abs().max_element() < 2e-5);
-    }
     let same = |a: &Option<Hit>, b: &Option<Hit>| match (a, b) {
         (None, None) => true,
         (Some(a), Some(b)) => a.object == b.object && (a.t - b.t).abs() <= 1e-3 * a.t.max(b.t),

@@ -314,23 +314,23 @@ fn samples_average_a_regular_grid() {
     s.image.height = 108;
     s.image.samples = 2;
     let film = render(&s);
-    let tracer = illum::render::Tracer::new(&s);
+    let tracer = illum::integrator::Integrator::new(&s);
     let (i, j) = (109.0f32, 54.0f32);
-    let expected = (tracer.color(i + 0.25, j + 0.25)
-        + tracer.color(i + 0.75, j + 0.25)
-        + tracer.color(i + 0.25, j + 0.75)
-        + tracer.color(i + 0.75, j + 0.75))
+    let expected = (tracer.color_at(i + 0.25, j + 0.25)
+        + tracer.color_at(i + 0.75, j + 0.25)
+        + tracer.color_at(i + 0.25, j + 0.75)
+        + tracer.color_at(i + 0.75, j + 0.75))
         / 4.0;
     assert_eq!(film.get(109, 54), expected);
     // One sample through the pixel centre when samples = 1.
-    let centre = tracer.color(i + 0.5, j + 0.5);
+    let centre = tracer.color_at(i + 0.5, j + 0.5);
     let mut one = s.clone();
     one.image.samples = 1;
     assert_eq!(render(&one).get(109, 54), centre);
     // The pixel does straddle the silhouette: its samples are not all the same.
     assert_ne!(
-        tracer.color(i + 0.25, j + 0.25),
-        tracer.color(i + 0.75, j + 0.75)
+        tracer.color_at(i + 0.25, j + 0.25),
+        tracer.color_at(i + 0.75, j + 0.75)
     );
     // With a uniform wall, any N gives the wall's value.
     let mut w = scene(WALL);

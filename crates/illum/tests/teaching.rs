@@ -2,7 +2,8 @@
 //! figure renders.
 
 use glam::Vec3A;
-use illum::render::{render_passes, Pass, Tracer};
+use illum::integrator::Integrator;
+use illum::teach::passes::{render_passes, Pass};
 use illum::{render, RenderOptions, Scene};
 use std::path::Path;
 
@@ -28,14 +29,14 @@ fn passes_sum_to_the_beauty_image_for_every_example_scene() {
         let additive: Vec<Pass> = Pass::ALL.into_iter().filter(|p| p.is_additive()).collect();
         let r = render_passes(&scene, &additive, &RenderOptions::default()).unwrap();
         // The beauty is the scalar path's, bit for bit, and the render's within rounding.
-        let tracer = Tracer::new(&scene);
+        let tracer = Integrator::new(&scene);
         let fast = render(&scene);
         for y in 0..scene.image.height {
             for x in 0..scene.image.width {
                 let b = r.beauty.get(x, y);
                 assert!(
                     b == tracer.pixel(x, y),
-                    "{name}: beauty differs from Tracer::pixel"
+                    "{name}: beauty differs from Integrator::pixel"
                 );
                 let d = (b - fast.get(x, y)).abs().max_element();
                 assert!(d < 2e-5, "{name}: beauty differs from render() by {d}");
@@ -89,41 +90,51 @@ fn extra_passes_hold_what_they_say() {
     );
 }
 
+/// explain is the render: on every example scene at 64 pixels wide, ray caster, every pixel's
+/// colour from explain is the rendered colour, bit for bit, and so are its bytes.
 #[test]
-fn explain_reproduces_the_rendered_pixel() {
-    for (name, scene) in example_scenes() {
+fn explain_reproduces_every_rendered_pixel() {
+    let mut pixels = 0;
+    for (name, mut scene) in example_scenes() {
+        let aspect = scene.image.height as f32 / scene.image.width as f32;
+        scene.image.width = 64;
+        scene.image.height = ((64.0 * aspect).round() as u32).max(1);
+        scene.backend = illum::scene::Backend::Raytrace;
         let film = render(&scene);
         let bytes = film.to_rgb8(scene.image.encoding);
         let (w, h) = (scene.image.width, scene.image.height);
-        for (x, y) in [(w / 2, h / 2), (w / 3, h / 4), (w - 1, h - 1), (1, h / 2)] {
-            let e = illum::explain::explain(&scene, x, y);
-            let c = Vec3A::from_array(e.color);
-            assert!(
-                (c - film.get(x, y)).abs().max_element() <= 1e-6,
-                "{name} ({x}, {y}): {c} vs {}",
-                film.get(x, y)
-            );
-            let i = ((y * w + x) * 3) as usize;
-            assert_eq!(
-                e.bytes,
-                [bytes[i], bytes[i + 1], bytes[i + 2]],
-                "{name} ({x}, {y})"
-            );
-            // Each sample's terms add up to its colour.
-            for s in &e.samples {
-                if let Some(t) = &s.terms {
-                    let sum: Vec3A = [t.emission, t.ambient, t.diffuse, t.specular]
-                        .map(Vec3A::from_array)
-                        .iter()
-                        .sum();
-                    assert!(
-                        (sum - Vec3A::from_array(t.local)).abs().max_element() < 1e-6,
-                        "{name}"
-                    );
+        let integrator = Integrator::new(&scene);
+        for y in 0..h {
+            for x in 0..w {
+                let e = illum::explain::explain_with(&integrator, x, y);
+                let c = Vec3A::from_array(e.color);
+                assert_eq!(c, film.get(x, y), "{name} ({x}, {y})");
+                let i = ((y * w + x) * 3) as usize;
+                assert_eq!(
+                    e.bytes,
+                    [bytes[i], bytes[i + 1], bytes[i + 2]],
+                    "{name} ({x}, {y})"
+                );
+                // Each sample's terms add up to the local colour the kernel summed.
+                for s in &e.samples {
+                    if let Some(t) = &s.terms {
+                        let sum: Vec3A = [t.emission, t.ambient, t.diffuse, t.specular]
+                            .map(Vec3A::from_array)
+                            .iter()
+                            .sum();
+                        let local = Vec3A::from_array(t.local);
+                        assert!(
+                            (sum - local).abs().max_element()
+                                <= 1e-6 * local.abs().max_element().max(1.0),
+                            "{name} ({x}, {y}): terms {sum} vs local {local}"
+                        );
+                    }
                 }
+                pixels += 1;
             }
         }
     }
+    assert!(pixels > 20_000, "{pixels} pixels explained");
 }
 
 #[test]

@@ -61,6 +61,25 @@ impl Film {
     }
 }
 
+/// [`encode_channel`] of every channel of `pixels` into `out` as RGBA, four bytes a pixel
+/// with alpha 255 (a canvas's `ImageData`): the bytes of [`Film::to_rgb8`] with an alpha.
+///
+/// # Panics
+/// If `out` is not four bytes per pixel.
+pub fn rgba8_into(pixels: &[Vec3A], out: &mut [u8], encoding: Encoding) {
+    assert_eq!(out.len(), pixels.len() * 4, "four bytes per pixel");
+    const RUN: usize = 1024;
+    let mut rgb = [0u8; 3 * RUN];
+    for (pixels, out) in pixels.chunks(RUN).zip(out.chunks_mut(4 * RUN)) {
+        let rgb = &mut rgb[..3 * pixels.len()];
+        rgb8_into(pixels, rgb, encoding);
+        for (px, c) in out.chunks_exact_mut(4).zip(rgb.chunks_exact(3)) {
+            px[..3].copy_from_slice(c);
+            px[3] = 255;
+        }
+    }
+}
+
 /// [`encode_channel`] of every channel of `pixels` into `out` (three bytes a pixel): the
 /// conversion [`Film::to_rgb8`] makes, for a part of an image (a renderer's band of rows).
 ///

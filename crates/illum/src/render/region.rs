@@ -164,7 +164,7 @@ pub fn render_region(
 }
 
 fn trace_region(scene: &Scene, r: Region, options: &RenderOptions) -> Result<Film, Cancelled> {
-    super::trace_rect(scene, r, options)
+    crate::raycast::trace_rect(scene, r, options)
 }
 
 /// The part of `film` inside `r`.

@@ -1,5 +1,5 @@
 //! Scenes: the file format of `docs/scene-format.md`, read in three steps — parse (TOML into
-//! [`raw`] types with spans), validate (every value checked, errors with file, line and column),
+//! `raw` types with spans), validate (every value checked, errors with file, line and column),
 //! and the checked [`Scene`] that renderers use.
 
 mod auto;

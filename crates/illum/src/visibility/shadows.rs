@@ -1,38 +1,18 @@
-//! Shading many camera hits at once: the fast path of a render.
-//!
-//! [`Tracer::shade_hits`] gives every camera sample the colour [`Tracer::shade_hit`] gives it
-//! (within a few units in the last place: see `illum_shading::shade_batch`), but it first
-//! gathers the hits of a tile into structure-of-arrays batches, one per shading model, and
-//! evaluates the lecture's equation sixteen points at a time. Shadow rays, reflection,
-//! refraction and the atmosphere are the scalar path's own functions, called per hit.
-//! `explain` and `--passes` keep the scalar path, which records every term.
+//! Shadow rays in packets: the shadow rays of sixteen neighbouring shading points towards one
+//! light, cast as one packet against the objects the points' capsule can meet, with exactly
+//! the answers of the one-ray-at-a-time [`Tracer::occluded`] and [`Tracer::transmittance`].
+//! [`Shadows::packets`] answers the batched kernel's [`Visibility`] questions this way;
+//! [`Shadows::one_by_one`] casts every ray alone (the scalar reference).
 
 use super::packet::{PacketPoints, ShadowPacket, PACKET};
-use super::raycast::{Candidate, Hit, SphereQuad, Tracer};
-use crate::geometry::{Ray, Shape, Sphere};
-use crate::scene::Interpolation;
-use illum_shading::{
-    shade_batch, LightKind, LightSample, Material, Model, PointBatch, SurfacePoint, Unshadowed,
-    Vec3A, Visibility, LANES,
-};
-
-/// Reusable buffers for [`Tracer::shade_hits`]: one per thread, kept across tiles so the hot
-/// loop allocates nothing after the first tile.
-#[derive(Default)]
-pub struct ShadeScratch {
-    /// One group per shading model (indexed like `Model::ALL`).
-    groups: Vec<Group>,
-    /// Per light: the object that last blocked a shadow ray towards it (for the rays that
-    /// fall back to one-by-one tests).
-    last_occluder: Vec<Option<u32>>,
-    /// Shadow-ray answers per (block of [`LANES`] entries, light), found on first use.
-    shadows: Shadows,
-}
+use super::{Candidate, SphereQuad, Tracer};
+use crate::geometry::{Ray, Sphere};
+use illum_shading::{LightKind, LightSample, Vec3A, Visibility, LANES};
 
 /// The shadow rays of a group's hits, tested in packets: one per block of [`LANES`]
 /// neighbouring hits and light, against the objects the block's capsule can meet.
 #[derive(Default)]
-struct Shadows {
+pub(crate) struct Shadows {
     /// Per (block, light): not tested yet, or which lanes were tested and which are blocked.
     state: Vec<Answer>,
     /// Per light: the spans of `quads` and `others` holding every object the group's (a
@@ -49,6 +29,9 @@ struct Shadows {
     blocks: Vec<Option<Spread>>,
     /// Per block, its lanes gathered for aiming at point lights, once needed.
     points: Vec<Option<PacketPoints>>,
+    /// Per light: the object that last blocked a shadow ray towards it (for the rays that
+    /// go one by one).
+    last_occluder: Vec<Option<u32>>,
 }
 
 /// The spans of [`Shadows::quads`] and [`Shadows::others`] (start, length, start, length)
@@ -103,7 +86,7 @@ struct Spread {
 
 impl Spread {
     /// The spread of the shadow-ray origins of `entries`.
-    fn of(entries: &[Entry]) -> Spread {
+    fn of(entries: &[ShadowEntry]) -> Spread {
         let (lo, hi, offset) = entries.iter().fold(
             (
                 Vec3A::splat(f32::INFINITY),
@@ -150,196 +133,85 @@ impl Capsule {
     }
 }
 
-#[derive(Default)]
-struct Group {
-    batch: PointBatch,
-    /// Per point, what its colour needs besides the kernel's...
-    entries: Vec<Entry>,
-    /// ...or, when it needs nothing more, its sample's index alone.
-    samples: Vec<u32>,
-    colors: Vec<Vec3A>,
-}
-
-/// What the colour of a batched hit needs besides the local model.
-struct Entry {
-    /// Index of the sample in the caller's slices.
-    sample: usize,
-    /// The hit point.
-    p: Vec3A,
-    /// The origin of shadow rays: `p` moved ε (`Tracer::offset_at`) along the shading normal.
-    origin: Vec3A,
+/// Where a shading point's shadow rays start.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ShadowEntry {
+    /// The point.
+    pub(crate) p: Vec3A,
+    /// The origin of its shadow rays: `p` moved ε (`Tracer::offset_at`) along the shading
+    /// normal.
+    pub(crate) origin: Vec3A,
     /// That offset.
-    offset: f32,
+    pub(crate) offset: f32,
     /// The shading normal.
-    n: Vec3A,
-    /// The geometric normal on the side the ray came from.
-    geometric: Vec3A,
-    /// The shape's outward geometric normal.
-    outward: Vec3A,
-    /// Index into the scene's materials.
-    material: usize,
+    pub(crate) n: Vec3A,
 }
 
-impl Tracer<'_> {
-    /// The colours of camera samples: `out[i]` is `shade_hit(&rays[i], hits[i], 0, false).color`
-    /// to within a few units in the last place, the local model evaluated for all hits at once.
-    ///
-    /// # Panics
-    /// If the three slices differ in length.
-    pub fn shade_hits(
-        &self,
-        rays: &[Ray],
-        hits: &[Option<Hit>],
-        out: &mut [Vec3A],
-        scratch: &mut ShadeScratch,
-    ) {
-        assert!(rays.len() == hits.len() && hits.len() == out.len());
-        let scene = self.scene;
-        if scratch.groups.len() != Model::ALL.len() {
-            scratch.groups = (0..Model::ALL.len()).map(|_| Group::default()).collect();
+impl ShadowEntry {
+    /// The shadow rays of point `p` with shading normal `n`.
+    #[inline]
+    pub(crate) fn at(tracer: &Tracer, p: Vec3A, n: Vec3A) -> ShadowEntry {
+        let offset = tracer.offset_at(p);
+        ShadowEntry {
+            p,
+            origin: p + n * offset,
+            offset,
+            n,
         }
-        scratch.last_occluder.resize(scene.lights.len(), None);
-        for g in &mut scratch.groups {
-            g.batch.clear();
-            g.entries.clear();
-            g.samples.clear();
-        }
-        // Without shadows, secondary rays or an atmosphere, a hit's colour needs nothing but
-        // the kernel's (clamped under `gl`): then only the sample's index is kept.
-        let plain = !scene.shading.shadows && !self.any_secondary && scene.atmosphere.is_none();
-        // Flat and Gouraud shade a mesh at its centroid or corners: the scalar path.
-        let at_the_point = !matches!(
-            scene.shading.interpolation,
-            Interpolation::Flat | Interpolation::Gouraud
-        );
-        for (i, (ray, hit)) in rays.iter().zip(hits).enumerate() {
-            let Some(hit) = hit else {
-                out[i] = scene.image.background;
-                continue;
-            };
-            let shape = &scene.objects[hit.object].shape;
-            if !at_the_point && matches!(shape, Shape::Mesh(_)) {
-                out[i] = self.shade_hit(ray, Some(*hit), 0, false).color;
-                continue;
-            }
-            let sf = self.surface(ray, hit);
-            let (p, model) = (sf.p, sf.settings.model);
-            let n = self.smooth_normal(shape, hit, sf.facing, sf.normal);
-            let point = SurfacePoint::new(p, n, self.view_at(p, ray, true));
-            let g = &mut scratch.groups[model_index(model)];
-            g.batch.push(&point, sf.material as u32);
-            if plain {
-                g.samples.push(i as u32);
-                continue;
-            }
-            // Only shadow rays start off the surface.
-            let (origin, offset) = if scene.shading.shadows {
-                let offset = self.offset_at(p);
-                (p + n * offset, offset)
-            } else {
-                (p, 0.0)
-            };
-            g.entries.push(Entry {
-                sample: i,
-                p,
-                origin,
-                offset,
-                n,
-                geometric: sf.side * sf.normal,
-                outward: sf.normal,
-                material: sf.material,
-            });
-        }
-        for (k, g) in scratch.groups.iter_mut().enumerate() {
-            if g.batch.is_empty() {
-                continue;
-            }
-            let model = Model::ALL[k];
-            let mut settings = scene.shading.settings;
-            settings.model = model;
-            g.colors.resize(g.batch.len(), Vec3A::ZERO);
-            let materials: &[Material] = &self.materials;
-            if scene.shading.shadows && model != Model::Ambient {
-                let (entries, last) = (&g.entries, &mut scratch.last_occluder);
-                let lights = scene.lights.len();
-                let shadows = &mut scratch.shadows;
-                shadows.state.clear();
-                shadows
-                    .state
-                    .resize(entries.len().div_ceil(LANES) * lights, Answer::Untested);
-                shadows.quads.clear();
-                shadows.others.clear();
-                shadows.tile.clear();
-                shadows.tile.resize(lights, None);
-                shadows.group = None;
-                shadows.blocks.clear();
-                shadows.blocks.resize(entries.len().div_ceil(LANES), None);
-                shadows.points.clear();
-                shadows.points.resize(entries.len().div_ceil(LANES), None);
-                let visible = PacketShadows {
-                    tracer: self,
-                    entries,
-                    shadows,
-                    last,
-                    lights,
-                };
-                shade_batch(
-                    &settings,
-                    materials,
-                    &scene.lights,
-                    &g.batch,
-                    visible,
-                    &mut g.colors,
-                );
-            } else {
-                shade_batch(
-                    &settings,
-                    materials,
-                    &scene.lights,
-                    &g.batch,
-                    Unshadowed,
-                    &mut g.colors,
-                );
-            }
-            if plain {
-                // The lit colour is the sample's colour.
-                for (&i, &c) in g.samples.iter().zip(&g.colors) {
-                    out[i as usize] = if model == Model::Gl {
-                        c.clamp(Vec3A::ZERO, Vec3A::ONE)
-                    } else {
-                        c
-                    };
-                }
-                continue;
-            }
-            for (e, &c) in g.entries.iter().zip(&g.colors) {
-                let lit = if model == Model::Gl {
-                    c.clamp(Vec3A::ZERO, Vec3A::ONE)
-                } else {
-                    c
-                };
-                let named = &scene.materials[e.material];
-                let ray = &rays[e.sample];
-                let m = &named.material;
-                let mirror_or_glass = m.k_r != Vec3A::ZERO || m.k_t != Vec3A::ZERO;
-                let (reflected, transmitted) = if scene.shading.max_depth > 0 && mirror_or_glass {
-                    self.secondary(
-                        ray,
-                        e.p,
-                        e.geometric,
-                        e.outward,
-                        &named.material,
-                        named.fresnel,
-                        0,
-                    )
-                } else {
-                    (Vec3A::ZERO, Vec3A::ZERO)
-                };
-                out[e.sample] = self.atmosphere(e.p, lit + reflected + transmitted).2;
-            }
+    }
+}
+
+impl Shadows {
+    /// The kernel's [`Visibility`] for the points `entries` (the batch's, in its order): each
+    /// block of [`LANES`] entries and light answered by one packet on first use.
+    pub(crate) fn packets<'s>(
+        &'s mut self,
+        tracer: &'s Tracer<'s>,
+        entries: &'s [ShadowEntry],
+    ) -> PacketShadows<'s> {
+        let lights = tracer.scene.lights.len();
+        let blocks = entries.len().div_ceil(LANES);
+        self.state.clear();
+        self.state.resize(blocks * lights, Answer::Untested);
+        self.quads.clear();
+        self.others.clear();
+        self.tile.clear();
+        self.tile.resize(lights, None);
+        self.group = None;
+        self.blocks.clear();
+        self.blocks.resize(blocks, None);
+        self.points.clear();
+        self.points.resize(blocks, None);
+        self.last_occluder.resize(lights, None);
+        PacketShadows {
+            tracer,
+            entries,
+            shadows: self,
+            lights,
         }
     }
 
+    /// A [`Visibility`] that casts every shadow ray of `entries` alone through the BVH, with
+    /// no packet and no cache of the last blocker: the scalar reference the packets are held to.
+    pub(crate) fn one_by_one<'s>(
+        &'s self,
+        tracer: &'s Tracer<'s>,
+        entries: &'s [ShadowEntry],
+    ) -> impl Visibility + 's {
+        move |_: usize, i: usize, s: LightSample| {
+            let (ray, t_max) = tracer.shadow_ray(entries[i].origin, &s);
+            if !tracer.occluded(&ray, t_max) {
+                1.0
+            } else if tracer.transparent {
+                tracer.transmittance(ray, t_max)
+            } else {
+                0.0
+            }
+        }
+    }
+}
+
+impl Tracer<'_> {
     /// The shadow ray from `origin` towards a light and its reach, as the scalar path's
     /// `evaluate` casts it.
     #[inline]
@@ -357,7 +229,7 @@ impl Tracer<'_> {
     /// the hits the light is in front of, and which of them something blocks.
     fn shadow_packet(
         &self,
-        entries: &[Entry],
+        entries: &[ShadowEntry],
         block: usize,
         light: usize,
         sh: &mut Shadows,
@@ -497,15 +369,14 @@ impl Tracer<'_> {
 
 /// The shadows of one group's hits as the kernel asks for them: each (block, light) is
 /// answered by one packet, found on first use, and read lane by lane.
-struct PacketShadows<'a, 'b> {
-    tracer: &'b Tracer<'a>,
-    entries: &'b [Entry],
-    shadows: &'b mut Shadows,
-    last: &'b mut [Option<u32>],
+pub(crate) struct PacketShadows<'s> {
+    tracer: &'s Tracer<'s>,
+    entries: &'s [ShadowEntry],
+    shadows: &'s mut Shadows,
     lights: usize,
 }
 
-impl PacketShadows<'_, '_> {
+impl PacketShadows<'_> {
     /// Which lanes of block `block` the packet towards `light` cast a ray for, and which of
     /// those it found blocked.
     #[inline]
@@ -533,8 +404,11 @@ impl PacketShadows<'_, '_> {
     ) -> f32 {
         let bit = 1 << (i % LANES);
         if rays & bit == 0 {
-            self.tracer
-                .shadow_fraction(self.entries[i].origin, &sample(), &mut self.last[light])
+            self.tracer.shadow_fraction(
+                self.entries[i].origin,
+                &sample(),
+                &mut self.shadows.last_occluder[light],
+            )
         } else if blocked & bit == 0 {
             1.0
         } else if self.tracer.transparent {
@@ -550,7 +424,7 @@ impl PacketShadows<'_, '_> {
     }
 }
 
-impl Visibility for PacketShadows<'_, '_> {
+impl Visibility for PacketShadows<'_> {
     fn fraction(&mut self, light: usize, i: usize, sample: LightSample) -> f32 {
         let answer = self.answer(i / LANES, light);
         self.lane(light, i, answer, || sample)
@@ -583,11 +457,4 @@ impl Visibility for PacketShadows<'_, '_> {
             out[k] = self.lane(light, i, a, || sample(k));
         }
     }
-}
-
-fn model_index(model: Model) -> usize {
-    Model::ALL
-        .iter()
-        .position(|&m| m == model)
-        .expect("Model::ALL lists every model")
 }

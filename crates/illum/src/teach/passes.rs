@@ -1,7 +1,9 @@
 //! Per-term passes: the picture split into the terms of the lighting equation.
 
-use super::{Cancelled, RenderOptions, Tracer};
 use crate::film::Film;
+use crate::geometry::Ray;
+use crate::integrator::{mean, Integrator, Sample, Scratch};
+use crate::render::{Cancelled, RenderOptions};
 use crate::scene::{Atmosphere, Scene};
 use glam::Vec3A;
 use rayon::prelude::*;
@@ -101,15 +103,16 @@ impl Pass {
 /// The beauty image and the requested passes, all linear float.
 #[derive(Clone, Debug)]
 pub struct Passes {
-    /// The image itself, as [`crate::render`] makes it.
+    /// The image itself, as [`crate::render()`] makes it.
     pub beauty: Film,
     /// Each requested pass.
     pub passes: Vec<(Pass, Film)>,
 }
 
-/// Render the beauty image and `passes` in one go, one sample at a time by the scalar path that
-/// records every term: the beauty is [`Tracer::pixel`]'s, and [`crate::render`]'s film (the
-/// batched fast path) equals it within a few units in the last place (`tests/fast_path.rs`).
+/// Render the beauty image and `passes` in one go: every row's samples shaded by the render's
+/// own pixel path with its recorder ([`Integrator::shade_samples_recorded`]), so the beauty
+/// has the bytes of [`crate::render()`], and each pass is the [`mean`] of its samples' values,
+/// averaged exactly as the beauty is.
 ///
 /// # Errors
 /// [`Cancelled`] if the cancel flag was set.
@@ -118,75 +121,90 @@ pub fn render_passes(
     passes: &[Pass],
     options: &RenderOptions,
 ) -> Result<Passes, Cancelled> {
-    let tracer = Tracer::new(scene);
+    let integrator = Integrator::new(scene);
     let (w, h) = (scene.image.width as usize, scene.image.height as usize);
     let k = passes.len();
+    let n = scene.image.samples as usize;
+    let per_pixel = n * n;
     // One buffer: per pixel, the beauty then each pass.
     let mut data = vec![Vec3A::ZERO; w * h * (k + 1)];
     let done = AtomicU32::new(0);
-    let cancelled = || options.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
     let background = scene.image.background;
     let cue_color = match &scene.atmosphere {
         Some(Atmosphere::DepthCue(c, _)) => c.color,
         Some(Atmosphere::Fog(f)) => f.color,
         None => Vec3A::ZERO,
     };
-    data.par_chunks_mut(w * (k + 1))
-        .enumerate()
-        .for_each(|(y, row)| {
-            if cancelled() {
+    let value = |pass: &Pass, s: &Sample| -> Vec3A {
+        let hit = s.hit.is_some();
+        match pass {
+            Pass::Emission => s.s0 * s.shade.emission,
+            Pass::Ambient => s.s0 * s.shade.ambient,
+            Pass::Diffuse => s.s0 * s.shade.diffuse,
+            Pass::Specular => s.s0 * s.shade.specular,
+            Pass::Reflected => s.s0 * s.reflected,
+            Pass::Transmitted => s.s0 * s.transmitted,
+            Pass::DepthCue if hit => (1.0 - s.s0) * cue_color,
+            Pass::Background if !hit => background,
+            Pass::DepthCue | Pass::Background => Vec3A::ZERO,
+            Pass::Attenuation if !s.lights.is_empty() => {
+                let sum: f32 = s
+                    .lights
+                    .iter()
+                    .map(|l| l.sample.f_att * l.sample.spot)
+                    .sum();
+                Vec3A::splat(sum / s.lights.len() as f32)
+            }
+            Pass::Attenuation => Vec3A::ZERO,
+            Pass::S0 => Vec3A::splat(s.s0),
+            Pass::Normal => s.point.map_or(Vec3A::ZERO, |p| p.n),
+            Pass::Depth if hit => Vec3A::splat(s.depth),
+            Pass::Depth => Vec3A::ZERO,
+        }
+    };
+    data.par_chunks_mut(w * (k + 1)).enumerate().for_each_init(
+        || {
+            (
+                Vec::<Ray>::new(),
+                Vec::new(),
+                Vec::new(),
+                Vec::new(),
+                Scratch::default(),
+            )
+        },
+        |(rays, hits, colors, values, scratch), (y, row)| {
+            if options.cancelled() {
                 return;
             }
+            rays.clear();
+            for x in 0..w as u32 {
+                rays.extend(
+                    integrator
+                        .sample_positions(x, y as u32)
+                        .map(|(sx, sy)| integrator.frame().ray(sx, sy)),
+                );
+            }
+            hits.clear();
+            hits.extend(rays.iter().map(|r| integrator.camera_hit(r)));
+            colors.resize(rays.len(), Vec3A::ZERO);
+            let samples = integrator.shade_samples_recorded(rays, hits, colors, scratch);
             for x in 0..w {
                 let px = &mut row[x * (k + 1)..(x + 1) * (k + 1)];
-                let mut n = 0u32;
-                for (sx, sy) in tracer.sample_positions(x as u32, y as u32) {
-                    let s = tracer.sample(sx, sy);
-                    n += 1;
-                    px[0] += s.color;
-                    let hit = s.hit.is_some();
-                    for (slot, pass) in px[1..].iter_mut().zip(passes) {
-                        *slot += match pass {
-                            Pass::Emission => s.s0 * s.shade.emission,
-                            Pass::Ambient => s.s0 * s.shade.ambient,
-                            Pass::Diffuse => s.s0 * s.shade.diffuse,
-                            Pass::Specular => s.s0 * s.shade.specular,
-                            Pass::Reflected => s.s0 * s.reflected,
-                            Pass::Transmitted => s.s0 * s.transmitted,
-                            Pass::DepthCue if hit => (1.0 - s.s0) * cue_color,
-                            Pass::Background if !hit => background,
-                            Pass::DepthCue | Pass::Background => Vec3A::ZERO,
-                            Pass::Attenuation if !s.lights.is_empty() => {
-                                let sum: f32 = s
-                                    .lights
-                                    .iter()
-                                    .map(|l| l.sample.f_att * l.sample.spot)
-                                    .sum();
-                                Vec3A::splat(sum / s.lights.len() as f32)
-                            }
-                            Pass::Attenuation => Vec3A::ZERO,
-                            Pass::S0 => Vec3A::splat(s.s0),
-                            Pass::Normal => s.point.map_or(Vec3A::ZERO, |p| p.n),
-                            Pass::Depth if hit => Vec3A::splat(s.depth),
-                            Pass::Depth => Vec3A::ZERO,
-                        };
-                    }
-                }
-                if n > 1 {
-                    let inv = 1.0 / n as f32;
-                    // The beauty is divided exactly as Tracer::pixel divides it.
-                    px[0] /= n as f32;
-                    for slot in &mut px[1..] {
-                        *slot *= inv;
-                    }
+                let at = x * per_pixel..(x + 1) * per_pixel;
+                px[0] = mean(&colors[at.clone()]);
+                for (slot, pass) in px[1..].iter_mut().zip(passes) {
+                    values.clear();
+                    values.extend(samples[at.clone()].iter().map(|s| value(pass, s)));
+                    *slot = mean(values);
                 }
             }
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             if let Some(p) = options.progress {
                 p(d);
             }
-        });
-    if cancelled() {
+        },
+    );
+    if options.cancelled() {
         return Err(Cancelled);
     }
     let film = |i: usize| Film {

@@ -30,7 +30,7 @@ pub const SPHERE_SLICES: u32 = 128;
 /// the cross-backend test.
 ///
 /// ```
-/// use illum::render::raster_scene;
+/// use illum::raster::raster_scene;
 /// use illum::geometry::Shape;
 /// let scene = raster_scene(&illum::Scene::phong_grid());
 /// assert!(scene.objects.iter().all(|o| matches!(o.shape, Shape::Mesh(_))));

@@ -12,7 +12,7 @@ use crate::geometry::{Plane, Ray, Shape, ShapeHit, Sphere};
 use glam::{BVec4A, Vec3A, Vec4};
 
 /// Rays per packet.
-pub(super) const PACKET: usize = 16;
+pub(crate) const PACKET: usize = 16;
 
 const GROUPS: usize = PACKET / 4;
 

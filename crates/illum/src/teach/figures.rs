@@ -28,21 +28,21 @@ pub fn all() -> Vec<Figure> {
         from_scene(
             "ambient-only",
             "Ambient light only",
-            include_str!("../../../scenes/ambient-only.toml"),
+            include_str!("../../../../scenes/ambient-only.toml"),
             "I = k_a I_a with I_a = 1, k_a = 0.6 (spheres) and 0.3 (floor): every face has the same \
              intensity whatever its orientation, so the spheres lose their edges and look like flat discs.",
         ),
         from_scene(
             "diffuse-only",
             "Diffuse reflection only",
-            include_str!("../../../scenes/diffuse-only.toml"),
+            include_str!("../../../../scenes/diffuse-only.toml"),
             "I = k_d I_p N·L with k_d = 0.45, I_p = 1, I_a = 0: Lambert's law alone. Surfaces turned \
              away from the light (N·L ≤ 0) are black.",
         ),
         from_scene(
             "ambient-diffuse",
             "Ambient + diffuse",
-            include_str!("../../../scenes/ambient-diffuse.toml"),
+            include_str!("../../../../scenes/ambient-diffuse.toml"),
             "I = k_a I_a + k_d I_p N·L with k_a = 0.1, k_d = 0.45, I_a = I_p = 1: the ambient term lifts \
              the unlit side off black, the diffuse term shows the shape.",
         ),
@@ -58,7 +58,7 @@ pub fn all() -> Vec<Figure> {
         from_scene(
             "phong-vs-blinn",
             "R·V against N·H",
-            include_str!("../../../scenes/phong-vs-blinn.toml"),
+            include_str!("../../../../scenes/phong-vs-blinn.toml"),
             "k_a = 0.1, k_d = 0.45, k_s = 0.5. Top row: Phong (R·V)^n with n = 10, 27, 100. Middle row: \
              Blinn-Phong (N·H)^n with the same n: wider highlights, because the angle between N and H \
              is half the angle between R and V. Bottom row: Blinn-Phong with 4n = 40, 108, 400, which \
@@ -68,7 +68,7 @@ pub fn all() -> Vec<Figure> {
         from_scene(
             "colored",
             "Coloured lights and objects: the three per-channel equations",
-            include_str!("../../../scenes/colored.toml"),
+            include_str!("../../../../scenes/colored.toml"),
             "I_λ = k_a I_aλ O_dλ + f_att I_pλ [k_d O_dλ N·L + k_s O_sλ (R·V)^n] for λ = R, G, B. A red, \
              a green and a blue light (I_p = (1,0,0), (0,1,0), (0,0,1)) on white, yellow (O_d = (1,1,0)) \
              and cyan (O_d = (0,1,1)) spheres, O_s = 1, k_a = 0.2, k_d = 0.7, k_s = 0.5, n = 40, \
@@ -78,7 +78,7 @@ pub fn all() -> Vec<Figure> {
         from_scene(
             "depth-cue",
             "Atmospheric attenuation",
-            include_str!("../../../scenes/depth-cue.toml"),
+            include_str!("../../../../scenes/depth-cue.toml"),
             "I' = s0 I + (1 − s0) I_dc, s0 = s_b + (z0 − z_b)(s_f − s_b)/(z_f − z_b), with z_f = 8, \
              z_b = 40, s_f = 1, s_b = 0, I_dc = (0.55, 0.6, 0.7): a row of identical spheres fades into \
              the atmosphere with distance.",
@@ -86,7 +86,7 @@ pub fn all() -> Vec<Figure> {
         from_scene(
             "refraction",
             "Refraction: Snell's law",
-            include_str!("../../../scenes/glass-sphere.toml"),
+            include_str!("../../../../scenes/glass-sphere.toml"),
             "sin θ_r = (η_i/η_r) sin θ_i. A glass sphere, η = 1.5, k_t = 0.9, k_r = 0.1, in front of a \
              grid of coloured spheres: each ray bends entering and leaving, so the ball acts as a lens \
              and shows the grid upside down and mirrored.",

@@ -1,9 +1,11 @@
 //! "Explain this pixel": what a pixel sees and the lecture's equation with every number filled
-//! in, from the same computation the render does.
+//! in, from the render's own computation: the pixel's samples go through the one pixel path
+//! ([`Integrator::shade_samples_recorded`]) with the kernel's recorder on, so every number is
+//! the one that made the pixel, and the bytes are the render's.
 
 use crate::film::encode_channel;
-use crate::geometry::Shape;
-use crate::render::{Sample, Tracer};
+use crate::geometry::{Ray, Shape};
+use crate::integrator::{mean, Integrator, Sample, Scratch};
 use crate::scene::{Atmosphere, Scene};
 use illum_shading::{Attenuation, LightKind, Model, Vec3A};
 use serde::Serialize;
@@ -111,7 +113,8 @@ pub struct Terms {
     pub diffuse: [f32; 3],
     /// The sum of the specular terms.
     pub specular: [f32; 3],
-    /// `E + ambient + diffuse + specular`.
+    /// `E + ambient + diffuse + specular`, as the kernel summed it (the terms above add up to
+    /// it to within their rounding).
     pub local: [f32; 3],
     /// After the `gl` per-vertex clamp (equal to `local` otherwise).
     pub lit: [f32; 3],
@@ -179,18 +182,35 @@ fn a(v: Vec3A) -> [f32; 3] {
 /// If the pixel is outside the image.
 #[must_use]
 pub fn explain(scene: &Scene, x: u32, y: u32) -> Explanation {
+    explain_with(&Integrator::new(scene), x, y)
+}
+
+/// [`explain`] with an integrator already made for the scene (to explain many pixels).
+///
+/// # Panics
+/// If the pixel is outside the image.
+#[must_use]
+pub fn explain_with(integrator: &Integrator, x: u32, y: u32) -> Explanation {
+    let scene = integrator.scene();
     assert!(
         x < scene.image.width && y < scene.image.height,
         "pixel ({x}, {y}) is outside the image"
     );
-    let tracer = Tracer::new(scene);
-    let n = scene.image.samples;
-    let mut samples = Vec::new();
-    for (sx, sy) in tracer.sample_positions(x, y) {
-        samples.push(explain_sample(scene, &tracer, sx, sy));
-    }
-    let mean = tracer.pixel(x, y);
-    debug_assert_eq!(samples.len(), (n * n) as usize);
+    let positions: Vec<(f32, f32)> = integrator.sample_positions(x, y).collect();
+    let rays: Vec<Ray> = positions
+        .iter()
+        .map(|&(sx, sy)| integrator.frame().ray(sx, sy))
+        .collect();
+    let hits: Vec<_> = rays.iter().map(|r| integrator.camera_hit(r)).collect();
+    let mut colors = vec![Vec3A::ZERO; rays.len()];
+    let recorded =
+        integrator.shade_samples_recorded(&rays, &hits, &mut colors, &mut Scratch::default());
+    let mean = mean(&colors);
+    let samples = positions
+        .iter()
+        .zip(&recorded)
+        .map(|(&(sx, sy), s)| explain_sample(scene, integrator, sx, sy, s))
+        .collect();
     let encoding = scene.image.encoding;
     Explanation {
         pixel: [x, y],
@@ -204,12 +224,17 @@ pub fn explain(scene: &Scene, x: u32, y: u32) -> Explanation {
     }
 }
 
-fn explain_sample(scene: &Scene, tracer: &Tracer, sx: f32, sy: f32) -> SampleExplanation {
-    let s: Sample = tracer.sample(sx, sy);
+fn explain_sample(
+    scene: &Scene,
+    integrator: &Integrator,
+    sx: f32,
+    sy: f32,
+    s: &Sample,
+) -> SampleExplanation {
     let (hit, terms) = match (s.hit, s.point) {
         (Some(hit), Some(point)) => {
             let object = &scene.objects[hit.object];
-            let index = tracer.material_index(&hit);
+            let index = integrator.tracer.material_index(&hit);
             let named = &scene.materials[index];
             let m = &named.material;
             let settings = scene.settings_for(index);
@@ -302,7 +327,7 @@ fn explain_sample(scene: &Scene, tracer: &Tracer, sx: f32, sy: f32) -> SampleExp
                 ambient: a(s.shade.ambient),
                 diffuse: a(s.shade.diffuse),
                 specular: a(s.shade.specular),
-                local: a(s.shade.color()),
+                local: a(s.local),
                 lit: a(s.lit),
             };
             (Some(hit_info), Some(terms))

@@ -1,8 +1,10 @@
 //! Rendering straight to a PNG: bands of rows converted to bytes as they finish and, at the
 //! fast level, compressed while the next bands render.
 
-use super::{render_with, BandScratch, Cancelled, RenderOptions, Tracer, RAY_TILE};
+use super::{render_with, Cancelled, RenderOptions};
 use crate::film::{encode_png, encode_rgb8, rgb8_into, Compression, FastRows, PngError};
+use crate::integrator::Integrator;
+use crate::raycast::{render_band, BandScratch, RAY_TILE};
 use crate::render::Region;
 use crate::scene::{Backend, Scene};
 use rayon::prelude::*;
@@ -24,7 +26,7 @@ pub enum RenderPngError {
 /// `encode_png(&render_with(scene, options)?, scene.image.encoding, compression)`, made
 /// without the floating-point film.
 ///
-/// The ray caster renders bands of [`RAY_TILE`] rows, taken in order by the worker threads;
+/// The ray caster renders bands of `RAY_TILE` rows, taken in order by the worker threads;
 /// each band is converted to 8-bit RGB as soon as it is done, so the only full-size buffer is
 /// the 3-byte-a-pixel image (a 16-byte-a-pixel film costs a page fault per 256 pixels, a pass
 /// to convert and a slow unmap). At [`Compression::Fast`] the worker that finishes the next
@@ -84,10 +86,9 @@ where
     let r = Region::full(scene.image.width, scene.image.height);
     let w = r.width() as usize;
     let band_bytes = 3 * w * RAY_TILE as usize;
-    let tracer = Tracer::new(scene);
+    let integrator = Integrator::new(scene);
     let mut rgb = vec![0u8; 3 * w * r.height() as usize];
     let count = rgb.len().div_ceil(band_bytes);
-    let cancelled = || options.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
     let done = AtomicU32::new(0);
     // The workers take the bands in order, so that they finish in about that order.
     let bands = Mutex::new(rgb.chunks_mut(band_bytes).enumerate());
@@ -101,7 +102,7 @@ where
     (0..workers).into_par_iter().for_each_init(
         || (BandScratch::default(), Vec::new()),
         |(scratch, pixels), _| loop {
-            if cancelled() {
+            if options.cancelled() {
                 return;
             }
             // A poisoned lock means another worker panicked; the panic is propagated.
@@ -111,7 +112,7 @@ where
             // Every pixel of the band is written (`render_band` covers it with tiles), so the
             // buffer is only sized, not cleared: clearing it was 33 MB of stores a frame.
             pixels.resize(out.len() / 3, glam::Vec3A::ZERO);
-            let band_h = tracer.render_band(r, k, pixels, scratch);
+            let band_h = render_band(&integrator, r, k, pixels, scratch);
             rgb8_into(pixels, out, encoding);
             let n = done.fetch_add(band_h, Ordering::Relaxed) + band_h;
             if let Some(p) = options.progress {

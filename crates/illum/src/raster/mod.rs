@@ -1,9 +1,10 @@
 //! The z-buffer rasterizer: primary visibility by transform, clip, fill rule and depth test;
-//! everything after that by [`Tracer::shade_hit`], the ray caster's own shading.
+//! everything after that by [`Integrator::shade_samples`], the one pixel path the ray caster
+//! shades through too.
 //!
 //! The stages, in the order a triangle meets them (each once per triangle, in `f64`):
 //!
-//! 1. **Transform** a corner to clip space in the camera's own basis (see [`super::clip`]), so a
+//! 1. **Transform** a corner to clip space in the camera's own basis (see `clip.rs`), so a
 //!    point lands on exactly the image position whose [`CameraFrame::ray`] passes through it:
 //!    pixel (i, j)'s centre is (i + 0.5, j + 0.5), row 0 at the top.
 //! 2. **Clip** against the near plane (a triangle that crosses it is cut, not dropped) and a
@@ -21,17 +22,24 @@
 //! `1/z` (perspective; `−z` orthographic), which is linear in screen space. Only the winning
 //! triangle of each sample is interpolated: perspective-correct barycentrics
 //! (`λ_i (1/w_i) / Σ λ_j (1/w_j)`), the ray parameter from the interpolated depth, and a
-//! [`Hit`] handed to [`Tracer::shade_hit`] with the sample's camera ray.
+//! [`Hit`] handed to the integrator with the sample's camera ray.
 //!
 //! So the rasterizer decides primary visibility and rays do the rest: shadows, reflection and
 //! refraction are the ray caster's secondary rays, cast in the same scene.
 
-use super::clip::{ClipVertex, Clipper, Polygon};
-use super::{Cancelled, Hit, RenderOptions, ShadeScratch, Tracer};
+mod clip;
+mod scene;
+
+pub use scene::{raster_scene, SPHERE_SLICES, SPHERE_STACKS};
+
 use crate::camera::CameraFrame;
 use crate::film::Film;
 use crate::geometry::{Shape, ShapeHit};
+use crate::integrator::{mean, Integrator, Scratch};
+use crate::render::{Cancelled, RenderOptions};
 use crate::scene::{Cull, Scene};
+use crate::visibility::Hit;
+use clip::{ClipVertex, Clipper, Polygon};
 use glam::{DVec3, Vec3A};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -152,8 +160,8 @@ impl View {
 }
 
 /// The rasterizer set up for one scene: every triangle transformed, clipped, snapped, culled
-/// and binned to tiles. Planes are drawn whole (see [`super::raster_scene`]); spheres must be
-/// tessellated first, by [`super::raster_scene`].
+/// and binned to tiles. Planes are drawn whole (see [`raster_scene`]); spheres must be
+/// tessellated first, by [`raster_scene`].
 pub struct Rasterizer<'a> {
     scene: &'a Scene,
     frame: CameraFrame,
@@ -177,7 +185,7 @@ impl<'a> Rasterizer<'a> {
     /// Set up `scene` for its image size and `image.samples`.
     ///
     /// # Panics
-    /// If the scene has a sphere: pass it through [`super::raster_scene`] first.
+    /// If the scene has a sphere: pass it through [`raster_scene`] first.
     #[must_use]
     pub fn new(scene: &'a Scene) -> Rasterizer<'a> {
         assert!(
@@ -316,7 +324,7 @@ impl<'a> Rasterizer<'a> {
         {
             return;
         }
-        let mut snapped = [[0i64; 2]; super::clip::MAX_VERTICES];
+        let mut snapped = [[0i64; 2]; clip::MAX_VERTICES];
         for (s, c) in snapped.iter_mut().zip(vs) {
             *s = view.snap(c);
         }
@@ -544,7 +552,7 @@ impl<'a> Rasterizer<'a> {
     }
 
     /// What every sample sees, row-major over the sample grid (`width·N × height·N`): the
-    /// rasterizer's answer to [`Tracer::closest_hit`] for each camera ray.
+    /// rasterizer's answer to the ray caster's closest hit for each camera ray.
     #[must_use]
     pub fn hits(&self) -> Vec<Option<Hit>> {
         let tiles: Vec<(TileRect, Vec<Option<Hit>>)> = (0..self.bins.len())
@@ -601,13 +609,13 @@ impl<'a> Rasterizer<'a> {
     }
 
     /// Render the image: visibility per tile, then the tile's samples shaded together by the
-    /// ray caster's [`Tracer::shade_hits`] over the same scene, and the `N × N` samples of a pixel averaged as
+    /// integrator over the same scene ([`Integrator::shade_samples`]), and the `N × N` samples of a pixel averaged as
     /// the ray caster averages them (same positions, same order).
     ///
     /// # Errors
     /// [`Cancelled`] if the cancel flag was set before the last tile finished.
     pub fn render(&self, options: &RenderOptions) -> Result<Film, Cancelled> {
-        let tracer = Tracer::new(self.scene);
+        let integrator = Integrator::new(self.scene);
         let (w, h) = (self.scene.image.width, self.scene.image.height);
         let cancelled = || options.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
         let done = AtomicU64::new(0);
@@ -620,7 +628,7 @@ impl<'a> Rasterizer<'a> {
         };
         (0..self.bins.len()).into_par_iter().for_each_init(
             || {
-                let shading = (Vec::new(), Vec::new(), Vec::new(), ShadeScratch::default());
+                let shading = (Vec::new(), Vec::new(), Vec::new(), Scratch::default());
                 (Vec::new(), Vec::new(), shading)
             },
             |(depth, ids, (rays, hits, shaded, scratch)), t| {
@@ -660,23 +668,15 @@ impl<'a> Rasterizer<'a> {
                     }
                 }
                 shaded.resize(rays.len(), Vec3A::ZERO);
-                tracer.shade_hits(rays, hits, shaded, scratch);
+                integrator.shade_samples(rays, hits, shaded, scratch);
                 let per_pixel = (n * n) as usize;
-                let pixel = |c: &[Vec3A]| {
-                    // As `Tracer::pixel`: the sample itself when N = 1.
-                    if n == 1 {
-                        c[0]
-                    } else {
-                        c.iter().fold(Vec3A::ZERO, |a, &b| a + b) / per_pixel as f32
-                    }
-                };
                 let tw = (px1 - px0) as usize;
                 for (row, samples) in shaded.chunks(tw * per_pixel).enumerate() {
                     let start = (py0 as usize + row) * w as usize + px0 as usize;
                     // SAFETY: tiles are disjoint rectangles of the film, each written by
                     // the one task that renders it, and the row lies inside the film.
                     unsafe {
-                        out.write(start, samples.chunks(per_pixel).map(pixel));
+                        out.write(start, samples.chunks(per_pixel).map(mean));
                     }
                 }
                 let pixels = u64::from(px1 - px0) * u64::from(py1 - py0);
@@ -721,11 +721,11 @@ impl TileWriter {
     }
 }
 
-/// Render `scene` with the rasterizer: [`super::raster_scene`], then [`Rasterizer::render`].
+/// Render `scene` with the rasterizer: [`raster_scene`], then [`Rasterizer::render`].
 ///
 /// # Errors
 /// [`Cancelled`] if the cancel flag was set before the last tile finished.
 pub fn render_raster(scene: &Scene, options: &RenderOptions) -> Result<Film, Cancelled> {
-    let derived = super::raster_scene(scene);
+    let derived = raster_scene(scene);
     Rasterizer::new(&derived).render(options)
 }

@@ -1,28 +1,24 @@
-//! The ray caster: closest hits, shadow rays, and the shading of what a ray sees.
+//! Visibility: what a ray hits and what blocks it. The [`Tracer`] answers the questions both
+//! backends and the integrator ask — the closest hit along a ray, whether a shadow ray is
+//! blocked and how much light gets through transparent surfaces — one ray at a time through a
+//! BVH, or a packet of neighbouring rays at a time (`packet.rs`, `shadows.rs`) with exactly the
+//! one-ray answers. It knows nothing of shading.
 
-use super::packet::{ClosestPacket, PACKET};
+mod packet;
+pub(crate) mod shadows;
+
+use packet::ClosestPacket;
+pub(crate) use packet::PACKET;
+
 use crate::camera::CameraFrame;
 use crate::geometry::{Bvh, Ray, Shape, ShapeHit, Sphere};
-use crate::scene::{Atmosphere, DepthDistance, Interpolation, Scene, ViewerMode};
+use crate::scene::Scene;
 use glam::Vec4;
-use illum_shading::{
-    reflect_dir, refract, schlick, schlick_f0, shade_each, LightTerms, Material, Model, Settings,
-    Shade, SurfacePoint, Vec3A,
-};
-
-/// What [`Tracer::surface`] finds at a hit.
-pub(super) struct Surface {
-    pub(super) p: Vec3A,
-    pub(super) normal: Vec3A,
-    pub(super) side: f32,
-    pub(super) material: usize,
-    pub(super) settings: Settings,
-    pub(super) facing: f32,
-}
+use illum_shading::Vec3A;
 
 /// An object a block of camera rays may hit (see [`Tracer::camera_candidates`]).
 #[derive(Clone, Copy, Debug)]
-pub struct Candidate {
+pub(crate) struct Candidate {
     /// No ray of the block can hit the object before this `t`.
     pub near: f32,
     /// Index into [`Scene::objects`].
@@ -35,7 +31,7 @@ pub struct Candidate {
 /// once: [`SphereQuad::near_segment`] tells which of them a capsule of rays can meet. Padding
 /// lanes have radius 0 and are never reported.
 #[derive(Clone, Copy, Debug)]
-pub struct SphereQuad {
+pub(crate) struct SphereQuad {
     cx: Vec4,
     cy: Vec4,
     cz: Vec4,
@@ -47,7 +43,7 @@ pub struct SphereQuad {
 impl SphereQuad {
     /// Pack the spheres among `candidates` four at a time into `quads`; the others (meshes)
     /// go to `others`.
-    pub fn pack(
+    pub(crate) fn pack(
         candidates: &[Candidate],
         quads: &mut Vec<SphereQuad>,
         others: &mut Vec<Candidate>,
@@ -82,7 +78,7 @@ impl SphereQuad {
     /// along `dir` for `length`: those a capsule of shadow rays can meet. Conservative: a
     /// little slack covers the rounding of the distance.
     #[inline]
-    pub(super) fn near_segment(&self, center: Vec3A, radius: f32, dir: Vec3A, length: f32) -> u32 {
+    pub(crate) fn near_segment(&self, center: Vec3A, radius: f32, dir: Vec3A, length: f32) -> u32 {
         let vx = self.cx - Vec4::splat(center.x);
         let vy = self.cy - Vec4::splat(center.y);
         let vz = self.cz - Vec4::splat(center.z);
@@ -99,7 +95,7 @@ impl SphereQuad {
 
     /// The sphere in lane `k`.
     #[inline]
-    pub(super) fn sphere(&self, k: usize) -> Sphere {
+    pub(crate) fn sphere(&self, k: usize) -> Sphere {
         Sphere {
             center: Vec3A::new(self.cx[k], self.cy[k], self.cz[k]),
             radius: self.r[k],
@@ -163,35 +159,6 @@ pub struct Hit {
     pub shape: ShapeHit,
 }
 
-/// Everything about the shading of one camera sample, for explanations and passes.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Sample {
-    /// The primary ray.
-    pub ray: Ray,
-    /// What it hit, if anything.
-    pub hit: Option<Hit>,
-    /// The shaded point (normal on the side facing the ray).
-    pub point: Option<SurfacePoint>,
-    /// The geometric normal before it was turned towards the ray.
-    pub normal: Vec3A,
-    /// The terms of the lighting equation.
-    pub shade: Shade,
-    /// Per-light numbers, in light order.
-    pub lights: Vec<LightTerms>,
-    /// Distance used by the depth cue or fog (eye-plane or radial).
-    pub depth: f32,
-    /// `s0` of the depth cue or `f` of fog; 1 without either.
-    pub s0: f32,
-    /// The colour after lighting (and the per-vertex clamp in `gl`), before the atmosphere.
-    pub lit: Vec3A,
-    /// `k_r I_reflected` (weighted, before the atmosphere).
-    pub reflected: Vec3A,
-    /// `k_t I_transmitted` (weighted, before the atmosphere).
-    pub transmitted: Vec3A,
-    /// The final colour of the sample.
-    pub color: Vec3A,
-}
-
 /// The offset of secondary-ray origins, relative to the scene's extent: ε = 1e-5 · max(1,
 /// extent). A hundred times f32's rounding of a hit point at that extent (2^-24 · extent · a
 /// few), and small enough that shadow and reflection edges move by well under a pixel: with
@@ -205,25 +172,18 @@ pub const OFFSET_PER_UNIT: f32 = 32.0 / 8_388_608.0;
 
 /// Traces rays through one scene. Cheap to create; shared by all threads of a render.
 pub struct Tracer<'a> {
-    pub(super) scene: &'a Scene,
-    pub(super) frame: CameraFrame,
-    /// `V` for an infinite viewer.
-    v_infinite: Vec3A,
+    pub(crate) scene: &'a Scene,
+    pub(crate) frame: CameraFrame,
     /// Offset of secondary-ray origins along the normal, scaled to the scene.
-    pub(super) epsilon: f32,
+    pub(crate) epsilon: f32,
     /// Whether any material transmits light (then shadow rays pass through it, attenuated).
-    pub(super) transparent: bool,
-    /// Whether a camera hit can spawn a secondary ray: some material reflects or transmits,
-    /// and `max_depth > 0`.
-    pub(super) any_secondary: bool,
+    pub(crate) transparent: bool,
     /// Objects without bounds (planes), tested one by one.
     unbounded: Vec<usize>,
     /// A BVH over the bounded objects (spheres, meshes)...
     objects: Bvh,
     /// ...whose leaf position `i` holds object `bounded[i]`.
     bounded: Vec<usize>,
-    /// The scene's materials, contiguous, as the batched shading reads them.
-    pub(super) materials: Vec<Material>,
 }
 
 impl<'a> Tracer<'a> {
@@ -253,29 +213,22 @@ impl<'a> Tracer<'a> {
             .map(|&k| bounded[k as usize])
             .collect();
         Tracer {
-            materials: scene.materials.iter().map(|m| m.material).collect(),
             unbounded,
             objects,
             bounded,
             scene,
             frame,
-            v_infinite: -frame.forward,
             epsilon: EPSILON_SCALE * extent.max(1.0),
             transparent: scene
                 .materials
                 .iter()
                 .any(|m| m.material.k_t != Vec3A::ZERO),
-            any_secondary: scene.shading.max_depth > 0
-                && scene
-                    .materials
-                    .iter()
-                    .any(|m| m.material.k_r != Vec3A::ZERO || m.material.k_t != Vec3A::ZERO),
         }
     }
 
     /// Whether the scene has unbounded objects (planes), which every ray may hit.
     #[must_use]
-    pub(super) fn has_unbounded(&self) -> bool {
+    pub(crate) fn has_unbounded(&self) -> bool {
         !self.unbounded.is_empty()
     }
 
@@ -283,6 +236,12 @@ impl<'a> Tracer<'a> {
     #[must_use]
     pub fn epsilon(&self) -> f32 {
         self.epsilon
+    }
+
+    /// The camera frame in use.
+    #[must_use]
+    pub fn frame(&self) -> &CameraFrame {
+        &self.frame
     }
 
     /// The offset of secondary-ray origins at `p`: ε, or more far from the origin, where the
@@ -293,12 +252,6 @@ impl<'a> Tracer<'a> {
     #[inline]
     pub fn offset_at(&self, p: Vec3A) -> f32 {
         self.epsilon.max(p.abs().max_element() * OFFSET_PER_UNIT)
-    }
-
-    /// The camera frame in use.
-    #[must_use]
-    pub fn frame(&self) -> &CameraFrame {
-        &self.frame
     }
 
     /// The closest hit along `ray` with `t` in (`t_min`, `t_max`).
@@ -337,7 +290,7 @@ impl<'a> Tracer<'a> {
     /// buffer works on the same observation); the answer is the same as [`Tracer::occluded`]'s.
     #[must_use]
     #[inline]
-    pub fn occluded_from(&self, ray: &Ray, t_max: f32, last: &mut Option<u32>) -> bool {
+    pub(crate) fn occluded_from(&self, ray: &Ray, t_max: f32, last: &mut Option<u32>) -> bool {
         let objects = &self.scene.objects;
         if let Some(o) = *last {
             if objects[o as usize].shape.occludes(ray, 0.0, t_max) {
@@ -371,7 +324,7 @@ impl<'a> Tracer<'a> {
     /// Such rays stay inside the capsule of that radius around the axis segment, so any object
     /// whose box, grown by `radius`, the axis misses is out of their reach. Returns `false`
     /// (and leaves `out` unspecified) past `limit` objects, where a list no longer pays.
-    pub fn bundle_candidates(
+    pub(crate) fn bundle_candidates(
         &self,
         center: Vec3A,
         radius: f32,
@@ -406,7 +359,7 @@ impl<'a> Tracer<'a> {
     }
 
     /// The unbounded objects (planes), tested one by one.
-    pub(super) fn unbounded(&self) -> impl Iterator<Item = &Shape> {
+    pub(crate) fn unbounded(&self) -> impl Iterator<Item = &Shape> {
         self.unbounded.iter().map(|&o| &self.scene.objects[o].shape)
     }
 
@@ -479,7 +432,7 @@ impl<'a> Tracer<'a> {
     /// corner rays, which bound all of its rays) can hit, into `out`, nearest possible hit
     /// first; `false` past `limit` objects (then use [`Tracer::closest_hit`]). A BVH node is
     /// kept when its bounding sphere reaches into the rays' cone or cylinder.
-    pub fn camera_candidates(&self, rays: &[Ray], limit: usize, out: &mut Vec<Candidate>) -> bool {
+    pub(crate) fn camera_candidates(&self, rays: &[Ray], limit: usize, out: &mut Vec<Candidate>) -> bool {
         out.clear();
         let Some(reach) = self.camera_reach(rays) else {
             return false;
@@ -505,7 +458,7 @@ impl<'a> Tracer<'a> {
     /// [`Tracer::camera_candidates`] for rays inside the reach of a larger bundle whose
     /// candidates are `parent` (a block within a tile): those of `parent` the rays can meet,
     /// still nearest first.
-    pub fn camera_candidates_within(
+    pub(crate) fn camera_candidates_within(
         &self,
         rays: &[Ray],
         parent: &[Candidate],
@@ -523,7 +476,7 @@ impl<'a> Tracer<'a> {
 
     /// [`Tracer::closest_among`] for each of `rays` (a block's camera rays, which share
     /// `candidates`), pushed onto `out`: the same hits, found [`PACKET`] rays at a time.
-    pub fn closest_among_each(
+    pub(crate) fn closest_among_each(
         &self,
         rays: &[Ray],
         candidates: &[Candidate],
@@ -559,11 +512,12 @@ impl<'a> Tracer<'a> {
         }
     }
 
+    #[cfg(test)]
     /// [`Tracer::closest_hit`] for a camera ray from t = 0 whose reachable bounded objects are
     /// `candidates` (from [`Tracer::camera_candidates`], nearest first): the same hit.
     #[must_use]
     #[inline]
-    pub fn closest_among(&self, ray: &Ray, candidates: &[Candidate]) -> Option<Hit> {
+    pub(crate) fn closest_among(&self, ray: &Ray, candidates: &[Candidate]) -> Option<Hit> {
         let objects = &self.scene.objects;
         let mut best: Option<Hit> = None;
         let mut t_far = f32::INFINITY;
@@ -617,290 +571,6 @@ impl<'a> Tracer<'a> {
             })
     }
 
-    /// The colour of pixel (`x`, `y`): the mean of its N×N regular sub-pixel samples.
-    #[must_use]
-    pub fn pixel(&self, x: u32, y: u32) -> Vec3A {
-        let n = self.scene.image.samples;
-        if n == 1 {
-            return self.color(x as f32 + 0.5, y as f32 + 0.5);
-        }
-        let mut sum = Vec3A::ZERO;
-        for (sx, sy) in self.sample_positions(x, y) {
-            sum += self.color(sx, sy);
-        }
-        sum / (n * n) as f32
-    }
-
-    /// The image positions of pixel (`x`, `y`)'s samples, row by row: `(x + (a + 0.5)/N,
-    /// y + (b + 0.5)/N)` for `N = image.samples`; the centre alone when `N = 1`.
-    pub fn sample_positions(&self, x: u32, y: u32) -> impl Iterator<Item = (f32, f32)> {
-        let n = self.scene.image.samples;
-        let step = 1.0 / n as f32;
-        (0..n).flat_map(move |b| {
-            (0..n).map(move |a| {
-                (
-                    x as f32 + (a as f32 + 0.5) * step,
-                    y as f32 + (b as f32 + 0.5) * step,
-                )
-            })
-        })
-    }
-
-    /// The colour seen at image position (`x`, `y`) in pixels.
-    #[must_use]
-    #[inline]
-    pub fn color(&self, x: f32, y: f32) -> Vec3A {
-        self.trace(&self.frame.ray(x, y), false).color
-    }
-
-    /// Everything about the sample at image position (`x`, `y`): what `explain` prints. The
-    /// colour is the one [`Tracer::color`] returns, computed by the same code.
-    #[must_use]
-    pub fn sample(&self, x: f32, y: f32) -> Sample {
-        self.trace(&self.frame.ray(x, y), true)
-    }
-
-    fn trace(&self, ray: &Ray, record: bool) -> Sample {
-        self.trace_at(ray, 0, record)
-    }
-
-    /// The sample seen along `ray` at recursion `depth` (0 for camera rays).
-    fn trace_at(&self, ray: &Ray, depth: u32, record: bool) -> Sample {
-        let t_min = if depth == 0 { 0.0 } else { self.epsilon };
-        let hit = self.closest_hit(ray, t_min, f32::INFINITY);
-        self.shade_hit(ray, hit, depth, record)
-    }
-
-    /// Shade what a ray found: the local model at the hit, the ray-traced terms below
-    /// `max_depth`, and (for camera rays, `depth` 0) the depth cue or fog. `None` is the
-    /// background. This is where any visibility strategy hands over: the ray caster finds
-    /// `hit` by [`Tracer::closest_hit`], the rasterizer by its depth buffer, and both get the
-    /// same colour from here. With `record`, the sample keeps every light's numbers.
-    #[must_use]
-    pub fn shade_hit(&self, ray: &Ray, hit: Option<Hit>, depth: u32, record: bool) -> Sample {
-        let scene = self.scene;
-        let Some(hit) = hit else {
-            return Sample {
-                ray: *ray,
-                hit: None,
-                point: None,
-                normal: Vec3A::ZERO,
-                shade: Shade::default(),
-                lights: Vec::new(),
-                depth: f32::INFINITY,
-                s0: 1.0,
-                lit: scene.image.background,
-                reflected: Vec3A::ZERO,
-                transmitted: Vec3A::ZERO,
-                color: scene.image.background,
-            };
-        };
-        let primary = depth == 0;
-        let object = &scene.objects[hit.object];
-        let Surface {
-            p,
-            normal,
-            side,
-            material: material_index,
-            settings,
-            facing,
-        } = self.surface(ray, &hit);
-        let named = &scene.materials[material_index];
-        let material = &named.material;
-        let mut lights = Vec::new();
-        let record_lights = record.then_some(&mut lights);
-        let (point, shade, lit) = match (&object.shape, scene.shading.interpolation) {
-            (Shape::Mesh(mesh), Interpolation::Flat) => {
-                let [a, b, c] = mesh.corners(hit.shape.triangle);
-                let centroid = (a + b + c) / 3.0;
-                let v = self.view_at(centroid, ray, primary);
-                let point = SurfacePoint::new(centroid, facing * normal, v);
-                let (shade, lit) = self.evaluate(&settings, material, &point, record_lights);
-                (point, shade, lit)
-            }
-            (Shape::Mesh(mesh), Interpolation::Gouraud) => {
-                let tri = hit.shape.triangle;
-                let corners = mesh.corners(tri);
-                let normals = mesh.corner_normals(tri);
-                let w = [1.0 - hit.shape.u - hit.shape.v, hit.shape.u, hit.shape.v];
-                let mut shade = Shade::default();
-                let mut lit = Vec3A::ZERO;
-                for k in 0..3 {
-                    let v = self.view_at(corners[k], ray, primary);
-                    let vertex = SurfacePoint::new(corners[k], facing * normals[k], v);
-                    let (s, l) = self.evaluate(&settings, material, &vertex, None);
-                    shade.emission += w[k] * s.emission;
-                    shade.ambient += w[k] * s.ambient;
-                    shade.diffuse += w[k] * s.diffuse;
-                    shade.specular += w[k] * s.specular;
-                    lit += w[k] * l;
-                }
-                let n = facing * mesh.shading_normal(tri, hit.shape.u, hit.shape.v);
-                (
-                    SurfacePoint::new(p, n, self.view_at(p, ray, primary)),
-                    shade,
-                    lit,
-                )
-            }
-            (shape, _) => {
-                let n = self.smooth_normal(shape, &hit, facing, normal);
-                let point = SurfacePoint::new(p, n, self.view_at(p, ray, primary));
-                let (shade, lit) = self.evaluate(&settings, material, &point, record_lights);
-                (point, shade, lit)
-            }
-        };
-        // The ray-traced terms: I = I_local + k_r I_reflected + k_t I_transmitted.
-        let geometric = side * normal;
-        let (reflected, transmitted) = if depth < scene.shading.max_depth {
-            self.secondary(ray, p, geometric, normal, material, named.fresnel, depth)
-        } else {
-            (Vec3A::ZERO, Vec3A::ZERO)
-        };
-        let total = lit + reflected + transmitted;
-        let (z, s0, color) = if primary {
-            self.atmosphere(p, total)
-        } else {
-            (hit.t, 1.0, total)
-        };
-        Sample {
-            ray: *ray,
-            hit: Some(hit),
-            point: Some(point),
-            normal,
-            shade,
-            lights,
-            depth: z,
-            s0,
-            lit,
-            reflected,
-            transmitted,
-            color,
-        }
-    }
-
-    /// The surface a ray's hit shades: the point, the outward normal, the side the ray came
-    /// from (±1), the material and its settings, and `facing`, the sign the shading normal gets:
-    /// turned to the ray, outside `gl`, whose one-sided lighting shades a back face with its
-    /// front normal as OpenGL does. [`Tracer::shade_hit`] and `shade_hits` both start here.
-    #[inline]
-    pub(super) fn surface(&self, ray: &Ray, hit: &Hit) -> Surface {
-        let shape = &self.scene.objects[hit.object].shape;
-        let p = ray.at(hit.t);
-        let normal = shape.normal_at(p, &hit.shape);
-        let side = if normal.dot(ray.dir) > 0.0 { -1.0 } else { 1.0 };
-        let material = self.material_index(hit);
-        let settings = self.scene.settings_for(material);
-        let facing = if settings.model == Model::Gl {
-            1.0
-        } else {
-            side
-        };
-        Surface {
-            p,
-            normal,
-            side,
-            material,
-            settings,
-            facing,
-        }
-    }
-
-    /// The shading normal of a hit shaded at its own point (not flat or Gouraud): a mesh's
-    /// interpolated normal, another shape's `normal`, times `facing`.
-    #[inline]
-    pub(super) fn smooth_normal(
-        &self,
-        shape: &Shape,
-        hit: &Hit,
-        facing: f32,
-        normal: Vec3A,
-    ) -> Vec3A {
-        match shape {
-            Shape::Mesh(mesh) => {
-                facing * mesh.shading_normal(hit.shape.triangle, hit.shape.u, hit.shape.v)
-            }
-            _ => facing * normal,
-        }
-    }
-
-    /// The reflected and transmitted contributions `k_r I_r` and `k_t I_t` at `p`, where
-    /// `n` is the geometric normal on the side the ray came from and `outward` the shape's
-    /// outward normal. Inside/outside is the sign of `outward·d`: entering, `η = 1/ior`;
-    /// leaving, `η = ior`. Total internal reflection sends the transmitted share into the
-    /// reflected ray. With Fresnel (MTL illum 5 and 7, or `shading.fresnel`), Schlick's F
-    /// splits the energy: reflected `F (k_r + k_t)`, transmitted `(1 − F) k_t`.
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn secondary(
-        &self,
-        ray: &Ray,
-        p: Vec3A,
-        n: Vec3A,
-        outward: Vec3A,
-        material: &Material,
-        fresnel: bool,
-        depth: u32,
-    ) -> (Vec3A, Vec3A) {
-        let (k_r, k_t) = (material.k_r, material.k_t);
-        if k_r == Vec3A::ZERO && k_t == Vec3A::ZERO {
-            return (Vec3A::ZERO, Vec3A::ZERO);
-        }
-        let entering = outward.dot(ray.dir) < 0.0;
-        let eta = if entering {
-            1.0 / material.ior
-        } else {
-            material.ior
-        };
-        let cos_i = (-ray.dir.dot(n)).clamp(0.0, 1.0);
-        // The refracted direction, also needed for the Fresnel angle when nothing transmits.
-        let direction = refract(ray.dir, n, eta);
-        let refracted = if k_t == Vec3A::ZERO { None } else { direction };
-        let (mut w_r, mut w_t) = (k_r, k_t);
-        if fresnel || self.scene.shading.fresnel {
-            let (eta_i, eta_t) = if entering {
-                (1.0, material.ior)
-            } else {
-                (material.ior, 1.0)
-            };
-            let f = match direction {
-                // Total internal reflection: everything reflects.
-                None => 1.0,
-                // Schlick's form takes the angle on the side of the lower index.
-                Some(t) => {
-                    let cos = if eta_i > eta_t {
-                        t.dot(-n).abs()
-                    } else {
-                        cos_i
-                    };
-                    schlick(cos, schlick_f0(eta_i, eta_t))
-                }
-            };
-            w_r = f * (k_r + k_t);
-            w_t = (1.0 - f) * k_t;
-        }
-        if direction.is_none() {
-            // Total internal reflection: the transmitted share goes into the reflection.
-            w_r += w_t;
-            w_t = Vec3A::ZERO;
-        }
-        let reflected = if w_r == Vec3A::ZERO {
-            Vec3A::ZERO
-        } else {
-            let r = Ray::new(
-                p + n * self.offset_at(p),
-                reflect_dir(ray.dir, n).normalize(),
-            );
-            w_r * self.trace_at(&r, depth + 1, false).color
-        };
-        let transmitted = match refracted {
-            Some(t) if w_t != Vec3A::ZERO => {
-                let r = Ray::new(p - n * self.offset_at(p), t);
-                w_t * self.trace_at(&r, depth + 1, false).color
-            }
-            _ => Vec3A::ZERO,
-        };
-        (reflected, transmitted)
-    }
-
     /// The index into [`Scene::materials`] of the material at a hit.
     #[inline]
     pub fn material_index(&self, hit: &Hit) -> usize {
@@ -915,7 +585,7 @@ impl<'a> Tracer<'a> {
     /// if an opaque surface is, and the product of the mean `k_t` of each transparent surface
     /// crossed otherwise — attenuated, not bent, as POV-Ray does. At most 16 surfaces are
     /// crossed; past that the ray counts as blocked.
-    pub(super) fn transmittance(&self, mut ray: Ray, mut t_max: f32) -> f32 {
+    pub(crate) fn transmittance(&self, mut ray: Ray, mut t_max: f32) -> f32 {
         let mut fraction = 1.0;
         for _ in 0..16 {
             let Some(hit) = self.closest_hit(&ray, 0.0, t_max) else {
@@ -949,94 +619,62 @@ impl<'a> Tracer<'a> {
         }
         0.0
     }
+}
 
-    /// Depth cue or fog on a camera ray's colour: the distance used, the scale, the result.
-    pub(super) fn atmosphere(&self, p: Vec3A, c: Vec3A) -> (f32, f32, Vec3A) {
-        match &self.scene.atmosphere {
-            None => (self.eye_plane_depth(p), 1.0, c),
-            Some(Atmosphere::DepthCue(cue, distance)) => {
-                let z0 = match distance {
-                    DepthDistance::EyePlane => self.eye_plane_depth(p),
-                    DepthDistance::Radial => (p - self.frame.eye).length(),
-                };
-                let s0 = cue.s0(z0);
-                (z0, s0, s0 * c + (1.0 - s0) * cue.color)
-            }
-            Some(Atmosphere::Fog(fog)) => {
-                let z = self.eye_plane_depth(p);
-                let f = fog.factor(z);
-                (z, f, f * c + (1.0 - f) * fog.color)
+#[cfg(test)]
+mod tests {
+    use super::Tracer;
+    use crate::Scene;
+    use std::path::Path;
+
+    /// The three ways the ray caster finds a camera ray's hit give the same hit: the BVH
+    /// (`closest_hit`), the one-ray walk of a block's candidate list (`closest_among`, the
+    /// statement of what the packets compute) and the packets of sixteen (`closest_among_each`,
+    /// what renders use).
+    #[test]
+    fn packets_the_candidate_walk_and_the_bvh_find_the_same_hits() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let mut checked = (0usize, 0usize);
+        for name in [
+            "benches/scenes/spheres-1000-peer.toml",
+            "scenes/phong-grid.toml",
+            "scenes/teapot.toml",
+            "scenes/cornell-box.toml",
+            "scenes/glass-sphere.toml",
+        ] {
+            let mut scene = Scene::load(&root.join(name)).unwrap_or_else(|e| panic!("{e}"));
+            (scene.image.width, scene.image.height) = (160, 90);
+            let tracer = Tracer::new(&scene);
+            let frame = tracer.frame;
+            let (mut candidates, mut packed) = (Vec::new(), Vec::new());
+            // Every 4 × 4 block of the image, as the ray caster's tiles form them.
+            for by in (0..90).step_by(4) {
+                for bx in (0..160).step_by(4) {
+                    let rays: Vec<_> = (by..(by + 4).min(90))
+                        .flat_map(|y| (bx..bx + 4).map(move |x| (x, y)))
+                        .map(|(x, y)| frame.ray(x as f32 + 0.5, y as f32 + 0.5))
+                        .collect();
+                    if !tracer.camera_candidates(&rays, 64, &mut candidates) {
+                        continue;
+                    }
+                    packed.clear();
+                    tracer.closest_among_each(&rays, &candidates, &mut packed);
+                    assert_eq!(packed.len(), rays.len());
+                    for (ray, &hit) in rays.iter().zip(&packed) {
+                        let walked = tracer.closest_among(ray, &candidates);
+                        let bvh = tracer.closest_hit(ray, 0.0, f32::INFINITY);
+                        assert_eq!(hit, walked, "{name}: packet vs walk, {ray:?}");
+                        assert_eq!(hit, bvh, "{name}: packet vs BVH, {ray:?}");
+                        checked.0 += 1;
+                        checked.1 += usize::from(hit.is_some());
+                    }
+                }
             }
         }
-    }
-
-    /// `V` at `p`: back along the primary ray for a local viewer (towards the eye in
-    /// perspective, the constant view direction in orthographic), the constant for an infinite one.
-    /// For a secondary ray it is always back along that ray.
-    #[inline]
-    pub(super) fn view_at(&self, p: Vec3A, ray: &Ray, primary: bool) -> Vec3A {
-        match self.scene.shading.viewer {
-            _ if !primary => -ray.dir,
-            ViewerMode::Infinite => self.v_infinite,
-            ViewerMode::Local if self.frame.orthographic => -ray.dir,
-            ViewerMode::Local => (self.frame.eye - p).normalize_or(-ray.dir),
-        }
-    }
-
-    /// Shade one point, with shadow rays if the scene asks; returns the terms and the lit colour
-    /// (clamped per evaluation under `gl`, as OpenGL clamps per vertex).
-    #[inline]
-    fn evaluate(
-        &self,
-        settings: &Settings,
-        material: &Material,
-        point: &SurfacePoint,
-        record: Option<&mut Vec<LightTerms>>,
-    ) -> (Shade, Vec3A) {
-        let scene = self.scene;
-        let origin = point.p + point.n * self.offset_at(point.p);
-        let shadows = scene.shading.shadows;
-        let mut record = record;
-        let shade = shade_each(
-            settings,
-            material,
-            &scene.lights,
-            point,
-            |_, s| {
-                if !shadows {
-                    return 1.0;
-                }
-                let t_max = if s.distance.is_finite() {
-                    (s.distance - self.epsilon).max(0.0)
-                } else {
-                    f32::INFINITY
-                };
-                let ray = Ray::new(origin, s.l);
-                // Unoccluded rays (most) need only the any-hit search; with transparent
-                // surfaces an occluded one then finds how much gets through.
-                if !self.occluded(&ray, t_max) {
-                    1.0
-                } else if self.transparent {
-                    self.transmittance(ray, t_max)
-                } else {
-                    0.0
-                }
-            },
-            |t| {
-                if let Some(r) = record.as_deref_mut() {
-                    r.push(*t);
-                }
-            },
+        // Hits and misses both, in numbers.
+        assert!(
+            checked.0 > 50_000 && checked.1 > checked.0 / 4,
+            "{checked:?}"
         );
-        let mut lit = shade.color();
-        if settings.model == Model::Gl {
-            lit = lit.clamp(Vec3A::ZERO, Vec3A::ONE);
-        }
-        (shade, lit)
-    }
-
-    #[inline]
-    fn eye_plane_depth(&self, p: Vec3A) -> f32 {
-        (p - self.frame.eye).dot(self.frame.forward)
     }
 }

@@ -1,0 +1,906 @@
+//! The Whitted integrator: the one way a sample's colour is made.
+//!
+//! Every driver — the ray caster's tiles, the streamed PNG, the rasterizer, passes, the lab's
+//! re-shading and `explain` — finds what its camera samples hit in its own way and hands the
+//! rays and hits to [`Integrator::shade_samples`], which composes each sample in one order:
+//!
+//! 1. **the hit** → the surface: the point, its normal turned to the ray (outside `gl`), the
+//!    material; the points the local model is evaluated at (the hit itself, a mesh face's
+//!    centroid under flat interpolation, or its three corners under Gouraud);
+//! 2. **local shading** of all those points at once, grouped by model, by the [`Shading`] —
+//!    [`Lecture`], the batched kernel of `illum_shading`, unless a caller supplies another —
+//!    with shadow rays answered in packets; under `gl` each evaluation is clamped to [0, 1]
+//!    as OpenGL clamps per vertex; Gouraud's three are interpolated;
+//! 3. **the secondary rays**, `I = I_local + k_r I_reflected + k_t I_transmitted`, below
+//!    `shading.max_depth`: all reflection and refraction rays of a level traced together and
+//!    shaded by this same function one level down;
+//! 4. **the atmosphere** on camera samples: [`DepthCue::apply`](illum_shading::DepthCue::apply)
+//!    or [`Fog::apply`](illum_shading::Fog::apply).
+//!
+//! and [`mean`] averages a pixel's samples. A sample's colour depends on nothing but its own
+//! ray and hit — the kernel's lanes do not look at their neighbours, shadow packets give the
+//! one-ray answers — so a tile, a row, a rasterizer bin or a pixel alone get the same bytes,
+//! and `explain`, which shades one pixel's samples with a recorder
+//! ([`Integrator::shade_samples_recorded`]), prints the render's own numbers.
+
+use crate::camera::CameraFrame;
+use crate::geometry::{Ray, Shape};
+use crate::scene::{Atmosphere, DepthDistance, Interpolation, Scene, ViewerMode};
+use crate::visibility::shadows::{ShadowEntry, Shadows};
+use crate::visibility::{Hit, Tracer};
+use illum_shading::{
+    reflect_dir, refract, schlick, schlick_f0, shade_batch_recorded, shade_each, Light, LightTerms,
+    Material, Model, NoRecord, PointBatch, Record, Settings, Shade, SurfacePoint, Unshadowed,
+    Vec3A, Visibility,
+};
+
+/// How the local model is evaluated at a batch of points: the parameter of the one pixel path.
+///
+/// The renderer is generic over it, so a variant of the lecture's equation (the teaching
+/// layer's, say) replaces the shading without a flag anywhere in the renderer. Every point of
+/// a call has the model `settings.model`.
+pub trait Shading: Sync {
+    /// Whether the shadow rays go in packets (`true`, the render) or one by one through the
+    /// BVH (the scalar reference). The answers are the same either way.
+    const PACKET_SHADOWS: bool = true;
+
+    /// `out[i]`: the local colour of `batch.point(i)` with `materials[batch.material(i)]` under
+    /// `lights`, asking `visible` which fraction of each light arrives, and handing each
+    /// light's numbers and each point's terms to `record`.
+    #[allow(clippy::too_many_arguments)]
+    fn shade<V: Visibility, R: Record>(
+        &self,
+        settings: &Settings,
+        materials: &[Material],
+        lights: &[Light],
+        batch: &PointBatch,
+        visible: V,
+        out: &mut [Vec3A],
+        record: &mut R,
+    );
+}
+
+/// The lecture's equation by the batched kernel ([`shade_batch_recorded`]): what renders use.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Lecture;
+
+impl Shading for Lecture {
+    #[inline]
+    fn shade<V: Visibility, R: Record>(
+        &self,
+        settings: &Settings,
+        materials: &[Material],
+        lights: &[Light],
+        batch: &PointBatch,
+        visible: V,
+        out: &mut [Vec3A],
+        record: &mut R,
+    ) {
+        shade_batch_recorded(settings, materials, lights, batch, visible, out, record);
+    }
+}
+
+/// The scalar reference: [`shade_each`] point by point, every shadow ray cast alone. The fast
+/// path is tested against it (`tests/fast_path.rs`).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct OnePoint;
+
+impl Shading for OnePoint {
+    const PACKET_SHADOWS: bool = false;
+
+    fn shade<V: Visibility, R: Record>(
+        &self,
+        settings: &Settings,
+        materials: &[Material],
+        lights: &[Light],
+        batch: &PointBatch,
+        mut visible: V,
+        out: &mut [Vec3A],
+        record: &mut R,
+    ) {
+        for (i, out) in out[..batch.len()].iter_mut().enumerate() {
+            let m = &materials[batch.material(i) as usize];
+            let shade = shade_each(
+                settings,
+                m,
+                lights,
+                &batch.point(i),
+                |l, s| visible.fraction(l, i, *s),
+                |t| record.light(i, t),
+            );
+            record.point(i, &shade);
+            *out = shade.color();
+        }
+    }
+}
+
+/// Everything about one camera sample: what `explain` prints and `--passes` sums.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    /// The camera ray.
+    pub ray: Ray,
+    /// What it hit, if anything.
+    pub hit: Option<Hit>,
+    /// The point the local model was evaluated at (a face's centroid under flat
+    /// interpolation), its normal on the side being shaded, and `V`.
+    pub point: Option<SurfacePoint>,
+    /// The geometric normal before it was turned towards the ray.
+    pub normal: Vec3A,
+    /// The terms of the lighting equation (Gouraud: interpolated from the corners).
+    pub shade: Shade,
+    /// Per-light numbers, in light order (empty under Gouraud, evaluated at the corners).
+    pub lights: Vec<LightTerms>,
+    /// The distance the depth cue or fog uses (eye-plane or radial).
+    pub depth: f32,
+    /// `s0` of the depth cue or `f` of fog; 1 without either.
+    pub s0: f32,
+    /// The local model's colour as the shading computed it (Gouraud: interpolated), the sum of
+    /// `shade`'s terms to within their rounding.
+    pub local: Vec3A,
+    /// The colour after lighting (and the per-vertex clamp under `gl`), before the rest.
+    pub lit: Vec3A,
+    /// `k_r I_reflected`.
+    pub reflected: Vec3A,
+    /// `k_t I_transmitted`.
+    pub transmitted: Vec3A,
+    /// The final colour of the sample.
+    pub color: Vec3A,
+}
+
+/// The mean of a pixel's samples, in their order: the sample itself when there is one, else
+/// their sum (left to right) divided by their number. Every driver averages with this.
+///
+/// ```
+/// use illum::integrator::mean;
+/// use glam::Vec3A;
+/// assert_eq!(mean(&[Vec3A::splat(0.25)]), Vec3A::splat(0.25));
+/// assert_eq!(mean(&[Vec3A::ZERO, Vec3A::ONE, Vec3A::ONE, Vec3A::ZERO]), Vec3A::splat(0.5));
+/// ```
+#[must_use]
+#[inline]
+pub fn mean(samples: &[Vec3A]) -> Vec3A {
+    match samples {
+        [one] => *one,
+        _ => samples.iter().fold(Vec3A::ZERO, |a, &b| a + b) / samples.len() as f32,
+    }
+}
+
+/// Composes samples' colours for one scene: the shading, and the rays it needs.
+pub struct Integrator<'a, S: Shading = Lecture> {
+    pub(crate) tracer: Tracer<'a>,
+    shading: S,
+    /// The scene's materials, contiguous, as the shading reads them.
+    materials: Vec<Material>,
+    /// `V` for an infinite viewer.
+    v_infinite: Vec3A,
+    /// Whether a hit can spawn a secondary ray: some material reflects or transmits, and
+    /// `max_depth > 0`.
+    any_secondary: bool,
+    /// Whether some hit is shaded at a triangle's three corners (Gouraud on a mesh).
+    any_gouraud: bool,
+}
+
+/// A thread's buffers for [`Integrator::shade_samples`], one set per level of the ray tree,
+/// kept across calls so the hot loop allocates nothing after the first tile.
+#[derive(Default)]
+pub struct Scratch {
+    levels: Vec<Level>,
+}
+
+#[derive(Default)]
+struct Level {
+    /// One group of points per shading model (indexed like `Model::ALL`).
+    groups: Vec<Group>,
+    /// Per sample of the level: what its colour is made of.
+    samples: Vec<State>,
+    /// The next level's rays, with the sample each belongs to and its weight.
+    next: Vec<(Ray, u32, Vec3A, Branch)>,
+    next_rays: Vec<Ray>,
+    next_hits: Vec<Option<Hit>>,
+    next_colors: Vec<Vec3A>,
+    shadows: Shadows,
+}
+
+/// Which secondary term a ray of the next level feeds.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Branch {
+    Reflected,
+    Transmitted,
+}
+
+#[derive(Default)]
+struct Group {
+    batch: PointBatch,
+    /// Per point of the batch: its sample and weight.
+    points: Vec<Point>,
+    /// Per point, where its shadow rays start (only with shadows).
+    shadow: Vec<ShadowEntry>,
+    colors: Vec<Vec3A>,
+}
+
+impl Group {
+    /// Add `point` of sample `sample` with material `material` (and, with `shadows`, where
+    /// its shadow rays start).
+    #[inline(always)]
+    fn add(
+        &mut self,
+        point: SurfacePoint,
+        material: usize,
+        sample: usize,
+        weight: Option<f32>,
+        shadows: Option<&Tracer>,
+    ) {
+        self.batch.push(&point, material as u32);
+        self.points.push(Point {
+            sample: sample as u32,
+            weight,
+        });
+        if let Some(tracer) = shadows {
+            self.shadow.push(ShadowEntry::at(tracer, point.p, point.n));
+        }
+    }
+}
+
+/// A point of a group's batch: the sample it belongs to and how it counts.
+#[derive(Clone, Copy)]
+struct Point {
+    sample: u32,
+    /// `None`: the sample's only evaluation (its lit colour is this one); `Some(w)`: one of
+    /// Gouraud's three corners, weighted `w`.
+    weight: Option<f32>,
+}
+
+/// One sample of a level, as it is put together.
+#[derive(Clone, Copy, Default)]
+struct State {
+    hit: bool,
+    p: Vec3A,
+    lit: Vec3A,
+    reflected: Vec3A,
+    transmitted: Vec3A,
+}
+
+/// Points a level traces at once at most; beyond, its secondary rays go in chunks, so the
+/// memory of a deep ray tree stays bounded.
+const CHUNK: usize = 4096;
+
+impl<'a> Integrator<'a> {
+    /// An integrator for `scene` with the lecture's shading.
+    #[must_use]
+    pub fn new(scene: &'a Scene) -> Integrator<'a> {
+        Integrator::with_shading(scene, Lecture)
+    }
+}
+
+impl<'a, S: Shading> Integrator<'a, S> {
+    /// An integrator for `scene` with `shading` in place of the lecture's.
+    #[must_use]
+    pub fn with_shading(scene: &'a Scene, shading: S) -> Integrator<'a, S> {
+        let tracer = Tracer::new(scene);
+        let v_infinite = -tracer.frame.forward;
+        Integrator {
+            tracer,
+            shading,
+            materials: scene.materials.iter().map(|m| m.material).collect(),
+            v_infinite,
+            any_secondary: scene.shading.max_depth > 0
+                && scene
+                    .materials
+                    .iter()
+                    .any(|m| m.material.k_r != Vec3A::ZERO || m.material.k_t != Vec3A::ZERO),
+            any_gouraud: scene.shading.interpolation == Interpolation::Gouraud
+                && scene
+                    .objects
+                    .iter()
+                    .any(|o| matches!(o.shape, Shape::Mesh(_))),
+        }
+    }
+
+    /// The scene.
+    #[must_use]
+    pub fn scene(&self) -> &'a Scene {
+        self.tracer.scene
+    }
+
+    /// The camera frame: where each image position's ray goes.
+    #[must_use]
+    pub fn frame(&self) -> &CameraFrame {
+        &self.tracer.frame
+    }
+
+    /// The image positions of pixel (`x`, `y`)'s samples, row by row: `(x + (a + 0.5)/N,
+    /// y + (b + 0.5)/N)` for `N = image.samples`; the centre alone when `N = 1`.
+    pub fn sample_positions(&self, x: u32, y: u32) -> impl Iterator<Item = (f32, f32)> {
+        let n = self.scene().image.samples;
+        let step = 1.0 / n as f32;
+        (0..n).flat_map(move |b| {
+            (0..n).map(move |a| {
+                (
+                    x as f32 + (a as f32 + 0.5) * step,
+                    y as f32 + (b as f32 + 0.5) * step,
+                )
+            })
+        })
+    }
+
+    /// The closest hit of a camera ray (from t = 0), one ray through the BVH: what the ray
+    /// caster's packets find for it.
+    #[must_use]
+    pub fn camera_hit(&self, ray: &Ray) -> Option<Hit> {
+        self.tracer.closest_hit(ray, 0.0, f32::INFINITY)
+    }
+
+    /// The colour of one sample at image position (`x`, `y`) in pixels (pixel (i, j)'s centre
+    /// is (i + 0.5, j + 0.5)): its ray, its closest hit, [`Integrator::shade_samples`].
+    #[must_use]
+    pub fn color_at(&self, x: f32, y: f32) -> Vec3A {
+        let ray = self.frame().ray(x, y);
+        let mut out = [Vec3A::ZERO];
+        self.shade_samples(
+            &[ray],
+            &[self.camera_hit(&ray)],
+            &mut out,
+            &mut Scratch::default(),
+        );
+        out[0]
+    }
+
+    /// The colour of pixel (`x`, `y`) by itself: its samples' rays, their closest hits one by
+    /// one, [`Integrator::shade_samples`], [`mean`]. The same bytes as a render's pixel.
+    #[must_use]
+    pub fn pixel(&self, x: u32, y: u32) -> Vec3A {
+        let rays: Vec<Ray> = self
+            .sample_positions(x, y)
+            .map(|(sx, sy)| self.frame().ray(sx, sy))
+            .collect();
+        let hits: Vec<Option<Hit>> = rays.iter().map(|r| self.camera_hit(r)).collect();
+        let mut colors = vec![Vec3A::ZERO; rays.len()];
+        self.shade_samples(&rays, &hits, &mut colors, &mut Scratch::default());
+        mean(&colors)
+    }
+
+    /// The colours of camera samples: `out[i]` is what `rays[i]` sees, given that it hits
+    /// `hits[i]` (`None`: the background; the ray is then not read).
+    ///
+    /// # Panics
+    /// If the three slices differ in length.
+    pub fn shade_samples(
+        &self,
+        rays: &[Ray],
+        hits: &[Option<Hit>],
+        out: &mut [Vec3A],
+        scratch: &mut Scratch,
+    ) {
+        assert!(rays.len() == hits.len() && hits.len() == out.len());
+        let levels = self.levels(scratch);
+        if self.plain(0) {
+            self.level::<false, true>(0, rays, hits, out, levels, &mut []);
+        } else {
+            self.level::<false, false>(0, rays, hits, out, levels, &mut []);
+        }
+    }
+
+    /// A level of scratch for each depth of the ray tree.
+    fn levels<'s>(&self, scratch: &'s mut Scratch) -> &'s mut [Level] {
+        let depths = self.scene().shading.max_depth as usize + 1;
+        if scratch.levels.len() < depths {
+            scratch.levels.resize_with(depths, Level::default);
+        }
+        &mut scratch.levels[..depths]
+    }
+
+    /// [`Integrator::shade_samples`], also giving every sample's [`Sample`]: the same
+    /// computation, so the numbers are those of the colours.
+    ///
+    /// # Panics
+    /// If the slices differ in length.
+    pub fn shade_samples_recorded(
+        &self,
+        rays: &[Ray],
+        hits: &[Option<Hit>],
+        out: &mut [Vec3A],
+        scratch: &mut Scratch,
+    ) -> Vec<Sample> {
+        assert!(rays.len() == hits.len() && hits.len() == out.len());
+        let mut samples: Vec<Sample> = rays
+            .iter()
+            .zip(hits)
+            .map(|(ray, hit)| Sample {
+                ray: *ray,
+                hit: *hit,
+                point: None,
+                normal: Vec3A::ZERO,
+                shade: Shade::default(),
+                lights: Vec::new(),
+                depth: f32::INFINITY,
+                s0: 1.0,
+                local: Vec3A::ZERO,
+                lit: Vec3A::ZERO,
+                reflected: Vec3A::ZERO,
+                transmitted: Vec3A::ZERO,
+                color: Vec3A::ZERO,
+            })
+            .collect();
+        let levels = self.levels(scratch);
+        self.level::<true, false>(0, rays, hits, out, levels, &mut samples);
+        samples
+    }
+
+    /// Whether a level at `depth` is nothing but the local model: no secondary rays, no
+    /// atmosphere (camera rays), no Gouraud corners to sum; then the shading's colours are the
+    /// samples' colours, written straight out.
+    fn plain(&self, depth: u32) -> bool {
+        !self.any_secondary && !self.any_gouraud && (depth > 0 || self.scene().atmosphere.is_none())
+    }
+
+    /// Shade one level of the ray tree: `rays` and their `hits` at recursion depth `depth`
+    /// (0: camera rays) into `out`. With `RECORD` (camera rays only), `records[i]` gets
+    /// sample `i`'s numbers. `PLAIN` is [`Integrator::plain`]`(depth)`, as a constant so that
+    /// its level compiles to the lighting alone.
+    fn level<const RECORD: bool, const PLAIN: bool>(
+        &self,
+        depth: u32,
+        rays: &[Ray],
+        hits: &[Option<Hit>],
+        out: &mut [Vec3A],
+        levels: &mut [Level],
+        records: &mut [Sample],
+    ) {
+        let scene = self.scene();
+        let (lv, deeper) = levels
+            .split_first_mut()
+            .expect("a level of scratch for every depth up to max_depth");
+        if lv.groups.len() != Model::ALL.len() {
+            lv.groups = (0..Model::ALL.len()).map(|_| Group::default()).collect();
+        }
+        let primary = depth == 0;
+        let shadows = scene.shading.shadows;
+        // Nothing but the local model (no secondary rays, no atmosphere, nothing recorded):
+        // the kernel's colours are the samples' colours, written straight out.
+        debug_assert!(!PLAIN || (!RECORD && self.plain(depth)));
+        // The declared uniform V of a camera level, for Blinn's H formed once per light.
+        let uniform_view = match scene.shading.viewer {
+            _ if !primary => None,
+            ViewerMode::Infinite => Some(self.v_infinite),
+            ViewerMode::Local if self.frame().orthographic => Some(-self.frame().forward),
+            ViewerMode::Local => None,
+        };
+        for g in &mut lv.groups {
+            g.batch.clear();
+            g.batch.set_uniform_view(uniform_view);
+            g.points.clear();
+            g.shadow.clear();
+        }
+        lv.samples.clear();
+        if !PLAIN {
+            lv.samples.resize(rays.len(), State::default());
+        }
+        lv.next.clear();
+
+        // 1. The points each hit is evaluated at.
+        for (i, (ray, hit)) in rays.iter().zip(hits).enumerate() {
+            let Some(hit) = hit else {
+                out[i] = scene.image.background;
+                if RECORD {
+                    records[i].lit = scene.image.background;
+                    records[i].color = scene.image.background;
+                }
+                continue;
+            };
+            let sf = self.surface(ray, hit);
+            let shape = &scene.objects[hit.object].shape;
+            let g = &mut lv.groups[model_index(sf.settings.model)];
+            let tracer = (shadows).then_some(&self.tracer);
+            let mut add = |point: SurfacePoint, weight: Option<f32>| {
+                g.add(point, sf.material, i, weight, tracer);
+                point
+            };
+            let point = match (shape, scene.shading.interpolation) {
+                (Shape::Mesh(mesh), Interpolation::Flat) => {
+                    let [a, b, c] = mesh.corners(hit.shape.triangle);
+                    let centroid = (a + b + c) / 3.0;
+                    let v = self.view_at(centroid, ray, primary);
+                    add(SurfacePoint::new(centroid, sf.facing * sf.normal, v), None)
+                }
+                (Shape::Mesh(mesh), Interpolation::Gouraud) => {
+                    let tri = hit.shape.triangle;
+                    let corners = mesh.corners(tri);
+                    let normals = mesh.corner_normals(tri);
+                    let w = [1.0 - hit.shape.u - hit.shape.v, hit.shape.u, hit.shape.v];
+                    for k in 0..3 {
+                        let v = self.view_at(corners[k], ray, primary);
+                        add(
+                            SurfacePoint::new(corners[k], sf.facing * normals[k], v),
+                            Some(w[k]),
+                        );
+                    }
+                    let n = sf.facing * mesh.shading_normal(tri, hit.shape.u, hit.shape.v);
+                    SurfacePoint::new(sf.p, n, self.view_at(sf.p, ray, primary))
+                }
+                (shape, _) => {
+                    let n = self.smooth_normal(shape, hit, sf.facing, sf.normal);
+                    add(
+                        SurfacePoint::new(sf.p, n, self.view_at(sf.p, ray, primary)),
+                        None,
+                    )
+                }
+            };
+            if !PLAIN {
+                lv.samples[i] = State {
+                    hit: true,
+                    p: sf.p,
+                    ..State::default()
+                };
+            }
+            if RECORD {
+                records[i].point = Some(point);
+                records[i].normal = sf.normal;
+            }
+            // The secondary rays this hit sends, if any.
+            if !PLAIN && depth < scene.shading.max_depth && self.any_secondary {
+                self.secondary(
+                    ray,
+                    sf.p,
+                    sf.side * sf.normal,
+                    sf.normal,
+                    sf.material,
+                    i,
+                    &mut lv.next,
+                );
+            }
+        }
+
+        // 2. Local shading, model by model.
+        for (k, g) in lv.groups.iter_mut().enumerate() {
+            if g.batch.is_empty() {
+                continue;
+            }
+            let model = Model::ALL[k];
+            let mut settings = scene.shading.settings;
+            settings.model = model;
+            g.colors.resize(g.batch.len(), Vec3A::ZERO);
+            let (batch, colors) = (&g.batch, &mut g.colors);
+            if RECORD {
+                let mut rec = SampleRecorder {
+                    points: &g.points,
+                    records: &mut *records,
+                };
+                self.shade_group(
+                    &settings,
+                    batch,
+                    &g.shadow,
+                    &mut lv.shadows,
+                    colors,
+                    &mut rec,
+                );
+            } else {
+                self.shade_group(
+                    &settings,
+                    batch,
+                    &g.shadow,
+                    &mut lv.shadows,
+                    colors,
+                    &mut NoRecord,
+                );
+            }
+            for (pt, &raw) in g.points.iter().zip(colors.iter()) {
+                let c = if model == Model::Gl {
+                    raw.clamp(Vec3A::ZERO, Vec3A::ONE)
+                } else {
+                    raw
+                };
+                if PLAIN {
+                    out[pt.sample as usize] = c;
+                    continue;
+                }
+                let s = &mut lv.samples[pt.sample as usize];
+                match pt.weight {
+                    None => s.lit = c,
+                    Some(w) => s.lit += w * c,
+                }
+                if RECORD {
+                    let r = &mut records[pt.sample as usize];
+                    match pt.weight {
+                        None => r.local = raw,
+                        Some(w) => r.local += w * raw,
+                    }
+                }
+            }
+        }
+
+        // 3. The secondary rays, a level at a time (in chunks for a deep tree).
+        if !lv.next.is_empty() {
+            for chunk in lv.next.chunks(CHUNK) {
+                lv.next_rays.clear();
+                lv.next_rays.extend(chunk.iter().map(|n| n.0));
+                lv.next_hits.clear();
+                lv.next_hits.extend(lv.next_rays.iter().map(|r| {
+                    self.tracer
+                        .closest_hit(r, self.tracer.epsilon, f32::INFINITY)
+                }));
+                lv.next_colors.resize(chunk.len(), Vec3A::ZERO);
+                let colors = &mut lv.next_colors[..chunk.len()];
+                if self.plain(depth + 1) {
+                    self.level::<false, true>(
+                        depth + 1,
+                        &lv.next_rays,
+                        &lv.next_hits,
+                        colors,
+                        deeper,
+                        &mut [],
+                    );
+                } else {
+                    self.level::<false, false>(
+                        depth + 1,
+                        &lv.next_rays,
+                        &lv.next_hits,
+                        colors,
+                        deeper,
+                        &mut [],
+                    );
+                }
+                for (n, &c) in chunk.iter().zip(colors.iter()) {
+                    let s = &mut lv.samples[n.1 as usize];
+                    match n.3 {
+                        Branch::Reflected => s.reflected = n.2 * c,
+                        Branch::Transmitted => s.transmitted = n.2 * c,
+                    }
+                }
+            }
+        }
+
+        // 4. The sum, then the atmosphere on camera samples.
+        if PLAIN {
+            return;
+        }
+        for (i, s) in lv.samples.iter().enumerate() {
+            if !s.hit {
+                continue;
+            }
+            let total = s.lit + s.reflected + s.transmitted;
+            let (z, s0, color) = if primary {
+                self.atmosphere(s.p, total)
+            } else {
+                (hits[i].map_or(0.0, |h| h.t), 1.0, total)
+            };
+            out[i] = color;
+            if RECORD {
+                let r = &mut records[i];
+                r.depth = z;
+                r.s0 = s0;
+                r.lit = s.lit;
+                r.reflected = s.reflected;
+                r.transmitted = s.transmitted;
+                r.color = color;
+            }
+        }
+    }
+
+    /// Shade one group (one model) with the visibility the scene and the shading ask for.
+    fn shade_group<R: Record>(
+        &self,
+        settings: &Settings,
+        batch: &PointBatch,
+        shadow: &[ShadowEntry],
+        shadows: &mut Shadows,
+        out: &mut [Vec3A],
+        record: &mut R,
+    ) {
+        let scene = self.scene();
+        let (materials, lights) = (&self.materials[..], &scene.lights[..]);
+        if !scene.shading.shadows || settings.model == Model::Ambient {
+            self.shading
+                .shade(settings, materials, lights, batch, Unshadowed, out, record);
+        } else if S::PACKET_SHADOWS {
+            let visible = shadows.packets(&self.tracer, shadow);
+            self.shading
+                .shade(settings, materials, lights, batch, visible, out, record);
+        } else {
+            let visible = shadows.one_by_one(&self.tracer, shadow);
+            self.shading
+                .shade(settings, materials, lights, batch, visible, out, record);
+        }
+    }
+}
+
+/// What [`Integrator::surface`] finds at a hit.
+struct Surface {
+    p: Vec3A,
+    /// The shape's outward geometric normal.
+    normal: Vec3A,
+    /// The side the ray came from: 1 outside, −1 inside.
+    side: f32,
+    material: usize,
+    settings: Settings,
+    /// The sign the shading normal gets (see [`Integrator::surface`]).
+    facing: f32,
+}
+
+impl<S: Shading> Integrator<'_, S> {
+    /// The surface a ray's hit shades: the point, the outward normal, the side the ray came
+    /// from (±1), the material and its settings, and `facing`, the sign the shading normal gets:
+    /// turned to the ray, outside `gl`, whose one-sided lighting shades a back face with its
+    /// front normal as OpenGL does.
+    #[inline]
+    fn surface(&self, ray: &Ray, hit: &Hit) -> Surface {
+        let scene = self.scene();
+        let shape = &scene.objects[hit.object].shape;
+        let p = ray.at(hit.t);
+        let normal = shape.normal_at(p, &hit.shape);
+        let side = if normal.dot(ray.dir) > 0.0 { -1.0 } else { 1.0 };
+        let material = self.tracer.material_index(hit);
+        let settings = scene.settings_for(material);
+        let facing = if settings.model == Model::Gl {
+            1.0
+        } else {
+            side
+        };
+        Surface {
+            p,
+            normal,
+            side,
+            material,
+            settings,
+            facing,
+        }
+    }
+
+    /// The shading normal of a hit shaded at its own point (not flat or Gouraud): a mesh's
+    /// interpolated normal, another shape's `normal`, times `facing`.
+    #[inline]
+    fn smooth_normal(&self, shape: &Shape, hit: &Hit, facing: f32, normal: Vec3A) -> Vec3A {
+        match shape {
+            Shape::Mesh(mesh) => {
+                facing * mesh.shading_normal(hit.shape.triangle, hit.shape.u, hit.shape.v)
+            }
+            _ => facing * normal,
+        }
+    }
+
+    /// `V` at `p`: back along the camera ray for a local viewer (towards the eye in
+    /// perspective, the constant view direction in orthographic), the constant for an infinite
+    /// one. For a secondary ray it is always back along that ray.
+    #[inline]
+    fn view_at(&self, p: Vec3A, ray: &Ray, primary: bool) -> Vec3A {
+        match self.scene().shading.viewer {
+            _ if !primary => -ray.dir,
+            ViewerMode::Infinite => self.v_infinite,
+            ViewerMode::Local if self.frame().orthographic => -ray.dir,
+            ViewerMode::Local => (self.frame().eye - p).normalize_or(-ray.dir),
+        }
+    }
+
+    /// The reflected and transmitted rays of a hit at `p` and their weights `k_r` and `k_t`,
+    /// onto `next` for sample `sample`; `n` is the geometric normal on the side the ray came
+    /// from and `outward` the shape's outward normal. Inside/outside is the sign of
+    /// `outward·d`: entering, `η = 1/ior`; leaving, `η = ior`. Total internal reflection sends
+    /// the transmitted share into the reflected ray. With Fresnel (MTL illum 5 and 7, or
+    /// `shading.fresnel`), Schlick's F splits the energy: reflected `F (k_r + k_t)`,
+    /// transmitted `(1 − F) k_t`.
+    #[allow(clippy::too_many_arguments)]
+    fn secondary(
+        &self,
+        ray: &Ray,
+        p: Vec3A,
+        n: Vec3A,
+        outward: Vec3A,
+        material: usize,
+        sample: usize,
+        next: &mut Vec<(Ray, u32, Vec3A, Branch)>,
+    ) {
+        let named = &self.scene().materials[material];
+        let material = &named.material;
+        let (k_r, k_t) = (material.k_r, material.k_t);
+        if k_r == Vec3A::ZERO && k_t == Vec3A::ZERO {
+            return;
+        }
+        let entering = outward.dot(ray.dir) < 0.0;
+        let eta = if entering {
+            1.0 / material.ior
+        } else {
+            material.ior
+        };
+        let cos_i = (-ray.dir.dot(n)).clamp(0.0, 1.0);
+        // The refracted direction, also needed for the Fresnel angle when nothing transmits.
+        let direction = refract(ray.dir, n, eta);
+        let refracted = if k_t == Vec3A::ZERO { None } else { direction };
+        let (mut w_r, mut w_t) = (k_r, k_t);
+        if named.fresnel || self.scene().shading.fresnel {
+            let (eta_i, eta_t) = if entering {
+                (1.0, material.ior)
+            } else {
+                (material.ior, 1.0)
+            };
+            let f = match direction {
+                // Total internal reflection: everything reflects.
+                None => 1.0,
+                // Schlick's form takes the angle on the side of the lower index.
+                Some(t) => {
+                    let cos = if eta_i > eta_t {
+                        t.dot(-n).abs()
+                    } else {
+                        cos_i
+                    };
+                    schlick(cos, schlick_f0(eta_i, eta_t))
+                }
+            };
+            w_r = f * (k_r + k_t);
+            w_t = (1.0 - f) * k_t;
+        }
+        if direction.is_none() {
+            // Total internal reflection: the transmitted share goes into the reflection.
+            w_r += w_t;
+            w_t = Vec3A::ZERO;
+        }
+        let sample = sample as u32;
+        if w_r != Vec3A::ZERO {
+            let r = Ray::new(
+                p + n * self.tracer.offset_at(p),
+                reflect_dir(ray.dir, n).normalize(),
+            );
+            next.push((r, sample, w_r, Branch::Reflected));
+        }
+        if let Some(t) = refracted {
+            if w_t != Vec3A::ZERO {
+                let r = Ray::new(p - n * self.tracer.offset_at(p), t);
+                next.push((r, sample, w_t, Branch::Transmitted));
+            }
+        }
+    }
+
+    /// Depth cue or fog on a camera sample's colour: the distance used, the scale, the result.
+    fn atmosphere(&self, p: Vec3A, c: Vec3A) -> (f32, f32, Vec3A) {
+        let frame = self.frame();
+        let eye_plane = (p - frame.eye).dot(frame.forward);
+        match &self.scene().atmosphere {
+            None => (eye_plane, 1.0, c),
+            Some(Atmosphere::DepthCue(cue, distance)) => {
+                let z0 = match distance {
+                    DepthDistance::EyePlane => eye_plane,
+                    DepthDistance::Radial => (p - frame.eye).length(),
+                };
+                (z0, cue.s0(z0), cue.apply(c, z0))
+            }
+            Some(Atmosphere::Fog(fog)) => {
+                (eye_plane, fog.factor(eye_plane), fog.apply(c, eye_plane))
+            }
+        }
+    }
+}
+
+/// Records camera samples' local terms as the kernel hands them out: a point's lights and
+/// terms go to its sample, Gouraud's three corners' terms weighted (their lights are not kept).
+struct SampleRecorder<'r> {
+    points: &'r [Point],
+    records: &'r mut [Sample],
+}
+
+impl Record for SampleRecorder<'_> {
+    fn light(&mut self, point: usize, terms: &LightTerms) {
+        let pt = self.points[point];
+        if pt.weight.is_none() {
+            self.records[pt.sample as usize].lights.push(*terms);
+        }
+    }
+
+    fn point(&mut self, point: usize, shade: &Shade) {
+        let pt = self.points[point];
+        let s = &mut self.records[pt.sample as usize].shade;
+        match pt.weight {
+            None => *s = *shade,
+            Some(w) => {
+                s.emission += w * shade.emission;
+                s.ambient += w * shade.ambient;
+                s.diffuse += w * shade.diffuse;
+                s.specular += w * shade.specular;
+            }
+        }
+    }
+}
+
+fn model_index(model: Model) -> usize {
+    Model::ALL
+        .iter()
+        .position(|&m| m == model)
+        .expect("Model::ALL lists every model")
+}
