@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# The scale-out examples (docs/scale-out.md, examples/scale-out/), run for real on this machine
-# and compared byte for byte with one full render:
+# The scale-out examples (docs/scale-out.md, examples/scale-out/) that need no scheduler, run
+# for real on this machine and compared byte for byte with one full render:
 #   1. parallel-regions.sh: a 4 × 3 grid of regions with GNU parallel, or xargs -P without it;
-#   2. slurm-sweep.sh and slurm-regions.sh, task by task with the variables Slurm sets;
-#   3. k8s-indexed-job.yaml: the container's command, read from the YAML, for every completion
+#   2. k8s-indexed-job.yaml: the container's command, read from the YAML, for every completion
 #      index (and the merge job's), with the paths of the image pointed at this checkout.
-# Needs bash, coreutils and the workspace; python3 with PyYAML for step 3 (skipped without).
+# The Slurm examples run on a real one-node cluster in slurm.sh.
+# Needs bash, coreutils and the workspace; python3 with PyYAML for step 2 (skipped without).
 # Installs nothing.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -26,31 +26,7 @@ ILLUM=$illum JOBS=2 bash examples/scale-out/parallel-regions.sh scenes/colored.t
   -o "$work/full.png"
 same "$work/parallel.png" "$work/full.png" "parallel-regions.sh (4×3 regions, merged)"
 
-# 2a. The Slurm sweep, as a 4-task array, against the whole sweep in one process.
-for t in 0 1 2 3; do
-  SLURM_ARRAY_TASK_ID=$t SLURM_ARRAY_TASK_COUNT=4 ILLUM=$illum FRAMES=10 \
-    OUT="$work/slurm/n.png" EXTRA="-q --width 48 --height 48" bash examples/scale-out/slurm-sweep.sh
-done
-mkdir -p "$work/whole"
-"$illum" render -q examples/scale-out/sphere.toml --width 48 --height 48 \
-  --sweep material.white.n=1..200 --sweep-scale log --frames 10 -o "$work/whole/n.png"
-[ "$(ls "$work/slurm" | wc -l)" = 10 ] || { echo "scale-out: slurm-sweep.sh wrote $(ls "$work/slurm" | wc -l) frames, expected 10" >&2; exit 1; }
-for f in "$work"/whole/*.png; do
-  cmp "$f" "$work/slurm/$(basename "$f")"
-done
-echo "scale-out: slurm-sweep.sh (10 frames over 4 tasks): identical to the whole sweep"
-
-# 2b. The Slurm poster: 12 tasks, then the merge the dependent job runs.
-for t in $(seq 0 11); do
-  (cd "$work" && SLURM_SUBMIT_DIR=$root SLURM_ARRAY_TASK_ID=$t ILLUM=$illum \
-    SCENE=$root/scenes/depth-cue.toml WIDTH=120 HEIGHT=80 EXTRA=-q \
-    bash "$root/examples/scale-out/slurm-regions.sh")
-done
-"$illum" merge -q "$work"/poster.parts/*.png -o "$work/poster.png"
-"$illum" render -q scenes/depth-cue.toml --width 120 --height 80 -o "$work/poster-full.png"
-same "$work/poster.png" "$work/poster-full.png" "slurm-regions.sh (12 tasks, merged)"
-
-# 3. The Kubernetes Indexed Job's command, index by index.
+# 2. The Kubernetes Indexed Job's command, index by index.
 if python3 -c 'import yaml' 2>/dev/null; then
   mkdir -p "$work/bin" "$work/k8s"
   ln -s "$illum" "$work/bin/illum"

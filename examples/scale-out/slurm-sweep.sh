@@ -12,8 +12,10 @@
 #   sbatch examples/scale-out/slurm-sweep.sh                 # from the repository, on a shared file system
 #   sbatch --array=0-39 examples/scale-out/slurm-sweep.sh    # more, smaller tasks
 #
-# Without Slurm, one task at a time (what .ci/checks/scale-out.sh does):
+# Without Slurm, one task at a time:
 #   SLURM_ARRAY_TASK_ID=3 SLURM_ARRAY_TASK_COUNT=10 bash examples/scale-out/slurm-sweep.sh
+# On a one-node cluster (slurm-one-node.sh; what .ci/checks/slurm.sh does):
+#   sbatch --wait --array=0-3 --cpus-per-task=1 examples/scale-out/slurm-sweep.sh
 #
 # Environment (all optional): ILLUM the binary (default `illum`); SCENE (default the single
 # Phong sphere); SWEEP KEY=FROM..TO (default material.white.n=1..200); SCALE linear|log
