@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use illum::film::{write_atomically, Compression};
+use illum::scene::{Axis, Framing, UpGuess, UpReason, View};
 use illum::{render_png, RenderOptions, Scene};
 use illum_shading::Model;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -92,9 +93,57 @@ struct RenderArgs {
     /// OUT-NAME.png, and all with the beauty as layers of a float OUT.exr.
     #[arg(long, value_delimiter = ',', value_name = "LIST")]
     passes: Vec<String>,
+    /// --up and --view, for an OBJ model.
+    #[command(flatten)]
+    obj: ObjArgs,
     /// --set, sweeps, frame ranges and regions (see docs/scale-out.md).
     #[command(flatten)]
     scale: scale::ScaleArgs,
+}
+
+/// How an OBJ model given alone is framed (docs/scene-format.md, "OBJ files on the command
+/// line"). Errors with a scene file, which has its own camera.
+#[derive(clap::Args, Clone, Copy, Debug, Default)]
+pub(crate) struct ObjArgs {
+    /// For an OBJ model: which way is up, x, y, z, -x, -y or -z. Default: y or z, guessed from
+    /// the model: the side it can stand on, else the axis its lowest point is at 0 along, else
+    /// the one it is clearly taller along, else y. With z up, the front faces −y.
+    #[arg(long, value_name = "AXIS", allow_hyphen_values = true, value_parser = parse_axis)]
+    up: Option<Axis>,
+    /// For an OBJ model: where the camera looks from, front, back, left, right, top or iso.
+    /// Default: from the front, a little above and to the right.
+    #[arg(long, value_name = "VIEW", value_parser = parse_view)]
+    view: Option<View>,
+}
+
+impl ObjArgs {
+    /// An error unless `scene` is an OBJ model (or neither option is given).
+    fn check(&self, scene: Option<&Path>) -> Result<(), Failure> {
+        let given = match (self.up, self.view) {
+            (Some(_), _) => "--up",
+            (None, Some(_)) => "--view",
+            (None, None) => return Ok(()),
+        };
+        if scene.is_some_and(is_obj) {
+            return Ok(());
+        }
+        let what = scene.map_or_else(
+            || "the built-in scene".to_owned(),
+            |p| format!("the scene file {}", p.display()),
+        );
+        Err(Failure::bad_input(miette::miette!(
+            "{given} frames an OBJ model given alone, but this is {what}: expected model.obj \
+             (a scene file sets its own camera)"
+        )))
+    }
+}
+
+fn parse_axis(s: &str) -> Result<Axis, String> {
+    s.parse()
+}
+
+fn parse_view(s: &str) -> Result<View, String> {
+    s.parse()
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -196,13 +245,17 @@ fn main() -> ExitCode {
 }
 
 fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
+    args.obj.check(args.scene.as_deref())?;
     if args.scale.is_scaled() {
         return scale::render_scaled(args, quiet);
     }
     let load_start = Instant::now();
     let mut scene = match &args.scene {
-        _ if !args.scale.overrides.set.is_empty() => scale::load_overridden(args)?,
-        Some(path) if is_obj(path) => obj_scene(path, args.dump_scene.as_deref())?,
+        _ if !args.scale.overrides.set.is_empty() => scale::load_overridden(args, quiet)?,
+        Some(path) if is_obj(path) => {
+            let text = obj_scene_text(path, args.dump_scene.as_deref(), args.obj, quiet)?;
+            obj_scene_from_text(path, &text)?
+        }
         Some(path) => {
             if let Some(dump) = &args.dump_scene {
                 let text = std::fs::read(path).map_err(|e| {
@@ -344,15 +397,28 @@ fn is_obj(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
 }
 
-/// The scene for an OBJ given alone: framed, lit, with its MTL materials or clay. With
-/// `dump`, the scene file is also written there, its model path relative to it.
+/// The scene for an OBJ given alone: framed (its up axis guessed, the default view), lit,
+/// with its MTL materials or clay. With `dump`, the scene file is also written there, its
+/// model path relative to it.
 fn obj_scene(path: &Path, dump: Option<&Path>) -> Result<Scene, Failure> {
-    let text = obj_scene_text(path, dump)?;
-    Scene::from_toml(&format!("(scene for {})", path.display()), &text).map_err(Failure::bad_input)
+    let text = obj_scene_text(path, dump, ObjArgs::default(), true)?;
+    obj_scene_from_text(path, &text)
 }
 
-/// The text of [`obj_scene`], its model path absolute (and the dump, as there).
-fn obj_scene_text(path: &Path, dump: Option<&Path>) -> Result<String, Failure> {
+/// [`obj_scene_text`]'s scene, read.
+fn obj_scene_from_text(path: &Path, text: &str) -> Result<Scene, Failure> {
+    Scene::from_toml(&format!("(scene for {})", path.display()), text).map_err(Failure::bad_input)
+}
+
+/// The text of [`obj_scene`] framed as `obj` says, its model path absolute (and the dump, as
+/// there). Unless `quiet`, a guess of an up axis other than y is noted on
+/// stderr, with how to choose another.
+fn obj_scene_text(
+    path: &Path,
+    dump: Option<&Path>,
+    obj: ObjArgs,
+    quiet: bool,
+) -> Result<String, Failure> {
     let model = illum::mesh::obj::load_obj(path)
         .map_err(|e| Failure::bad_input(mesh_report::mesh_report(e)))?;
     if model.triangles.is_empty() {
@@ -366,8 +432,24 @@ fn obj_scene_text(path: &Path, dump: Option<&Path>) -> Result<String, Failure> {
         .iter()
         .fold(illum::geometry::Aabb::EMPTY, |b, &p| b.grow(p));
     let clay = model.triangles.iter().all(|t| t.material.is_none());
+    let up = obj.up.map_or_else(
+        || {
+            let triangles: Vec<[u32; 3]> = model.triangles.iter().map(|t| t.v).collect();
+            illum::scene::guess_up(&model.positions, &triangles)
+        },
+        UpGuess::given,
+    );
+    if !quiet && up.reason != UpReason::Given && up.up != Axis::Y {
+        eprintln!(
+            "illum: {}: framed with {} up ({}); --up y to frame it y-up",
+            path.display(),
+            up.up,
+            up.explain()
+        );
+    }
+    let framing = Framing { up, view: obj.view };
     let absolute = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
-    let text = illum::scene::obj_scene_toml(&absolute.to_string_lossy(), &bounds, clay);
+    let text = illum::scene::obj_scene_toml(&absolute.to_string_lossy(), &bounds, clay, framing);
     if let Some(dump) = dump {
         let dir = dump
             .parent()
@@ -378,7 +460,7 @@ fn obj_scene_text(path: &Path, dump: Option<&Path>) -> Result<String, Failure> {
             |_| absolute.to_string_lossy().into_owned(),
             |r| r.to_string_lossy().into_owned(),
         );
-        let dumped = illum::scene::obj_scene_toml(&shown, &bounds, clay);
+        let dumped = illum::scene::obj_scene_toml(&shown, &bounds, clay, framing);
         write_atomically(dump, dumped.as_bytes()).map_err(|e| {
             Failure::failed(miette::miette!("{}: cannot write: {e}", dump.display()))
         })?;

@@ -2,7 +2,7 @@
 //! and deterministic, so an existing scheduler (Slurm arrays, Kubernetes Indexed Jobs, GNU
 //! parallel) can spread it over machines. See docs/scale-out.md.
 
-use crate::{is_obj, obj_scene_text, with_progress, Failure, RenderArgs};
+use crate::{is_obj, obj_scene_text, with_progress, Failure, ObjArgs, RenderArgs};
 use illum::film::{
     encode_png, fnv1a64, merge_files, sidecar_path, write_atomically, ApngWriter, PartInfo,
 };
@@ -96,9 +96,13 @@ pub struct SceneSource {
     pub base: PathBuf,
 }
 
-/// The text of the scene `render` was given: a file, the scene built for an OBJ, or the
-/// built-in scene as scenes/phong-grid.toml (which renders the same bytes).
-pub fn scene_source(scene: Option<&Path>) -> Result<SceneSource, Failure> {
+/// The text of the scene `render` was given: a file, the scene built for an OBJ (framed as
+/// `obj` says), or the built-in scene as scenes/phong-grid.toml (which renders the same bytes).
+pub fn scene_source(
+    scene: Option<&Path>,
+    obj: ObjArgs,
+    quiet: bool,
+) -> Result<SceneSource, Failure> {
     match scene {
         None => Ok(SceneSource {
             label: "scenes/phong-grid.toml (the built-in scene)".to_owned(),
@@ -107,7 +111,7 @@ pub fn scene_source(scene: Option<&Path>) -> Result<SceneSource, Failure> {
         }),
         Some(path) if is_obj(path) => Ok(SceneSource {
             label: format!("(scene for {})", path.display()),
-            text: obj_scene_text(path, None)?,
+            text: obj_scene_text(path, None, obj, quiet)?,
             base: PathBuf::from("."),
         }),
         Some(path) => {
@@ -130,9 +134,9 @@ pub fn scene_source(scene: Option<&Path>) -> Result<SceneSource, Failure> {
 
 /// `render --set …` without a sweep or a region: the scene with its overrides; with
 /// `--dump-scene`, the overridden scene is what is written.
-pub fn load_overridden(args: &RenderArgs) -> Result<Scene, Failure> {
+pub fn load_overridden(args: &RenderArgs, quiet: bool) -> Result<Scene, Failure> {
     let overrides = args.scale.overrides.overrides()?;
-    let source = scene_source(args.scene.as_deref())?;
+    let source = scene_source(args.scene.as_deref(), args.obj, quiet)?;
     let done = load_with_overrides(&source.label, &source.text, &source.base, &overrides)
         .map_err(Failure::bad_input)?;
     if let Some(dump) = &args.dump_scene {
@@ -217,7 +221,7 @@ pub fn render_scaled(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
         .as_deref()
         .map(|r| Region::parse(r).map_err(|m| bad(format!("--region {m}"))))
         .transpose()?;
-    let source = scene_source(args.scene.as_deref())?;
+    let source = scene_source(args.scene.as_deref(), args.obj, quiet)?;
     let compression = crate::compression_of(args.compression);
     // One unit of work: frame `frame` of the sweep (or the one image), the region or all of it.
     let job = |frame: Option<u32>| -> Result<Rendered, Failure> {

@@ -39,6 +39,9 @@ pub struct ExplainArgs {
     /// Shading model (overrides the scene).
     #[arg(long, value_enum, value_name = "M")]
     model: Option<ModelArg>,
+    /// --up and --view, for an OBJ model, as `render` takes them.
+    #[command(flatten)]
+    obj: crate::ObjArgs,
 }
 
 fn parse_pixel(s: &str) -> Result<(u32, u32), String> {
@@ -94,8 +97,12 @@ pub fn figure_command(args: &FigureArgs, quiet: bool) -> Result<(), Failure> {
 }
 
 pub fn explain_command(args: &ExplainArgs) -> Result<(), Failure> {
+    args.obj.check(args.scene.as_deref())?;
     let mut scene = match &args.scene {
-        Some(p) if crate::is_obj(p) => crate::obj_scene(p, None)?,
+        Some(p) if crate::is_obj(p) => {
+            let text = crate::obj_scene_text(p, None, args.obj, true)?;
+            crate::obj_scene_from_text(p, &text)?
+        }
         Some(p) => Scene::load(p).map_err(Failure::bad_input)?,
         None => Scene::phong_grid(),
     };

@@ -11,7 +11,10 @@ pub(crate) mod raw;
 mod sweep;
 mod validate;
 
-pub use auto::obj_scene_toml;
+pub use auto::{
+    frame_model, guess_up, obj_scene_toml, AutoCamera, Axis, Framing, ModelFrame, UpGuess,
+    UpReason, View,
+};
 pub use error::{Invalid, Location, SceneError};
 pub use overrides::{
     apply_overrides, load_with_overrides, Overridden, Override, SetError, PHONG_GRID_TOML,
