@@ -372,3 +372,327 @@ fn passes_are_written_as_pngs_and_one_exr() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("`shine`"), "{}", stderr(&o));
 }
+
+/// A box from (1, 2, 3) to (3, 4, 5): its centre C is (2, 3, 4) and half its diagonal r is √3,
+/// so every view puts the eye at distance d = 0.9·√3 / sin 20° from C (docs/scene-format.md,
+/// "OBJ files on the command line").
+const BOX_OBJ: &str = "v 1 2 3\nv 3 2 3\nv 3 4 3\nv 1 4 3\nv 1 2 5\nv 3 2 5\nv 3 4 5\nv 1 4 5\n\
+f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 4 8 7 3\nf 1 5 8 4\nf 2 3 7 6\n";
+
+/// The dumped scene's `[camera]` eye, look_at and up and its two lights' directions.
+fn dumped_frame(path: &Path) -> [[f64; 3]; 5] {
+    let text = std::fs::read_to_string(path).unwrap();
+    let v: toml::Value = toml::from_str(&text).unwrap();
+    let vec3 = |x: &toml::Value| -> [f64; 3] {
+        let a = x.as_array().unwrap();
+        [0, 1, 2].map(|i| {
+            a[i].as_float()
+                .or(a[i].as_integer().map(|n| n as f64))
+                .unwrap()
+        })
+    };
+    let camera = &v["camera"];
+    let lights = v["light"].as_array().unwrap();
+    [
+        vec3(&camera["eye"]),
+        vec3(&camera["look_at"]),
+        vec3(&camera["up"]),
+        vec3(&lights[0]["direction"]),
+        vec3(&lights[1]["direction"]),
+    ]
+}
+
+fn assert_near(what: &str, got: [f64; 3], expected: [f64; 3]) {
+    let off = (0..3)
+        .map(|i| (got[i] - expected[i]).abs())
+        .fold(0.0, f64::max);
+    assert!(off < 1e-4, "{what}: got {got:?}, expected {expected:?}");
+}
+
+#[test]
+fn up_and_view_put_the_camera_where_the_docs_say() {
+    let d = temp_dir("views");
+    std::fs::write(d.join("box.obj"), BOX_OBJ).unwrap();
+    let dist = 0.9 * 3f64.sqrt() / 20f64.to_radians().sin();
+    let s = dist / 3f64.sqrt();
+    // (arguments, eye, camera up): each worked out from the frame of the axis (y: right x,
+    // front z; z: right x, front −y; −z: x, +y; −y: x, −z; x: right −y, front z; −x: y, z)
+    // and the view (front: along front; back: −front; left: −right; right: +right; top: up,
+    // with −front as the camera's up; iso: right + up + front).
+    let cases: [(&[&str], [f64; 3], [f64; 3]); 8] = [
+        (
+            &["--up", "y", "--view", "right"],
+            [2.0 + dist, 3.0, 4.0],
+            [0.0, 1.0, 0.0],
+        ),
+        (
+            &["--up", "z", "--view", "front"],
+            [2.0, 3.0 - dist, 4.0],
+            [0.0, 0.0, 1.0],
+        ),
+        (
+            &["--up=-z", "--view", "left"],
+            [2.0 - dist, 3.0, 4.0],
+            [0.0, 0.0, -1.0],
+        ),
+        (
+            &["--up", "-y", "--view", "back"],
+            [2.0, 3.0, 4.0 + dist],
+            [0.0, -1.0, 0.0],
+        ),
+        (
+            &["--up", "x", "--view", "top"],
+            [2.0 + dist, 3.0, 4.0],
+            [0.0, 0.0, -1.0],
+        ),
+        (
+            &["--up", "-x", "--view", "front"],
+            [2.0, 3.0, 4.0 + dist],
+            [-1.0, 0.0, 0.0],
+        ),
+        (
+            &["--up", "z", "--view", "iso"],
+            [2.0 + s, 3.0 - s, 4.0 + s],
+            [0.0, 0.0, 1.0],
+        ),
+        (
+            &["--up", "Z", "--view", "TOP"],
+            [2.0, 3.0, 4.0 + dist],
+            [0.0, 1.0, 0.0],
+        ),
+    ];
+    for (extra, eye, up) in cases {
+        let mut args = vec!["render", "-q", "box.obj", "--width", "8", "--height", "6"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--dump-scene", "box.toml"]);
+        let o = illum(&d, &args);
+        assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
+        let [got_eye, look_at, got_up, ..] = dumped_frame(&d.join("box.toml"));
+        assert_near(&format!("{extra:?}: eye"), got_eye, eye);
+        assert_near(&format!("{extra:?}: look_at"), look_at, [2.0, 3.0, 4.0]);
+        assert_near(&format!("{extra:?}: up"), got_up, up);
+    }
+    // The lights turn with the view: z up, front view, the key light travels
+    // 0.5·right − 0.6·up − 0.6·front = 0.5·x − 0.6·z + 0.6·y, the fill light
+    // −0.8·x − 0.1·z + 0.4·y.
+    let o = illum(
+        &d,
+        &[
+            "render", "-q", "box.obj", "--width", "8", "--height", "6", "--up", "z", "--view",
+            "front",
+        ]
+        .iter()
+        .copied()
+        .chain(["--dump-scene", "box.toml"])
+        .collect::<Vec<_>>(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let [.., key, fill] = dumped_frame(&d.join("box.toml"));
+    assert_near("key light", key, [0.5, 0.6, -0.6]);
+    assert_near("fill light", fill, [-0.8, 0.4, -0.1]);
+    let text = std::fs::read_to_string(d.join("box.toml")).unwrap();
+    assert!(text.contains("# Up: z (given with --up).\n"), "{text}");
+    assert!(
+        text.contains("# View: front (given with --view).\n"),
+        "{text}"
+    );
+}
+
+#[test]
+fn the_dump_of_a_framed_obj_renders_the_same_picture_and_regions_merge_to_it() {
+    let d = temp_dir("framed");
+    std::fs::write(d.join("box.obj"), BOX_OBJ).unwrap();
+    let framing = [
+        "--up", "x", "--view", "iso", "--width", "48", "--height", "36",
+    ];
+    let run = |extra: &[&str]| {
+        let mut args = vec!["render", "-q", "box.obj"];
+        args.extend_from_slice(&framing);
+        args.extend_from_slice(extra);
+        let o = illum(&d, &args);
+        assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
+    };
+    run(&["-o", "full.png", "--dump-scene", "box.toml"]);
+    run(&["--region", "0,0,48,20", "-o", "top.png"]);
+    run(&["--region", "0,20,48,36", "-o", "bottom.png"]);
+    let o = illum(
+        &d,
+        &[
+            "render",
+            "-q",
+            "box.toml",
+            "--width",
+            "48",
+            "--height",
+            "36",
+            "-o",
+            "dumped.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = illum(
+        &d,
+        &["merge", "-q", "top.png", "bottom.png", "-o", "merged.png"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let full = std::fs::read(d.join("full.png")).unwrap();
+    assert_eq!(full, std::fs::read(d.join("dumped.png")).unwrap());
+    assert_eq!(full, std::fs::read(d.join("merged.png")).unwrap());
+    // And the framing mattered: the default framing is another picture.
+    let o = illum(
+        &d,
+        &[
+            "render",
+            "-q",
+            "box.obj",
+            "--width",
+            "48",
+            "--height",
+            "36",
+            "-o",
+            "default.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_ne!(full, std::fs::read(d.join("default.png")).unwrap());
+}
+
+#[test]
+fn a_z_up_obj_is_guessed_and_the_guess_is_said() {
+    let d = temp_dir("guessed");
+    // A square pyramid on its base at z = 0, apex at z = 2: it stands on its −z side only.
+    std::fs::write(
+        d.join("pyramid.obj"),
+        "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nv 0 0 2\nf 1 3 2\nf 1 4 3\nf 1 2 5\nf 2 3 5\nf 3 4 5\nf 4 1 5\n",
+    )
+    .unwrap();
+    let o = illum(
+        &d,
+        &[
+            "render",
+            "pyramid.obj",
+            "--width",
+            "8",
+            "--height",
+            "6",
+            "--dump-scene",
+            "p.toml",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("pyramid.obj: framed with z up (guessed: it stands on its −z side, not on its −y side); --up y to frame it y-up"),
+        "{}",
+        stderr(&o)
+    );
+    let text = std::fs::read_to_string(d.join("p.toml")).unwrap();
+    assert!(
+        text.contains(
+            "# Up: z (guessed: it stands on its −z side, not on its −y side; --up to choose).\n"
+        ),
+        "{text}"
+    );
+    assert!(text.contains("up = [0, 0, 1]"), "{text}");
+    // With --up, or y-up, nothing is said.
+    let o = illum(
+        &d,
+        &[
+            "render",
+            "pyramid.obj",
+            "--width",
+            "8",
+            "--height",
+            "6",
+            "--up",
+            "z",
+        ],
+    );
+    assert!(
+        o.status.success() && !stderr(&o).contains("framed with"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::write(d.join("cube.obj"), BOX_OBJ).unwrap();
+    let o = illum(&d, &["render", "cube.obj", "--width", "8", "--height", "6"]);
+    assert!(
+        o.status.success() && !stderr(&o).contains("framed with"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn up_and_view_are_checked() {
+    let d = temp_dir("upcheck");
+    std::fs::write(d.join("box.obj"), BOX_OBJ).unwrap();
+    let o = illum(&d, &["render", "box.obj", "--up", "w"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("`w`: expected an axis: x, y, z, -x, -y or -z"),
+        "{}",
+        stderr(&o)
+    );
+    let o = illum(&d, &["render", "box.obj", "--view", "side"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("`side`: expected a view: front, back, left, right, top or iso"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::write(d.join("s.toml"), "").unwrap();
+    for (args, what) in [
+        (
+            &["render", "s.toml", "--up", "z"][..],
+            "--up frames an OBJ model given alone, but this is the scene file s.toml",
+        ),
+        (
+            &["render", "--view", "top"][..],
+            "--view frames an OBJ model given alone, but this is the built-in scene",
+        ),
+        (
+            &["explain", "s.toml", "--pixel", "0,0", "--up", "-z"][..],
+            "--up frames an OBJ model",
+        ),
+    ] {
+        let o = illum(&d, args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&o).contains(what), "{args:?}: {}", stderr(&o));
+    }
+    let o = illum(&d, &["render", "--help"]);
+    let help = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        help.contains("--up <AXIS>") && help.contains("x, y, z, -x, -y or -z"),
+        "{help}"
+    );
+    assert!(
+        help.contains("--view <VIEW>") && help.contains("front, back, left, right, top or iso"),
+        "{help}"
+    );
+}
+
+#[test]
+fn explain_takes_the_same_framing_as_render() {
+    let d = temp_dir("explainframe");
+    std::fs::write(d.join("box.obj"), BOX_OBJ).unwrap();
+    // From the top with x up, the centre pixel sees the box's +x face (x = 3).
+    let o = illum(
+        &d,
+        &[
+            "explain", "box.obj", "--width", "9", "--height", "9", "--pixel", "4,4", "--up", "x",
+            "--view", "top", "--json",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    fn find<'a>(v: &'a serde_json::Value, key: &str) -> Option<&'a serde_json::Value> {
+        match v {
+            serde_json::Value::Object(m) => {
+                m.get(key).or_else(|| m.values().find_map(|x| find(x, key)))
+            }
+            serde_json::Value::Array(a) => a.iter().find_map(|x| find(x, key)),
+            _ => None,
+        }
+    }
+    let normal = find(&e, "geometric_normal").unwrap_or_else(|| panic!("no normal in {e}"));
+    assert_eq!(normal, &serde_json::json!([1.0, 0.0, 0.0]), "{e}");
+}
