@@ -70,8 +70,10 @@ for cmd in munged slurmctld slurmd sbatch; do
   fi
 done
 slurmctld -V
+installed=$(date +%s)
 
 cargo build -q -p illum-cli
+built=$(date +%s)
 ILLUM=$(cargo_target_dir)/debug/illum
 export ILLUM
 work=$(mktemp -d)
@@ -113,5 +115,7 @@ for p in /proc/[0-9]*; do
     status=1
   fi
 done
-echo "slurm: $([ $status = 0 ] && echo ok || echo FAILED) in $(($(date +%s) - start)) s"
+end=$(date +%s)
+echo "slurm: $([ $status = 0 ] && echo ok || echo FAILED) in $((end - start)) s (install" \
+  "$((installed - start)) s, build $((built - installed)) s, cluster and jobs $((end - built)) s)"
 exit $status
