@@ -280,12 +280,12 @@ const GROUND: f64 = 1e-4;
 ///    a bust, a statue, a figure, a pane standing on its edge.
 /// 4. Otherwise **y**.
 ///
-/// Measured on the repository's models (`scenes/models/*.obj`) and a z-up copy of each (turned
-/// +90° about x, so y goes to z): all twelve right; the bunny, teapot, spot and cow by step 1,
-/// the Cornell box's copy by step 2 and the original by step 4 (a box stands on every side),
-/// Suzanne, who stands on no side, by step 3 (1.97 tall, 1.70 deep). A flat slab stands on
-/// both sides and is thinner one way, so it is taken to stand on its edge (`pane.obj` is);
-/// pass `--up` for one lying flat.
+/// Measured on the repository's seven models (`scenes/models/*.obj`) and a z-up copy of each
+/// (turned +90° about x, so y goes to z): all fourteen right; the bunny, the teapot, Spot and
+/// the cow by step 1, the Cornell box's copy by step 2 and the original by step 4 (a box
+/// stands on every side), Suzanne (who stands on no side: 1.97 tall, 1.70 deep) and the pane
+/// (3 tall, 0.3 thick, standing on both sides) by step 3. So a flat slab is taken to stand on
+/// its edge; pass `--up` for one lying flat.
 ///
 /// ```
 /// use illum::scene::{guess_up, Axis, UpReason};
