@@ -113,6 +113,8 @@ fn every_model_and_its_z_up_copy_are_guessed_right() {
         assert_eq!(copy_bounds.min, turned[0].min(turned[1]), "{name}");
         assert_eq!(copy_bounds.max, turned[0].max(turned[1]), "{name}");
     }
+    // Kept when an assertion fails, to look at.
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -139,6 +141,8 @@ fn the_z_up_copy_is_framed_as_the_original_in_every_view() {
             assert_eq!(a.fov_y, b.fov_y);
         }
     }
+    // Kept when an assertion fails, to look at.
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Render `path` framed with `up` at 64 × 48 (2 × 2 samples, as the auto-scene has).
@@ -189,4 +193,6 @@ fn the_z_up_copy_renders_as_the_original() {
             100.0 * differ
         );
     }
+    // Kept when an assertion fails, to look at.
+    let _ = std::fs::remove_dir_all(&dir);
 }
