@@ -3,7 +3,7 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use illum::film::{write_atomically, Compression};
-use illum::scene::{Axis, Framing, UpGuess, UpReason, View};
+use illum::scene::{Axis, UpReason, View};
 use illum::{render_png, RenderOptions, Scene};
 use illum_shading::Model;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -397,14 +397,6 @@ fn is_obj(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
 }
 
-/// The scene for an OBJ given alone: framed (its up axis guessed, the default view), lit,
-/// with its MTL materials or clay. With `dump`, the scene file is also written there, its
-/// model path relative to it.
-fn obj_scene(path: &Path, dump: Option<&Path>) -> Result<Scene, Failure> {
-    let text = obj_scene_text(path, dump, ObjArgs::default(), true)?;
-    obj_scene_from_text(path, &text)
-}
-
 /// [`obj_scene_text`]'s scene, read.
 fn obj_scene_from_text(path: &Path, text: &str) -> Result<Scene, Failure> {
     Scene::from_toml(&format!("(scene for {})", path.display()), text).map_err(Failure::bad_input)
@@ -419,26 +411,11 @@ fn obj_scene_text(
     obj: ObjArgs,
     quiet: bool,
 ) -> Result<String, Failure> {
-    let model = illum::mesh::obj::load_obj(path)
-        .map_err(|e| Failure::bad_input(mesh_report::mesh_report(e)))?;
-    if model.triangles.is_empty() {
-        return Err(Failure::bad_input(miette::miette!(
-            "{}: no faces: expected a mesh with at least one triangle",
-            path.display()
-        )));
-    }
-    let bounds = model
-        .positions
-        .iter()
-        .fold(illum::geometry::Aabb::EMPTY, |b, &p| b.grow(p));
-    let clay = model.triangles.iter().all(|t| t.material.is_none());
-    let up = obj.up.map_or_else(
-        || {
-            let triangles: Vec<[u32; 3]> = model.triangles.iter().map(|t| t.v).collect();
-            illum::scene::guess_up(&model.positions, &triangles)
-        },
-        UpGuess::given,
-    );
+    let frame = illum::scene::ObjModelFrame::read(path, obj.up, obj.view).map_err(|e| match e {
+        illum::scene::ObjFrameError::Mesh(e) => Failure::bad_input(mesh_report::mesh_report(e)),
+        other => Failure::bad_input(other),
+    })?;
+    let up = frame.framing.up;
     if !quiet && up.reason != UpReason::Given && up.up != Axis::Y {
         eprintln!(
             "illum: {}: framed with {} up ({}); --up y to frame it y-up",
@@ -447,9 +424,8 @@ fn obj_scene_text(
             up.explain()
         );
     }
-    let framing = Framing { up, view: obj.view };
     let absolute = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
-    let text = illum::scene::obj_scene_toml(&absolute.to_string_lossy(), &bounds, clay, framing);
+    let text = frame.scene_toml(&absolute.to_string_lossy());
     if let Some(dump) = dump {
         let dir = dump
             .parent()
@@ -460,7 +436,7 @@ fn obj_scene_text(
             |_| absolute.to_string_lossy().into_owned(),
             |r| r.to_string_lossy().into_owned(),
         );
-        let dumped = illum::scene::obj_scene_toml(&shown, &bounds, clay, framing);
+        let dumped = frame.scene_toml(&shown);
         write_atomically(dump, dumped.as_bytes()).map_err(|e| {
             Failure::failed(miette::miette!("{}: cannot write: {e}", dump.display()))
         })?;

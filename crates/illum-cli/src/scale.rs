@@ -3,9 +3,7 @@
 //! parallel) can spread it over machines. See docs/scale-out.md.
 
 use crate::{is_obj, obj_scene_text, with_progress, Failure, ObjArgs, RenderArgs};
-use illum::film::{
-    encode_png, fnv1a64, merge_files, sidecar_path, write_atomically, ApngWriter, PartInfo,
-};
+use illum::film::{encode_png, merge_files, sidecar_path, write_atomically, ApngWriter, PartInfo};
 use illum::render::{render_region, Region};
 use illum::scene::{load_with_overrides, Overridden, Override, Sweep, SweepScale, PHONG_GRID_TOML};
 use illum::{render_with, Scene};
@@ -160,29 +158,6 @@ pub fn frame_path(output: &Path, i: u32, frames: u32) -> PathBuf {
     output.with_file_name(name)
 }
 
-/// The hash a region's sidecar carries: FNV-1a of the scene text after overrides, and of every
-/// setting outside the objects after the command-line options (--width, --height, --model, …)
-/// were applied, so parts rendered with different options never merge.
-pub fn scene_hash(text: &str, scene: &Scene) -> u64 {
-    let settings = format!(
-        "{:?}",
-        (
-            &scene.image,
-            &scene.camera,
-            &scene.backend,
-            &scene.shading,
-            &scene.atmosphere,
-            &scene.lights,
-            &scene.materials,
-        )
-    );
-    let mut bytes = Vec::with_capacity(text.len() + settings.len() + 1);
-    bytes.extend_from_slice(text.as_bytes());
-    bytes.push(0);
-    bytes.extend_from_slice(settings.as_bytes());
-    fnv1a64(&bytes)
-}
-
 /// `render` with `--sweep` and/or `--region`.
 pub fn render_scaled(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
     let bad = |m: String| Failure::bad_input(miette::miette!("{m}"));
@@ -324,7 +299,7 @@ pub fn render_scaled(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
                 region: done.region,
                 width: w,
                 height: h,
-                scene_hash: scene_hash(&done.text, scene),
+                scene_hash: illum::film::scene_hash(&done.text, scene),
                 encoding: scene.image.encoding,
                 compression,
             };

@@ -81,6 +81,7 @@ pub use light::{Light, LightKind, LightSample, Spot};
 pub use material::Material;
 pub use model::{
     shade, shade_each, LightTerms, Model, Settings, Shade, SpecularWeight, SurfacePoint,
+    GL_MAX_EXPONENT,
 };
 pub use optics::{reflect, reflect_dir, refract, schlick, schlick_f0};
 pub use phong::{phong, r_dot_v};

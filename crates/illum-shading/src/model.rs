@@ -55,6 +55,11 @@ impl Model {
     }
 }
 
+/// The largest specular exponent (and spot exponent) OpenGL 1.x takes: `GL_SHININESS` and
+/// `GL_SPOT_EXPONENT` outside [0, 128] are `GL_INVALID_VALUE` (OpenGL 1.5 §2.14.1, Table 2.11).
+/// The `gl` model refuses a material beyond it, as OpenGL would.
+pub const GL_MAX_EXPONENT: f32 = 128.0;
+
 /// What multiplies the specular term in place of a constant `k_s`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum SpecularWeight {

@@ -28,7 +28,7 @@ use std::io::Read;
 use std::path::Path;
 
 /// Upper bounds on what one input may ask for. Every field is a maximum, inclusive.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Limits {
     /// Largest `image.width` and `image.height`, in pixels.
     pub max_image_side: u32,
@@ -40,6 +40,8 @@ pub struct Limits {
     pub max_objects: usize,
     /// Largest `shading.max_depth` (reflection and refraction bounces).
     pub max_depth: u32,
+    /// Largest specular exponent `n` of a material.
+    pub max_exponent: f32,
     /// Most triangles, over all the meshes of a scene (and in one OBJ file read alone).
     pub max_triangles: usize,
     /// Largest scene file (or scene text), in bytes.
@@ -63,7 +65,7 @@ const GIB: u64 = 1024 * MIB;
 
 impl Limits {
     /// The command line's limits: the scene format's own maxima for image size (32768),
-    /// samples (16) and depth (64), and room for big models: 50 million triangles, OBJ and
+    /// samples (16) and depth (64), no bound on exponents, and room for big models: 50 million triangles, OBJ and
     /// MTL files up to 2 GiB, scene files up to 64 MiB, 100 000 lights and 10 million objects.
     #[must_use]
     pub const fn cli() -> Limits {
@@ -73,6 +75,7 @@ impl Limits {
             max_lights: 100_000,
             max_objects: 10_000_000,
             max_depth: 64,
+            max_exponent: f32::MAX,
             max_triangles: 50_000_000,
             max_scene_bytes: 64 * MIB,
             max_mesh_bytes: 2 * GIB,
@@ -81,8 +84,8 @@ impl Limits {
     }
 
     /// Strict limits for input from a web page: 1024 × 1024 pixels, 4 × 4 samples, 8 lights,
-    /// 64 objects, depth 8, 1 million triangles, scene text up to 64 KiB and model files up to
-    /// 64 MiB. One such render is at most 1024² · 16 camera rays.
+    /// 64 objects, depth 8, exponents up to 1000 (the lab's slider), 1 million triangles, scene
+    /// text up to 64 KiB and model files up to 64 MiB. One such render is at most 1024² · 16 camera rays.
     #[must_use]
     pub const fn lab() -> Limits {
         Limits {
@@ -91,6 +94,7 @@ impl Limits {
             max_lights: 8,
             max_objects: 64,
             max_depth: 8,
+            max_exponent: 1000.0,
             max_triangles: 1_000_000,
             max_scene_bytes: 64 * KIB,
             max_mesh_bytes: 64 * MIB,
@@ -98,8 +102,36 @@ impl Limits {
         }
     }
 
+    /// These limits, widened to admit what a scene already has: at least `objects` objects,
+    /// `lights` lights, `triangles` triangles and `text_bytes` bytes of scene text. What a web
+    /// page may ask of a scene the local user opened: the user chose its size, the page may not
+    /// grow it (the image, samples and depth stay bounded).
+    ///
+    /// ```
+    /// use illum::Limits;
+    /// let l = Limits::lab().admitting(1000, 2, 70_000, 100);
+    /// assert_eq!((l.max_objects, l.max_lights, l.max_image_side), (1000, 8, 1024));
+    /// ```
+    #[must_use]
+    pub fn admitting(
+        self,
+        objects: usize,
+        lights: usize,
+        triangles: usize,
+        text_bytes: u64,
+    ) -> Limits {
+        Limits {
+            max_objects: self.max_objects.max(objects),
+            max_lights: self.max_lights.max(lights),
+            max_triangles: self.max_triangles.max(triangles),
+            max_scene_bytes: self.max_scene_bytes.max(text_bytes),
+            ..self
+        }
+    }
+
     /// `(the lab limit)`, for the end of a message.
-    pub(crate) fn which(&self) -> String {
+    #[must_use]
+    pub fn which(&self) -> String {
         format!("(the {} limit)", self.name)
     }
 }
@@ -184,136 +216,6 @@ pub(crate) fn lossy_text(bytes: Vec<u8>) -> String {
         Ok(text) => text,
         Err(e) => String::from_utf8_lossy(e.as_bytes()).into_owned(),
     }
-}
-
-/// The scene-wide limits that the raw file already shows: image size, samples, the number of
-/// lights and objects, and the recursion depth. Run before anything is built, so a scene over
-/// the limits costs no more than its parse.
-pub(crate) fn check_raw_scene(
-    limits: &Limits,
-    file: &str,
-    text: &std::sync::Arc<str>,
-    raw: &crate::scene::raw::RawScene,
-) -> Result<(), crate::SceneError> {
-    use crate::SceneError;
-    let over = |span: std::ops::Range<usize>, message: String| {
-        Err(SceneError::at(file, text, span, message))
-    };
-    let which = limits.which();
-    if let Some(image) = &raw.image {
-        let image = image.get_ref();
-        for (value, key) in [
-            (&image.width, "image.width"),
-            (&image.height, "image.height"),
-        ] {
-            if let Some(v) = value {
-                let x = *v.get_ref();
-                if x > i64::from(limits.max_image_side) {
-                    return over(
-                        v.span(),
-                        format!(
-                            "`{key}` is {x}: expected at most {} pixels {which}",
-                            limits.max_image_side
-                        ),
-                    );
-                }
-            }
-        }
-        if let Some(v) = &image.samples {
-            let x = *v.get_ref();
-            if x > i64::from(limits.max_samples) {
-                return over(
-                    v.span(),
-                    format!(
-                        "`image.samples` is {x}: expected at most {} ({0} × {0} rays per pixel) {which}",
-                        limits.max_samples
-                    ),
-                );
-            }
-        }
-    }
-    if let Some(shading) = &raw.shading {
-        if let Some(v) = &shading.get_ref().max_depth {
-            let x = *v.get_ref();
-            if x > i64::from(limits.max_depth) {
-                return over(
-                    v.span(),
-                    format!(
-                        "`shading.max_depth` is {x}: expected at most {} bounces {which}",
-                        limits.max_depth
-                    ),
-                );
-            }
-        }
-    }
-    if let Some(extra) = raw.light.get(limits.max_lights) {
-        return over(
-            extra.span(),
-            format!(
-                "`light[{}]`: the scene has {} lights, expected at most {} {which}",
-                limits.max_lights,
-                raw.light.len(),
-                limits.max_lights
-            ),
-        );
-    }
-    if let Some(extra) = raw.object.get(limits.max_objects) {
-        return over(
-            extra.span(),
-            format!(
-                "`object[{}]`: the scene has {} objects, expected at most {} {which}",
-                limits.max_objects,
-                raw.object.len(),
-                limits.max_objects
-            ),
-        );
-    }
-    Ok(())
-}
-
-/// The size of scene text handed over directly (not read from a file).
-pub(crate) fn check_scene_text(
-    limits: &Limits,
-    file: &str,
-    text: &str,
-) -> Result<(), crate::SceneError> {
-    let len = text.len() as u64;
-    if len > limits.max_scene_bytes {
-        // Only the start of the text goes into the error, for the pointer.
-        let mut cut = text.len().min(200);
-        while !text.is_char_boundary(cut) {
-            cut -= 1;
-        }
-        let head = text[..cut].lines().next().unwrap_or("");
-        return Err(crate::SceneError::at(
-            file,
-            &std::sync::Arc::from(head),
-            0..0,
-            format!(
-                "the scene is {}, more than the {} allowed for a scene {}",
-                human_bytes(len),
-                human_bytes(limits.max_scene_bytes),
-                limits.which()
-            ),
-        ));
-    }
-    Ok(())
-}
-
-/// Load the OBJ of a scene's mesh within what is left of the scene's triangle budget:
-/// `used` counts the triangles of the meshes loaded before it, and grows by this one's.
-pub(crate) fn load_scene_mesh(
-    limits: &Limits,
-    used: &std::cell::Cell<usize>,
-    path: &Path,
-) -> Result<crate::mesh::obj::ObjModel, crate::mesh::MeshError> {
-    let left = Limits {
-        max_triangles: limits.max_triangles.saturating_sub(used.get()),
-        ..*limits
-    };
-    let model = crate::mesh::obj::load_obj_with_limits(path, &left)?;
-    used.set(used.get() + model.triangles.len());
-    Ok(model)
 }
 
 #[cfg(test)]

@@ -9,7 +9,7 @@
 use super::png::encode_rgb8;
 use super::Compression;
 use crate::render::Region;
-use crate::scene::Encoding;
+use crate::scene::{Encoding, Scene};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -31,6 +31,20 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
         h = h.wrapping_mul(0x0000_0100_0000_01b3);
     }
     h
+}
+
+/// The hash a region's sidecar carries: [`fnv1a64`] of the scene text after overrides, a NUL
+/// byte, and the scene's settings after every other option was applied (the command line's
+/// --width, --height, --model, …), in their canonical scene-file form
+/// ([`Scene::settings_toml`]): parts rendered with different settings never merge.
+#[must_use]
+pub fn scene_hash(text: &str, scene: &Scene) -> u64 {
+    let settings = scene.settings_toml();
+    let mut bytes = Vec::with_capacity(text.len() + settings.len() + 1);
+    bytes.extend_from_slice(text.as_bytes());
+    bytes.push(0);
+    bytes.extend_from_slice(settings.as_bytes());
+    fnv1a64(&bytes)
 }
 
 /// What a part's sidecar says.
@@ -177,10 +191,164 @@ pub fn sidecar_path(png: &Path) -> PathBuf {
     PathBuf::from(s)
 }
 
-/// Parts that cannot be merged: the message names the offending parts and what was expected.
+/// Parts that cannot be merged: each message names the offending parts and what was expected.
 #[derive(Debug, thiserror::Error, miette::Diagnostic)]
-#[error("merge: {0}")]
-pub struct MergeError(pub String);
+pub enum MergeError {
+    /// A part's sidecar cannot be read.
+    #[error("merge: {part}: cannot read its sidecar {}: {cause} (expected the JSON file that `illum render --region` writes beside each part)", sidecar.display())]
+    NoSidecar {
+        /// The part.
+        part: String,
+        /// Where its sidecar should be.
+        sidecar: PathBuf,
+        /// Why it cannot be read.
+        cause: std::io::Error,
+    },
+    /// A sidecar is not one of ours.
+    #[error("merge: {}: {message}", sidecar.display())]
+    BadSidecar {
+        /// The sidecar.
+        sidecar: PathBuf,
+        /// What is wrong and what was expected.
+        message: String,
+    },
+    /// A part's PNG cannot be read.
+    #[error("merge: {part}: cannot read: {cause}")]
+    Unreadable {
+        /// The part.
+        part: String,
+        /// Why.
+        cause: std::io::Error,
+    },
+    /// A part is not a PNG the decoder reads.
+    #[error("merge: {part}: not a PNG we can read: {cause}")]
+    NotPng {
+        /// The part.
+        part: String,
+        /// The decoder's error.
+        cause: ::png::DecodingError,
+    },
+    /// A part's PNG is not 8-bit RGB.
+    #[error("merge: {part}: the PNG is {color} at {depth}: expected 8-bit RGB, as illum writes")]
+    NotRgb8 {
+        /// The part.
+        part: String,
+        /// Its colour type.
+        color: String,
+        /// Its bit depth.
+        depth: String,
+    },
+    /// A part's PNG is not its region's size.
+    #[error("merge: {part}: the PNG is {width}×{height} but its sidecar's region {region} is {}×{}: expected the PNG `illum render --region {region}` wrote", region.width(), region.height())]
+    WrongSize {
+        /// The part.
+        part: String,
+        /// The PNG's width.
+        width: u32,
+        /// Its height.
+        height: u32,
+        /// The sidecar's region.
+        region: Region,
+    },
+    /// No parts at all.
+    #[error("merge: no parts given: expected the PNGs of the regions")]
+    NoParts,
+    /// Two parts of images of different sizes.
+    #[error("merge: {a} and {b} are parts of different images: {a} of {}×{}, {b} of {}×{}; expected parts of one image", a_size.0, a_size.1, b_size.0, b_size.1)]
+    DifferentImages {
+        /// One part.
+        a: String,
+        /// Another.
+        b: String,
+        /// The first's full image size.
+        a_size: (u32, u32),
+        /// The second's.
+        b_size: (u32, u32),
+    },
+    /// Two parts of different scenes.
+    #[error("merge: {a} and {b} were rendered from different scenes (scene hash {a_hash:016x} and {b_hash:016x}): expected parts of one scene with the same --set and options")]
+    DifferentScenes {
+        /// One part.
+        a: String,
+        /// Another.
+        b: String,
+        /// The first's scene hash.
+        a_hash: u64,
+        /// The second's.
+        b_hash: u64,
+    },
+    /// Two parts with different encodings.
+    #[error("merge: {a} and {b} have different encodings ({a_encoding} and {b_encoding}): expected one encoding")]
+    DifferentEncodings {
+        /// One part.
+        a: String,
+        /// Another.
+        b: String,
+        /// The first's encoding.
+        a_encoding: &'static str,
+        /// The second's.
+        b_encoding: &'static str,
+    },
+    /// Two parts with different PNG compression.
+    #[error("merge: {a} and {b} were written with different compression ({a_compression} and {b_compression}): expected one --compression")]
+    DifferentCompression {
+        /// One part.
+        a: String,
+        /// Another.
+        b: String,
+        /// The first's compression.
+        a_compression: &'static str,
+        /// The second's.
+        b_compression: &'static str,
+    },
+    /// A part's region is not inside the image.
+    #[error("merge: {part}: region {message}")]
+    Outside {
+        /// The part.
+        part: String,
+        /// What is wrong with the region.
+        message: String,
+    },
+    /// Two parts overlap.
+    #[error("merge: {a} (region {a_region}) and {b} (region {b_region}) overlap in {both}: expected parts that do not overlap")]
+    Overlap {
+        /// One part.
+        a: String,
+        /// Its region.
+        a_region: Region,
+        /// Another.
+        b: String,
+        /// Its region.
+        b_region: Region,
+        /// Where they overlap.
+        both: Region,
+    },
+    /// A region no part covers.
+    #[error("merge: no part covers region {gap} ({missing} of the {width}×{height} image's pixels are missing): expected parts that tile the whole image; is a part missing?")]
+    Gap {
+        /// The first gap found, grown right and down.
+        gap: Region,
+        /// Pixels no part covers, in all.
+        missing: u64,
+        /// The image's width.
+        width: u32,
+        /// Its height.
+        height: u32,
+    },
+    /// Pixels no part covers (found by area, for very many parts).
+    #[error("merge: {missing} of the {width}×{height} image's pixels are not covered by any part: expected parts that tile the whole image; is a part missing?")]
+    Uncovered {
+        /// Pixels no part covers.
+        missing: u64,
+        /// The image's width.
+        width: u32,
+        /// Its height.
+        height: u32,
+    },
+    /// The merged image cannot be encoded.
+    #[error("merge: encoding the merged image: {0}")]
+    Encode(#[from] super::PngError),
+}
 
 /// One part, read: its name (as given), its sidecar and its 8-bit RGB pixels.
 #[derive(Clone, Debug)]
@@ -205,39 +373,45 @@ pub fn read_part(path: &Path) -> Result<Part, MergeError> {
     };
     let name = png_path.display().to_string();
     let side = sidecar_path(&png_path);
-    let text = std::fs::read_to_string(&side).map_err(|e| {
-        MergeError(format!(
-            "{name}: cannot read its sidecar {}: {e} (expected the JSON file that `illum render --region` writes beside each part)",
-            side.display()
-        ))
+    let text = std::fs::read_to_string(&side).map_err(|cause| MergeError::NoSidecar {
+        part: name.clone(),
+        sidecar: side.clone(),
+        cause,
     })?;
-    let info =
-        PartInfo::from_json(&text).map_err(|m| MergeError(format!("{}: {m}", side.display())))?;
-    let file = std::fs::File::open(&png_path)
-        .map_err(|e| MergeError(format!("{name}: cannot read: {e}")))?;
+    let info = PartInfo::from_json(&text).map_err(|message| MergeError::BadSidecar {
+        sidecar: side.clone(),
+        message,
+    })?;
+    let file = std::fs::File::open(&png_path).map_err(|cause| MergeError::Unreadable {
+        part: name.clone(),
+        cause,
+    })?;
     let mut decoder = ::png::Decoder::new(std::io::BufReader::new(file));
     decoder.set_transformations(::png::Transformations::IDENTITY);
-    let not_png =
-        |e: ::png::DecodingError| MergeError(format!("{name}: not a PNG we can read: {e}"));
+    let not_png = |cause: ::png::DecodingError| MergeError::NotPng {
+        part: name.clone(),
+        cause,
+    };
     let mut reader = decoder.read_info().map_err(not_png)?;
     let (color, depth) = reader.output_color_type();
     if color != ::png::ColorType::Rgb || depth != ::png::BitDepth::Eight {
-        return Err(MergeError(format!(
-            "{name}: the PNG is {color:?} at {depth:?}: expected 8-bit RGB, as illum writes"
-        )));
+        return Err(MergeError::NotRgb8 {
+            part: name,
+            color: format!("{color:?}"),
+            depth: format!("{depth:?}"),
+        });
     }
     let mut rgb = vec![0; reader.output_buffer_size()];
     let frame = reader.next_frame(&mut rgb).map_err(not_png)?;
     rgb.truncate(frame.buffer_size());
     let r = info.region;
     if (frame.width, frame.height) != (r.width(), r.height()) {
-        return Err(MergeError(format!(
-            "{name}: the PNG is {}×{} but its sidecar's region {r} is {}×{}: expected the PNG `illum render --region {r}` wrote",
-            frame.width,
-            frame.height,
-            r.width(),
-            r.height()
-        )));
+        return Err(MergeError::WrongSize {
+            part: name,
+            width: frame.width,
+            height: frame.height,
+            region: r,
+        });
     }
     Ok(Part { name, info, rgb })
 }
@@ -250,38 +424,43 @@ pub fn read_part(path: &Path) -> Result<Part, MergeError> {
 /// the scene hash, the encoding or the compression; a region outside the image; two parts that
 /// overlap; pixels that no part covers.
 pub fn merge_parts(parts: &[Part]) -> Result<Vec<u8>, MergeError> {
-    let first = parts
-        .first()
-        .ok_or_else(|| MergeError("no parts given: expected the PNGs of the regions".into()))?;
+    let first = parts.first().ok_or(MergeError::NoParts)?;
     let f = &first.info;
     for p in &parts[1..] {
         let i = &p.info;
         let (a, b) = (&first.name, &p.name);
+        let (a, b) = (a.clone(), b.clone());
         if (i.width, i.height) != (f.width, f.height) {
-            return Err(MergeError(format!(
-                "{a} and {b} are parts of different images: {a} of {}×{}, {b} of {}×{}; expected parts of one image",
-                f.width, f.height, i.width, i.height
-            )));
+            return Err(MergeError::DifferentImages {
+                a,
+                b,
+                a_size: (f.width, f.height),
+                b_size: (i.width, i.height),
+            });
         }
         if i.scene_hash != f.scene_hash {
-            return Err(MergeError(format!(
-                "{a} and {b} were rendered from different scenes (scene hash {:016x} and {:016x}): expected parts of one scene with the same --set and options",
-                f.scene_hash, i.scene_hash
-            )));
+            return Err(MergeError::DifferentScenes {
+                a,
+                b,
+                a_hash: f.scene_hash,
+                b_hash: i.scene_hash,
+            });
         }
         if i.encoding != f.encoding {
-            return Err(MergeError(format!(
-                "{a} and {b} have different encodings ({} and {}): expected one encoding",
-                encoding_name(f.encoding),
-                encoding_name(i.encoding)
-            )));
+            return Err(MergeError::DifferentEncodings {
+                a,
+                b,
+                a_encoding: encoding_name(f.encoding),
+                b_encoding: encoding_name(i.encoding),
+            });
         }
         if i.compression != f.compression {
-            return Err(MergeError(format!(
-                "{a} and {b} were written with different compression ({} and {}): expected one --compression",
-                compression_name(f.compression),
-                compression_name(i.compression)
-            )));
+            return Err(MergeError::DifferentCompression {
+                a,
+                b,
+                a_compression: compression_name(f.compression),
+                b_compression: compression_name(i.compression),
+            });
         }
     }
     let (w, h) = (f.width, f.height);
@@ -289,7 +468,10 @@ pub fn merge_parts(parts: &[Part]) -> Result<Vec<u8>, MergeError> {
         p.info
             .region
             .check_inside(w, h)
-            .map_err(|m| MergeError(format!("{}: region {m}", p.name)))?;
+            .map_err(|message| MergeError::Outside {
+                part: p.name.clone(),
+                message,
+            })?;
     }
     check_tiling(parts, w, h)?;
     let row = w as usize * 3;
@@ -302,8 +484,7 @@ pub fn merge_parts(parts: &[Part]) -> Result<Vec<u8>, MergeError> {
             data[start..start + pw].copy_from_slice(src);
         }
     }
-    encode_rgb8(w, h, &data, f.encoding, f.compression)
-        .map_err(|e| MergeError(format!("encoding the merged image: {e}")))
+    Ok(encode_rgb8(w, h, &data, f.encoding, f.compression)?)
 }
 
 /// Read the parts at `paths` and [`merge_parts`] them.
@@ -348,10 +529,13 @@ fn check_tiling(parts: &[Part], w: u32, h: u32) -> Result<(), MergeError> {
                 if *o != usize::MAX {
                     let (a, b) = (&parts[*o], p);
                     let both = a.info.region.intersection(&r).expect("they share a cell");
-                    return Err(MergeError(format!(
-                        "{} (region {}) and {} (region {}) overlap in {both}: expected parts that do not overlap",
-                        a.name, a.info.region, b.name, r
-                    )));
+                    return Err(MergeError::Overlap {
+                        a: a.name.clone(),
+                        a_region: a.info.region,
+                        b: b.name.clone(),
+                        b_region: r,
+                        both,
+                    });
                 }
                 *o = k;
             }
@@ -383,9 +567,12 @@ fn check_tiling(parts: &[Part], w: u32, h: u32) -> Result<(), MergeError> {
                 u64::from(xs[i + 1] - xs[i]) * u64::from(ys[j + 1] - ys[j])
             })
             .sum();
-        return Err(MergeError(format!(
-            "no part covers region {gap} ({missing} of the {w}×{h} image's pixels are missing): expected parts that tile the whole image; is a part missing?"
-        )));
+        return Err(MergeError::Gap {
+            gap,
+            missing,
+            width: w,
+            height: h,
+        });
     }
     Ok(())
 }
@@ -411,20 +598,24 @@ fn check_tiling_pairwise(parts: &[Part], w: u32, h: u32) -> Result<(), MergeErro
                 break;
             }
             if let Some(both) = ra.intersection(&rb) {
-                return Err(MergeError(format!(
-                    "{} (region {ra}) and {} (region {rb}) overlap in {both}: expected parts that do not overlap",
-                    parts[a].name, parts[b].name
-                )));
+                return Err(MergeError::Overlap {
+                    a: parts[a].name.clone(),
+                    a_region: ra,
+                    b: parts[b].name.clone(),
+                    b_region: rb,
+                    both,
+                });
             }
         }
     }
     let covered: u64 = parts.iter().map(|p| p.info.region.area()).sum();
     let all = u64::from(w) * u64::from(h);
     if covered < all {
-        return Err(MergeError(format!(
-            "{} of the {w}×{h} image's pixels are not covered by any part: expected parts that tile the whole image; is a part missing?",
-            all - covered
-        )));
+        return Err(MergeError::Uncovered {
+            missing: all - covered,
+            width: w,
+            height: h,
+        });
     }
     Ok(())
 }

@@ -11,8 +11,8 @@ pub use apng::ApngWriter;
 pub use atomic::write_atomically;
 pub use exr::encode_exr;
 pub use merge::{
-    fnv1a64, merge_files, merge_parts, read_part, sidecar_path, MergeError, Part, PartInfo,
-    SIDECAR_FORMAT,
+    fnv1a64, merge_files, merge_parts, read_part, scene_hash, sidecar_path, MergeError, Part,
+    PartInfo, SIDECAR_FORMAT,
 };
 pub(crate) use png::FastRows;
 pub use png::{encode_png, encode_rgb8, Compression, PngError};

@@ -6,6 +6,7 @@
 //! wrong types and `null` where a value is expected are errors; out-of-range values are the
 //! errors GL raises as `GL_INVALID_VALUE`.
 
+use illum_shading::GL_MAX_EXPONENT;
 use serde::de::{Deserialize, Deserializer};
 use serde_json::Value;
 
@@ -505,11 +506,11 @@ impl Cx {
         let Some(m) = raw else { return Ok(d) };
         let k = |s: &str| format!("{key}.{s}");
         let shininess = self.scalar(m.shininess, d.shininess, &k("shininess"))?;
-        if !(0.0..=128.0).contains(&shininess) {
+        if !(0.0..=GL_MAX_EXPONENT).contains(&shininess) {
             return Err(self.err(
                 &k("shininess"),
                 format!(
-                    "{} = {} is outside [0, 128] (GL_INVALID_VALUE)",
+                    "{} = {} is outside [0, {GL_MAX_EXPONENT}] (GL_INVALID_VALUE)",
                     k("shininess"),
                     show(m.shininess)
                 ),
@@ -551,11 +552,11 @@ impl Cx {
                 &k("quadratic_attenuation"),
             )?,
         };
-        if !(0.0..=128.0).contains(&l.spot_exponent) {
+        if !(0.0..=GL_MAX_EXPONENT).contains(&l.spot_exponent) {
             return Err(self.err(
                 &k("spot_exponent"),
                 format!(
-                    "{} = {} is outside [0, 128] (GL_INVALID_VALUE)",
+                    "{} = {} is outside [0, {GL_MAX_EXPONENT}] (GL_INVALID_VALUE)",
                     k("spot_exponent"),
                     show(raw.spot_exponent)
                 ),

@@ -671,3 +671,69 @@ mod tests {
         assert!(!stands(&p, DVec3::new(4.0, 0.3, 0.05), lo, hi, 1));
     }
 }
+
+/// An OBJ model made ready to frame: its bounds, whether it has no materials of its own (then
+/// it is shaded in clay), and its framing (`up` given, or guessed from its geometry).
+#[derive(Clone, Copy, Debug)]
+pub struct ObjModelFrame {
+    /// The model's bounding box.
+    pub bounds: Aabb,
+    /// No face has an MTL material.
+    pub clay: bool,
+    /// The up axis (given or guessed) and the view.
+    pub framing: Framing,
+}
+
+/// Why an OBJ model cannot be framed.
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
+pub enum ObjFrameError {
+    /// The file cannot be read or parsed.
+    #[error(transparent)]
+    Mesh(#[from] crate::mesh::MeshError),
+    /// It has no faces.
+    #[error("{path}: no faces: expected a mesh with at least one triangle")]
+    NoFaces {
+        /// The file.
+        path: String,
+    },
+}
+
+impl ObjModelFrame {
+    /// Read the OBJ at `path` and frame it: `up` as given, or [`guess_up`]'s guess; `view` as
+    /// given, or the default.
+    ///
+    /// # Errors
+    /// [`ObjFrameError`] if the model cannot be read or has no faces.
+    pub fn read(
+        path: &std::path::Path,
+        up: Option<Axis>,
+        view: Option<View>,
+    ) -> Result<ObjModelFrame, ObjFrameError> {
+        let model = crate::mesh::obj::load_obj(path)?;
+        if model.triangles.is_empty() {
+            return Err(ObjFrameError::NoFaces {
+                path: path.display().to_string(),
+            });
+        }
+        let bounds = model.positions.iter().fold(Aabb::EMPTY, |b, &p| b.grow(p));
+        let clay = model.triangles.iter().all(|t| t.material.is_none());
+        let up = up.map_or_else(
+            || {
+                let triangles: Vec<[u32; 3]> = model.triangles.iter().map(|t| t.v).collect();
+                guess_up(&model.positions, &triangles)
+            },
+            UpGuess::given,
+        );
+        Ok(ObjModelFrame {
+            bounds,
+            clay,
+            framing: Framing { up, view },
+        })
+    }
+
+    /// The scene file for the model, with its path written as `model_path` ([`obj_scene_toml`]).
+    #[must_use]
+    pub fn scene_toml(&self, model_path: &str) -> String {
+        obj_scene_toml(model_path, &self.bounds, self.clay, self.framing)
+    }
+}

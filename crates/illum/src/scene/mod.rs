@@ -6,14 +6,16 @@ mod auto;
 mod builtin;
 mod error;
 mod keypath;
+mod limits;
 mod overrides;
 pub(crate) mod raw;
 mod sweep;
 mod validate;
+mod write;
 
 pub use auto::{
-    frame_model, guess_up, obj_scene_toml, AutoCamera, Axis, Framing, ModelFrame, UpGuess,
-    UpReason, View,
+    frame_model, guess_up, obj_scene_toml, AutoCamera, Axis, Framing, ModelFrame, ObjFrameError,
+    ObjModelFrame, UpGuess, UpReason, View,
 };
 pub use error::{Invalid, Location, SceneError};
 pub use overrides::{
@@ -241,9 +243,43 @@ impl Scene {
         base: &Path,
         limits: &crate::Limits,
     ) -> Result<Scene, SceneError> {
-        crate::limits::check_scene_text(limits, file, text)?;
+        limits::check_scene_text(limits, file, text)?;
         let text: Arc<str> = Arc::from(text);
-        validate::validate(file, &text, base, limits)
+        validate::validate(file, &text, base, limits, None)
+    }
+
+    /// [`Scene::from_toml_with_limits`], taking the meshes from `meshes` where they were built
+    /// before from the same file, transform and materials (and keeping there those it builds):
+    /// a scene validated again and again with other shading — each request of the lab, each
+    /// frame of a sweep — reads and builds its meshes once.
+    ///
+    /// ```
+    /// use illum::scene::{MeshCache, Scene};
+    /// use illum::Limits;
+    /// let text = "[[object]]\nkind = \"mesh\"\npath = \"scenes/models/teapot.obj\"\n";
+    /// let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    /// let cache = MeshCache::default();
+    /// let a = Scene::from_toml_cached("t.toml", text, &root, &Limits::cli(), &cache).unwrap();
+    /// let b = Scene::from_toml_cached("t.toml", text, &root, &Limits::cli(), &cache).unwrap();
+    /// let mesh = |s: &Scene| match &s.objects[0].shape {
+    ///     illum::geometry::Shape::Mesh(m) => m.clone(),
+    ///     _ => unreachable!(),
+    /// };
+    /// assert!(std::sync::Arc::ptr_eq(&mesh(&a), &mesh(&b)));
+    /// ```
+    ///
+    /// # Errors
+    /// As [`Scene::from_toml_with_limits`].
+    pub fn from_toml_cached(
+        file: &str,
+        text: &str,
+        base: &Path,
+        limits: &crate::Limits,
+        meshes: &MeshCache,
+    ) -> Result<Scene, SceneError> {
+        limits::check_scene_text(limits, file, text)?;
+        let text: Arc<str> = Arc::from(text);
+        validate::validate(file, &text, base, limits, Some(meshes))
     }
 
     /// The built-in scene: the lecture's Phong figure (docs/scene-format.md, "The built-in scene").
@@ -255,15 +291,19 @@ impl Scene {
     /// Shade everything with `model`, the scene's and every material's own (what `--model` does).
     ///
     /// # Errors
-    /// A message naming the material if `model` is `gl` and a material's exponent is beyond
-    /// OpenGL's range [0, 128].
-    pub fn set_model(&mut self, model: illum_shading::Model) -> Result<(), String> {
+    /// [`GlShininessError`], naming the material, if `model` is `gl` and a material's exponent
+    /// is beyond OpenGL's range [0, [`illum_shading::GL_MAX_EXPONENT`]].
+    pub fn set_model(&mut self, model: illum_shading::Model) -> Result<(), GlShininessError> {
         if model == illum_shading::Model::Gl {
-            if let Some(m) = self.materials.iter().find(|m| m.material.n > 128.0) {
-                return Err(format!(
-                    "material `{}` has n = {}: the gl model takes shininess in [0, 128]",
-                    m.name, m.material.n
-                ));
+            let beyond = self
+                .materials
+                .iter()
+                .find(|m| m.material.n > illum_shading::GL_MAX_EXPONENT);
+            if let Some(m) = beyond {
+                return Err(GlShininessError {
+                    material: m.name.clone(),
+                    n: m.material.n,
+                });
             }
         }
         self.shading.settings.model = model;
@@ -294,4 +334,73 @@ impl Scene {
         }
         s
     }
+}
+
+/// Meshes already read and built, by what they were built from (see
+/// [`Scene::from_toml_cached`]). Shared between threads; it keeps every mesh it is given.
+#[derive(Default)]
+pub struct MeshCache {
+    meshes: std::sync::Mutex<std::collections::HashMap<MeshKey, BuiltMesh>>,
+}
+
+impl MeshCache {
+    fn get(&self, key: &MeshKey) -> Option<BuiltMesh> {
+        let m = self.meshes.lock().unwrap_or_else(|e| e.into_inner());
+        m.get(key).cloned()
+    }
+
+    fn put(&self, key: MeshKey, mesh: BuiltMesh) {
+        let mut m = self.meshes.lock().unwrap_or_else(|e| e.into_inner());
+        m.insert(key, mesh);
+    }
+}
+
+/// What a mesh object is built from: the file, the transform (as bits), and how its faces
+/// take materials (the object's `material`, and where the MTL materials start).
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+struct MeshKey {
+    path: std::path::PathBuf,
+    transform: [u32; 9],
+    overrides: bool,
+    material: usize,
+    first_mtl: usize,
+}
+
+impl MeshKey {
+    fn new(
+        path: &Path,
+        t: &crate::geometry::Transform,
+        overrides: bool,
+        material: usize,
+        first_mtl: usize,
+    ) -> MeshKey {
+        let [a, b, c] = [t.scale, t.rotate, t.translate].map(|v| v.to_array().map(f32::to_bits));
+        MeshKey {
+            path: path.to_owned(),
+            transform: [a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2]],
+            overrides,
+            material,
+            first_mtl,
+        }
+    }
+}
+
+/// A built mesh and its MTL materials (before any patch of the scene's).
+#[derive(Clone)]
+struct BuiltMesh {
+    mesh: Arc<crate::geometry::Mesh>,
+    mtl: Vec<(String, crate::mesh::MtlShading)>,
+}
+
+/// A material's exponent is beyond what the `gl` model takes ([`Scene::set_model`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error, miette::Diagnostic)]
+#[error(
+    "material `{material}` has n = {n}: the gl model takes shininess in [0, {}]",
+    illum_shading::GL_MAX_EXPONENT
+)]
+pub struct GlShininessError {
+    /// The material's name.
+    pub material: String,
+    /// Its exponent.
+    pub n: f32,
 }

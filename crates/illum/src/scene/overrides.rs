@@ -6,7 +6,8 @@
 //! override meets the same checks and the same messages as the file. Paths are the file's keys
 //! joined by dots: `material.white.n`, `shading.model`, `light.0.position` (an index into an
 //! array of tables; `light[0].position`, as error messages write it, works too), and
-//! `camera.eye.1` (one element of an array).
+//! `camera.eye.1` (one element of an array); `*` stands for every key of a table or every entry
+//! of an array (`material.*.ks`, `light.*.intensity`).
 //!
 //! ```
 //! use illum::scene::{load_with_overrides, Override};
@@ -84,15 +85,19 @@ enum Segment {
     Name(String),
     /// `[N]`: an index into an array.
     Index(usize),
+    /// `*`: every key of a table (`material.*.ks`: the `ks` of every material).
+    Every,
 }
 
-/// One override: a key path and the TOML value to put there.
+/// One override: a key path and the TOML value to put there (or, made by
+/// [`Override::remove`], the key to take out).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Override {
     arg: String,
     key: String,
     path: Vec<Segment>,
     value: Value,
+    remove: bool,
 }
 
 impl Override {
@@ -135,6 +140,7 @@ impl Override {
             key: key.to_owned(),
             path,
             value,
+            remove: false,
         })
     }
 
@@ -151,6 +157,30 @@ impl Override {
             key: key.to_owned(),
             path,
             value,
+            remove: false,
+        })
+    }
+
+    /// An override that takes the key at `key` out of the scene, if it is there (a table such
+    /// as `depth_cue`, or one key of one); its argument reads `KEY` alone.
+    ///
+    /// ```
+    /// use illum::scene::{apply_overrides, Override};
+    /// let text = "[depth_cue]\nfront = 1\nback = 2\n[image]\nwidth = 8\n";
+    /// let out = apply_overrides("s.toml", text, &[Override::remove("depth_cue").unwrap()]).unwrap();
+    /// assert_eq!(out, "[image]\nwidth = 8\n");
+    /// ```
+    ///
+    /// # Errors
+    /// [`SceneError::Set`] if `key` is not a dotted path.
+    pub fn remove(key: &str) -> Result<Override, SceneError> {
+        let path = parse_path(key).map_err(|m| SetError::error(key, 0..key.len(), m))?;
+        Ok(Override {
+            arg: key.to_owned(),
+            key: key.to_owned(),
+            path,
+            value: Value::Boolean(false),
+            remove: true,
         })
     }
 
@@ -197,12 +227,45 @@ impl Override {
     }
 
     fn apply_in(&self, root: &mut Value) -> Result<(), SceneError> {
+        self.apply_from(root, 0)
+    }
+
+    /// Apply the path from segment `from` on, `cur` being where segment `from` applies.
+    fn apply_from(&self, root: &mut Value, from: usize) -> Result<(), SceneError> {
         let mut cur = root;
         let last = self.path.len() - 1;
-        for (i, seg) in self.path.iter().enumerate() {
+        for (i, seg) in self.path.iter().enumerate().skip(from) {
             let here = show_path(&self.path[..i]);
             let next_is_index = self.path.get(i + 1).is_some_and(|s| index_of(s).is_some());
             cur = match cur {
+                Value::Array(a) if *seg == Segment::Every && i < last => {
+                    if a.is_empty() {
+                        return Err(self.error(format!(
+                            "`{here}` is empty: `*` needs at least one entry to apply to"
+                        )));
+                    }
+                    for v in a.iter_mut() {
+                        self.apply_from(v, i + 1)?;
+                    }
+                    return Ok(());
+                }
+                Value::Table(t) if *seg == Segment::Every => {
+                    if i == last {
+                        return Err(self.error(format!(
+                            "`{}` ends at `*`: expected a key after it, e.g. `{here}.*.ks`",
+                            self.key
+                        )));
+                    }
+                    if t.is_empty() {
+                        return Err(self.error(format!(
+                            "`{here}` is empty: `*` needs at least one entry to apply to"
+                        )));
+                    }
+                    for (_, v) in t.iter_mut() {
+                        self.apply_from(v, i + 1)?;
+                    }
+                    return Ok(());
+                }
                 Value::Table(t) => {
                     let Segment::Name(name) = seg else {
                         return Err(self.error(format!(
@@ -210,7 +273,14 @@ impl Override {
                         )));
                     };
                     if i == last {
-                        t.insert(name.clone(), self.value.clone());
+                        if self.remove {
+                            t.remove(name);
+                        } else {
+                            t.insert(name.clone(), self.value.clone());
+                        }
+                        return Ok(());
+                    }
+                    if self.remove && !t.contains_key(name) {
                         return Ok(());
                     }
                     if !t.contains_key(name) {
@@ -274,7 +344,7 @@ fn index_of(seg: &Segment) -> Option<usize> {
         Segment::Name(n) if !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()) => {
             n.parse().ok()
         }
-        Segment::Name(_) => None,
+        Segment::Name(_) | Segment::Every => None,
     }
 }
 
@@ -289,6 +359,12 @@ fn show_path(path: &[Segment]) -> String {
                 s.push_str(n);
             }
             Segment::Index(k) => s.push_str(&format!("[{k}]")),
+            Segment::Every => {
+                if !s.is_empty() {
+                    s.push('.');
+                }
+                s.push('*');
+            }
         }
     }
     s
@@ -327,6 +403,15 @@ fn parse_path(key: &str) -> Result<Vec<Segment>, String> {
                     }
                 }
                 s
+            }
+            Some('*') => {
+                chars.next();
+                out.push(Segment::Every);
+                match chars.next() {
+                    None => return Ok(out),
+                    Some('.') => continue,
+                    Some(c) => return Err(bad(&format!("unexpected `{c}` after `*`"))),
+                }
             }
             _ => {
                 let mut s = String::new();

@@ -140,6 +140,7 @@ pub struct RawObject {
     pub point: Option<S<[f32; 3]>>,
     pub normal: Option<S<[f32; 3]>>,
     pub path: Option<S<String>>,
+    pub obj: Option<S<String>>,
     pub material: Option<S<String>>,
     pub transform: Option<S<RawTransform>>,
 }

@@ -148,11 +148,15 @@ impl Cx<'_> {
     }
 }
 
+/// The material of an object that names none: the scene's `[material.default]` if it has one.
+const DEFAULT_MATERIAL: &str = "default";
+
 pub(super) fn validate(
     file: &str,
     text: &Arc<str>,
     base: &std::path::Path,
     limits: &crate::Limits,
+    meshes: Option<&super::MeshCache>,
 ) -> Result<Scene> {
     let cx = Cx {
         file,
@@ -165,7 +169,7 @@ pub(super) fn validate(
         let message = super::keypath::with_key(text, &span, friendly_toml_message(e.message()));
         cx.err(span, message)
     })?;
-    crate::limits::check_raw_scene(cx.limits, file, text, &raw)?;
+    super::limits::check_raw_scene(cx.limits, file, text, &raw)?;
 
     let image = image(&cx, &raw)?;
     let camera = camera(&cx, &raw)?;
@@ -196,7 +200,8 @@ pub(super) fn validate(
         .enumerate()
         .map(|(i, l)| light(&cx, i, l))
         .collect::<Result<Vec<_>>>()?;
-    let (mut materials, index) = materials(&cx, &raw.material, shading.settings.model)?;
+    let (mut materials, index, patches) = materials(&cx, &raw.material, shading.settings.model)?;
+    let mut patched = BTreeMap::new();
     let mut default_material = None;
     let mut objects = Vec::with_capacity(raw.object.len());
     for (i, o) in raw.object.iter().enumerate() {
@@ -217,15 +222,19 @@ pub(super) fn validate(
                     ),
                 )
             })?,
-            None => *default_material.get_or_insert_with(|| {
-                materials.push(NamedMaterial {
-                    name: "default".to_owned(),
-                    material: Material::default(),
-                    model: None,
-                    fresnel: false,
-                });
-                materials.len() - 1
-            }),
+            // The scene's `[material.default]`, else OpenGL's default material.
+            None => match index.get(DEFAULT_MATERIAL) {
+                Some(&i) => i,
+                None => *default_material.get_or_insert_with(|| {
+                    materials.push(NamedMaterial {
+                        name: DEFAULT_MATERIAL.to_owned(),
+                        material: Material::default(),
+                        model: None,
+                        fresnel: false,
+                    });
+                    materials.len() - 1
+                }),
+            },
         };
         let shape = match shape {
             Some(shape) => shape,
@@ -233,11 +242,37 @@ pub(super) fn validate(
             // materials (added to the scene's), else the default material.
             None => {
                 let overrides = o.get_ref().material.is_some();
-                let mesh = mesh_object(&cx, i, o, base, material, overrides, &mut materials)?;
-                Shape::Mesh(Arc::new(mesh))
+                let mtl = Mtl {
+                    patches: &patches,
+                    patched: &mut patched,
+                    model: shading.settings.model,
+                };
+                let mesh = mesh_object(
+                    &cx,
+                    i,
+                    o,
+                    base,
+                    material,
+                    overrides,
+                    &mut materials,
+                    mtl,
+                    meshes,
+                )?;
+                Shape::Mesh(mesh)
             }
         };
         objects.push(Object { shape, material });
+    }
+    // A patch must name an MTL material some mesh has.
+    if let Some((name, m)) = patches.iter().find(|(n, _)| !patched.contains_key(*n)) {
+        return Err(cx.err(
+            m.span(),
+            format!(
+                "`material.\"{name}\"` patches an MTL material, but no mesh of this scene has one \
+                 named so: expected PATH#NAME, PATH a mesh's `path` as written and NAME a material \
+                 of its MTL file"
+            ),
+        ));
     }
 
     Ok(Scene {
@@ -691,14 +726,26 @@ fn attenuation(cx: &Cx, a: &S<RawAttenuation>, key: &str) -> Result<Attenuation>
     }
 }
 
-fn materials(
+/// The scene's materials and their indices by name, and the patches of MTL materials (the
+/// tables whose name has a `#`: `PATH#NAME`, the name a mesh's MTL material gets).
+#[allow(clippy::type_complexity)]
+fn materials<'r>(
     cx: &Cx,
-    raw: &BTreeMap<String, S<RawMaterial>>,
+    raw: &'r BTreeMap<String, S<RawMaterial>>,
     model: Model,
-) -> Result<(Vec<NamedMaterial>, BTreeMap<String, usize>)> {
+) -> Result<(
+    Vec<NamedMaterial>,
+    BTreeMap<String, usize>,
+    BTreeMap<String, &'r S<RawMaterial>>,
+)> {
     let mut out = Vec::with_capacity(raw.len() + 1);
     let mut index = BTreeMap::new();
+    let mut patches = BTreeMap::new();
     for (name, m) in raw {
+        if name.contains('#') {
+            patches.insert(name.clone(), m);
+            continue;
+        }
         let own_model = match &m.get_ref().model {
             Some(v) => {
                 let options: Vec<(&str, Model)> =
@@ -707,7 +754,7 @@ fn materials(
             }
             None => None,
         };
-        let material = material(cx, name, m, own_model.unwrap_or(model))?;
+        let material = material(cx, name, m, own_model.unwrap_or(model), Material::default())?;
         index.insert(name.clone(), out.len());
         out.push(NamedMaterial {
             name: name.clone(),
@@ -716,10 +763,19 @@ fn materials(
             fresnel: false,
         });
     }
-    Ok((out, index))
+    Ok((out, index, patches))
 }
 
-fn material(cx: &Cx, name: &str, m: &S<RawMaterial>, model: Model) -> Result<Material> {
+/// The material a `[material.NAME]` table gives: `base` with the table's keys in place of its
+/// values (`base` is OpenGL's default material for a table of its own, an MTL material's
+/// values for a patch of one).
+fn material(
+    cx: &Cx,
+    name: &str,
+    m: &S<RawMaterial>,
+    model: Model,
+    base: Material,
+) -> Result<Material> {
     let t = m.get_ref();
     let key = |k: &str| format!("material.{name}.{k}");
     let lecture_keys = [&t.ka, &t.kd, &t.ks, &t.color, &t.specular_color];
@@ -745,16 +801,22 @@ fn material(cx: &Cx, name: &str, m: &S<RawMaterial>, model: Model) -> Result<Mat
             None => Ok(default),
         }
     };
+    let d = base;
     let mut mat = if first_color.is_some() {
-        let d = Material::default();
-        Material::colors(
-            col(&t.ka_color, "Ka", d.k_a * d.o_d)?,
-            col(&t.kd_color, "Kd", d.k_d * d.o_d)?,
-            col(&t.ks_color, "Ks", d.k_s * d.o_s)?,
-            0.0,
-        )
+        Material {
+            n: d.n,
+            emission: d.emission,
+            k_r: d.k_r,
+            k_t: d.k_t,
+            ior: d.ior,
+            ..Material::colors(
+                col(&t.ka_color, "Ka", d.k_a * d.o_d)?,
+                col(&t.kd_color, "Kd", d.k_d * d.o_d)?,
+                col(&t.ks_color, "Ks", d.k_s * d.o_s)?,
+                0.0,
+            )
+        }
     } else {
-        let d = Material::default();
         Material {
             k_a: col(&t.ka, "ka", d.k_a)?,
             k_d: col(&t.kd, "kd", d.k_d)?,
@@ -770,20 +832,32 @@ fn material(cx: &Cx, name: &str, m: &S<RawMaterial>, model: Model) -> Result<Mat
             .or(t.ns.as_ref().map(|n| (n, "Ns")));
     if let Some((n, k)) = exponent {
         let x = cx.at_least(n, &key(k), 0.0)?;
-        if model == Model::Gl && x > 128.0 {
+        if x > cx.limits.max_exponent {
             return Err(cx.err(
                 n.span(),
                 format!(
-                    "`{}` is {x}: the gl model takes shininess in [0, 128]",
-                    key(k)
+                    "`{}` is {x}: expected at most {} {}",
+                    key(k),
+                    cx.limits.max_exponent,
+                    cx.limits.which()
+                ),
+            ));
+        }
+        if model == Model::Gl && x > illum_shading::GL_MAX_EXPONENT {
+            return Err(cx.err(
+                n.span(),
+                format!(
+                    "`{}` is {x}: the gl model takes shininess in [0, {}]",
+                    key(k),
+                    illum_shading::GL_MAX_EXPONENT
                 ),
             ));
         }
         mat.n = x;
     }
-    mat.emission = col(&t.emission, "emission", Vec3A::ZERO)?;
-    mat.k_r = col(&t.kr, "kr", Vec3A::ZERO)?;
-    mat.k_t = col(&t.kt, "kt", Vec3A::ZERO)?;
+    mat.emission = col(&t.emission, "emission", d.emission)?;
+    mat.k_r = col(&t.kr, "kr", d.k_r)?;
+    mat.k_t = col(&t.kt, "kt", d.k_t)?;
     if let Some(ior) = &t.ior {
         mat.ior = cx.positive(ior, &key("ior"))?;
     }
@@ -814,6 +888,7 @@ fn object_shape(cx: &Cx, i: usize, o: &S<RawObject>) -> Result<Option<Shape>> {
             cx.not_for(&t.point, &key("point"), what)?;
             cx.not_for(&t.normal, &key("normal"), what)?;
             cx.not_for(&t.path, &key("path"), what)?;
+            cx.not_for(&t.obj, &key("obj"), what)?;
             cx.not_for(&t.transform, &key("transform"), what)?;
             let center = cx.vec3(need(&t.center, "center")?, &key("center"))?;
             let radius = cx.need(&t.radius, &span, &owner, "radius")?;
@@ -825,6 +900,7 @@ fn object_shape(cx: &Cx, i: usize, o: &S<RawObject>) -> Result<Option<Shape>> {
             cx.not_for(&t.center, &key("center"), what)?;
             cx.not_for(&t.radius, &key("radius"), what)?;
             cx.not_for(&t.path, &key("path"), what)?;
+            cx.not_for(&t.obj, &key("obj"), what)?;
             cx.not_for(&t.transform, &key("transform"), what)?;
             let point = cx.vec3(need(&t.point, "point")?, &key("point"))?;
             let normal = cx.direction(need(&t.normal, "normal")?, &key("normal"))?;
@@ -836,7 +912,9 @@ fn object_shape(cx: &Cx, i: usize, o: &S<RawObject>) -> Result<Option<Shape>> {
             cx.not_for(&t.radius, &key("radius"), what)?;
             cx.not_for(&t.point, &key("point"), what)?;
             cx.not_for(&t.normal, &key("normal"), what)?;
-            cx.need(&t.path, &span, &owner, "path")?;
+            if t.obj.is_none() {
+                cx.need(&t.path, &span, &owner, "path")?;
+            }
             Ok(None)
         }
     }
@@ -868,9 +946,20 @@ fn transform(cx: &Cx, i: usize, t: &S<RawTransform>) -> Result<Transform> {
     Ok(out)
 }
 
+/// What a mesh object needs of the scene's MTL patches: the patch tables by name, those used
+/// so far, and the scene's model (for the `gl` shininess range).
+struct Mtl<'a, 'r> {
+    patches: &'a BTreeMap<String, &'r S<RawMaterial>>,
+    patched: &'a mut BTreeMap<String, ()>,
+    model: Model,
+}
+
 /// Load an OBJ mesh object. Its triangles take `material` (the object's, or the default) when
 /// the object names one (`overrides`) or the triangle has no MTL material; otherwise their MTL
-/// material, which is added to `materials`.
+/// material, which is added to `materials` as `PATH#NAME` — with the keys of a
+/// `[material."PATH#NAME"]` table of the scene, if it has one, in place of the MTL's. With
+/// `meshes`, a mesh built before from the same file, transform and materials is taken from it.
+#[allow(clippy::too_many_arguments)]
 fn mesh_object(
     cx: &Cx,
     i: usize,
@@ -879,42 +968,141 @@ fn mesh_object(
     material: usize,
     overrides: bool,
     materials: &mut Vec<NamedMaterial>,
-) -> Result<Mesh> {
+    mtl: Mtl<'_, '_>,
+    meshes: Option<&super::MeshCache>,
+) -> Result<Arc<Mesh>> {
     let t = o.get_ref();
     let span = o.span();
-    let path = cx.need(
-        &t.path,
-        &span,
-        &format!("`object[{i}]` of kind \"mesh\""),
-        "path",
-    )?;
+    // The OBJ: a file (`path`, relative to the scene's folder), or its text inline (`obj`).
+    let (path, inline) = match (&t.path, &t.obj) {
+        (Some(_), Some(obj)) => {
+            return Err(cx.err(
+                obj.span(),
+                format!("`object[{i}]` gives both `path` and `obj`: use one"),
+            ))
+        }
+        (None, Some(obj)) => (obj, true),
+        _ => (
+            cx.need(
+                &t.path,
+                &span,
+                &format!("`object[{i}]` of kind \"mesh\""),
+                "path",
+            )?,
+            false,
+        ),
+    };
     let transform = match &t.transform {
         Some(tr) => transform(cx, i, tr)?,
         None => Transform::default(),
     };
-    let full = base.join(path.get_ref());
-    let model = crate::limits::load_scene_mesh(cx.limits, &cx.triangles, &full)
-        .map_err(|e| cx.err(path.span(), format!("cannot load the mesh: {e}")))?;
-    if model.triangles.is_empty() {
-        return Err(cx.err(
-            path.span(),
-            format!(
-                "{} has no faces: expected a mesh with at least one triangle",
-                full.display()
-            ),
-        ));
-    }
+    let full = if inline {
+        std::path::PathBuf::from(format!("object[{i}].obj"))
+    } else {
+        base.join(path.get_ref())
+    };
     let first_mtl = materials.len();
+    // An inline OBJ is keyed by its text, a file by its path.
+    let keyed = if inline {
+        std::path::PathBuf::from(format!("inline:{}", path.get_ref()))
+    } else {
+        full.clone()
+    };
+    let key = super::MeshKey::new(&keyed, &transform, overrides, material, first_mtl);
+    let built = match meshes.and_then(|m| m.get(&key)) {
+        Some(built) => {
+            // The budget counts a kept mesh as if it were read again.
+            let used = cx.triangles.get() + built.mesh.triangles.len();
+            if used > cx.limits.max_triangles {
+                return Err(cx.err(
+                    path.span(),
+                    format!(
+                        "cannot load the mesh: the scene's meshes have {used} triangles: at most {} {}",
+                        cx.limits.max_triangles,
+                        cx.limits.which()
+                    ),
+                ));
+            }
+            cx.triangles.set(used);
+            built
+        }
+        None => {
+            let source = if inline {
+                MeshSource::Inline(path.get_ref())
+            } else {
+                MeshSource::File(&full)
+            };
+            let built = build_mesh(cx, path, source, &transform, material, overrides, first_mtl)?;
+            if let Some(m) = meshes {
+                m.put(key, built.clone());
+            }
+            built
+        }
+    };
     if !overrides {
-        for m in &model.materials {
-            let s = crate::mesh::mtl_material(m);
+        for (name, s) in &built.mtl {
+            let name = format!("{}#{}", path.get_ref(), name);
+            let (mut material, mut model) = (s.material, s.model);
+            if let Some(patch) = mtl.patches.get(&name) {
+                if let Some(v) = &patch.get_ref().model {
+                    let options: Vec<(&str, Model)> =
+                        Model::ALL.iter().map(|m| (m.name(), *m)).collect();
+                    model = Some(cx.choice(v, &format!("material.{name}.model"), &options)?);
+                }
+                material = self::material(cx, &name, patch, model.unwrap_or(mtl.model), material)?;
+                mtl.patched.insert(name.clone(), ());
+            }
             materials.push(NamedMaterial {
-                name: format!("{}#{}", path.get_ref(), m.name),
-                material: s.material,
-                model: s.model,
+                name,
+                material,
+                model,
                 fresnel: s.fresnel,
             });
         }
+    }
+    Ok(built.mesh)
+}
+
+/// Where a mesh object's OBJ comes from.
+enum MeshSource<'a> {
+    /// A file on disk.
+    File(&'a std::path::Path),
+    /// The text of the `obj` key (no `mtllib` is read).
+    Inline(&'a str),
+}
+
+/// Read an OBJ mesh within the scene's triangle budget and build it.
+#[allow(clippy::too_many_arguments)]
+fn build_mesh(
+    cx: &Cx,
+    path: &S<String>,
+    source: MeshSource<'_>,
+    transform: &Transform,
+    material: usize,
+    overrides: bool,
+    first_mtl: usize,
+) -> Result<super::BuiltMesh> {
+    let left = crate::Limits {
+        max_triangles: cx.limits.max_triangles.saturating_sub(cx.triangles.get()),
+        ..*cx.limits
+    };
+    let (model, name) = match source {
+        MeshSource::File(full) => (
+            crate::mesh::obj::load_obj_with_limits(full, &left),
+            full.display().to_string(),
+        ),
+        MeshSource::Inline(text) => (
+            crate::mesh::obj::parse_obj_with_limits("(inline obj)", text, &mut |_| None, &left),
+            "(inline obj)".to_owned(),
+        ),
+    };
+    let model = model.map_err(|e| cx.err(path.span(), format!("cannot load the mesh: {e}")))?;
+    cx.triangles.set(cx.triangles.get() + model.triangles.len());
+    if model.triangles.is_empty() {
+        return Err(cx.err(
+            path.span(),
+            format!("{name} has no faces: expected a mesh with at least one triangle"),
+        ));
     }
     let faces: Vec<Face> = model
         .triangles
@@ -928,11 +1116,13 @@ fn mesh_object(
             },
         })
         .collect();
-    Ok(Mesh::new(
-        &model.positions,
-        &model.normals,
-        &faces,
-        &transform,
-        full.display().to_string(),
-    ))
+    let mesh = Mesh::new(&model.positions, &model.normals, &faces, transform, name);
+    Ok(super::BuiltMesh {
+        mesh: Arc::new(mesh),
+        mtl: model
+            .materials
+            .iter()
+            .map(|m| (m.name.clone(), crate::mesh::mtl_material(m)))
+            .collect(),
+    })
 }

@@ -1,11 +1,9 @@
 //! The lecture's figures, each reproduced with the parameters it gives.
 
 use crate::film::Film;
-use crate::geometry::{Face, Mesh, Shape, Transform};
 use crate::render::{render_with, Cancelled, RenderOptions};
-use crate::scene::{NamedMaterial, Object, Scene};
-use illum_shading::{Attenuation, Light, Material, Vec3A};
-use std::sync::Arc;
+use crate::scene::Scene;
+use illum_shading::{Attenuation, Vec3A};
 
 /// A figure: one or more panels rendered side by side, with a caption that states every
 /// parameter.
@@ -19,6 +17,8 @@ pub struct Figure {
     pub caption: String,
     /// The panels, left to right.
     pub panels: Vec<Scene>,
+    /// Each panel's scene file (TOML), from which it was read.
+    pub texts: Vec<String>,
 }
 
 /// Every figure, in the order of the lecture.
@@ -54,6 +54,8 @@ pub fn all() -> Vec<Figure> {
                       highlight shrinks as n grows and brightens with k_s."
                 .into(),
             panels: vec![Scene::phong_grid()],
+            // The built-in scene as a file (a test holds the two to the same bytes).
+            texts: vec![crate::scene::PHONG_GRID_TOML.to_owned()],
         },
         from_scene(
             "phong-vs-blinn",
@@ -108,6 +110,7 @@ fn from_scene(name: &'static str, title: &'static str, toml: &str, caption: &str
         title,
         caption: caption.split_whitespace().collect::<Vec<_>>().join(" "),
         panels: vec![scene],
+        texts: vec![toml.to_owned()],
     }
 }
 
@@ -137,30 +140,38 @@ fn attenuation_faces() -> Figure {
             1.0 / 0.735_294,
         ), // 1/(1 + 0.2 + 0.16)
     ];
-    let panels = forms
+    let texts: Vec<String> = forms
         .iter()
         .map(|&(attenuation, scale)| {
-            let mut s = Scene::from_toml(
-                "faces.toml",
-                "[image]\nwidth = 320\nheight = 320\n[camera]\neye = [5, 3, 9]\nlook_at = [0.8, 0, -2]\nfov_y = 40\n[shading]\nmodel = \"lambert\"\nambient = 0.1\n",
-            )
-            .expect("valid");
-            s.lights = vec![Light::point(Vec3A::new(0.0, 0.0, 4.0), Vec3A::splat(0.75 * scale))
-                .with_attenuation(attenuation)];
-            s.materials = vec![NamedMaterial {
-                name: "face".into(),
-                material: Material::lecture(0.5, 1.0, 0.0, 1.0, Vec3A::new(0.9, 0.9, 0.85)),
-                model: None,
-                fresnel: false,
-            }];
+            let attenuation = match attenuation {
+                Attenuation::None => "\"none\"".to_owned(),
+                Attenuation::Elementary { d0 } => format!("{{ d0 = {d0:?} }}"),
+                Attenuation::Clamped { kc, kl, kq } => {
+                    format!("{{ kc = {kc:?}, kl = {kl:?}, kq = {kq:?} }}")
+                }
+                Attenuation::OpenGl { kc, kl, kq } => {
+                    format!("{{ kc = {kc:?}, kl = {kl:?}, kq = {kq:?}, clamp = false }}")
+                }
+            };
+            let mut text = format!(
+                "[image]\nwidth = 320\nheight = 320\n\n[camera]\neye = [5, 3, 9]\nlook_at = [0.8, 0, -2]\nfov_y = 40\n\n\
+                 [shading]\nmodel = \"lambert\"\nambient = 0.1\n\n\
+                 [[light]]\nkind = \"point\"\nposition = [0, 0, 4]\nintensity = {:?}\nattenuation = {attenuation}\n\n\
+                 [material.face]\nka = 0.5\nkd = 1.0\nks = 0.0\nn = 1.0\ncolor = [0.9, 0.9, 0.85]\n",
+                0.75 * scale
+            );
             for (z, dx) in [(0.0f32, 0.0f32), (-4.0, -1.5)] {
-                s.objects.push(Object {
-                    shape: Shape::Mesh(Arc::new(square(Vec3A::new(dx, 0.0, z), 1.5))),
-                    material: 0,
-                });
+                text.push_str(&format!(
+                    "\n[[object]]\nkind = \"mesh\"\nmaterial = \"face\"\nobj = \"\"\"\n{}\"\"\"\n",
+                    square(Vec3A::new(dx, 0.0, z), 1.5)
+                ));
             }
-            s
+            text
         })
+        .collect();
+    let panels = texts
+        .iter()
+        .map(|t| Scene::from_toml("faces.toml", t).expect("the faces figure is valid"))
         .collect();
     Figure {
         name: "attenuation-faces",
@@ -177,30 +188,20 @@ fn attenuation_faces() -> Figure {
             .collect::<Vec<_>>()
             .join(" "),
         panels,
+        texts,
     }
 }
 
-/// A square of side 2·half in the plane z = center.z, facing +z.
-fn square(center: Vec3A, half: f32) -> Mesh {
-    let p = [
-        center + Vec3A::new(-half, -half, 0.0),
-        center + Vec3A::new(half, -half, 0.0),
-        center + Vec3A::new(half, half, 0.0),
-        center + Vec3A::new(-half, half, 0.0),
-    ];
-    let faces = [
-        Face {
-            v: [0, 1, 2],
-            n: None,
-            material: 0,
-        },
-        Face {
-            v: [0, 2, 3],
-            n: None,
-            material: 0,
-        },
-    ];
-    Mesh::new(&p, &[], &faces, &Transform::default(), "square".into())
+/// A square of side 2·half in the plane z = center.z, facing +z, as OBJ text (one quad, which
+/// the reader fans into two triangles).
+fn square(center: Vec3A, half: f32) -> String {
+    let mut obj = String::new();
+    for (x, y) in [(-half, -half), (half, -half), (half, half), (-half, half)] {
+        let p = center + Vec3A::new(x, y, 0.0);
+        obj.push_str(&format!("v {:?} {:?} {:?}\n", p.x, p.y, p.z));
+    }
+    obj.push_str("f 1 2 3 4\n");
+    obj
 }
 
 /// Render a figure: its panels side by side, separated by a 4-pixel black gap.

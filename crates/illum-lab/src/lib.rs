@@ -1,4 +1,4 @@
-//! `illum lab`: the lighting lab. A local web server (axum on tokio) serving one page where a
+//! The lighting lab (`illum lab`). A local web server (axum on tokio) serving one page where a
 //! student moves sliders for k_a, k_d, k_s, n, the lights, the viewer and the depth cue and
 //! sees the picture change at once, and clicks a pixel to see every term of its equation.
 //!
@@ -11,7 +11,7 @@
 //! | `GET /api/scenes` | — | the picker: `{ "default": ID, "scenes": [{ id, title, group, caption }] }` |
 //! | `GET /api/scene?id=ID` | — | the scene's values in scene-file form, to fill the controls |
 //! | `POST /api/render[?format=png]` | a [lab request](request) | the frame: raw RGBA8 (`x-image-width`, `x-image-height`), or a PNG |
-//! | `POST /api/explain[?format=text]` | `{ "state": REQUEST, "x": X, "y": Y }` | [`illum::explain::Explanation`] as JSON, or its text |
+//! | `POST /api/explain[?format=text]` | `{ "state": REQUEST, "x": X, "y": Y }` | [`illum::teach::explain::Explanation`] as JSON, or its text |
 //!
 //! A request that breaks a rule gets `400` (`413` for a body over 64 KiB) and
 //! `{ "error": MESSAGE }`; see [`request`] for the checks and the limits. Every render reports
@@ -26,13 +26,14 @@
 //! first picked, with their meshes relative to that folder; plus the scene given on the command
 //! line, opened first.
 
+#![deny(missing_docs)]
+
 mod catalog;
 mod frame;
-pub(crate) mod request;
+pub mod request;
 #[cfg(test)]
 mod tests;
 
-use crate::Failure;
 use axum::body::Body;
 use axum::extract::{Query, State};
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
@@ -51,43 +52,78 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// The page, embedded: plain HTML, CSS and JavaScript, no external resources.
-pub(crate) const INDEX_HTML: &str = include_str!("index.html");
+pub const INDEX_HTML: &str = include_str!("index.html");
 
-/// The port `illum lab` listens on unless told otherwise.
-const DEFAULT_PORT: u16 = 8000;
+/// The port the lab listens on unless told otherwise.
+pub const DEFAULT_PORT: u16 = 8000;
 
-/// `illum lab`'s arguments.
-#[derive(clap::Args)]
-pub(crate) struct LabArgs {
-    /// A scene file (TOML) or an OBJ model to open first. Without one: the lecture's Phong
-    /// figure.
-    scene: Option<PathBuf>,
+/// How to run the lab.
+#[derive(Clone, Debug)]
+pub struct LabOptions {
+    /// A scene file (TOML) or an OBJ model to open first; `None`: the lecture's Phong figure.
+    pub scene: Option<PathBuf>,
     /// The port to listen on; 0 picks a free one (the URL printed says which).
-    #[arg(long, default_value_t = DEFAULT_PORT, value_name = "PORT")]
-    port: u16,
-    /// The address to listen on (default 127.0.0.1, this machine only). An address other
-    /// machines can reach needs --listen-any as well.
-    #[arg(long, value_name = "IP")]
-    address: Option<IpAddr>,
-    /// Allow other machines to connect: listen on 0.0.0.0, or on a non-loopback --address.
-    /// Anyone who can reach the port can then use the lab.
-    #[arg(long)]
-    listen_any: bool,
-    /// The folder of example scenes the picker lists (its *.toml files).
-    #[arg(long, default_value = "scenes", value_name = "DIR")]
-    scenes: PathBuf,
+    pub port: u16,
+    /// The address to listen on (default 127.0.0.1). An address other machines can reach
+    /// needs `listen_any` as well.
+    pub address: Option<IpAddr>,
+    /// Allow other machines to connect: listen on 0.0.0.0, or on a non-loopback `address`.
+    pub listen_any: bool,
+    /// The folder of example scenes the picker lists (its `*.toml` files).
+    pub scenes: PathBuf,
+    /// No summary on stderr.
+    pub quiet: bool,
 }
 
-/// Run `illum lab`: load the catalog, bind, print the URL and serve until Ctrl-C.
-pub(crate) fn lab_command(args: &LabArgs, quiet: bool) -> Result<(), Failure> {
-    let addr = listen_address(args)?;
-    let catalog = Catalog::new(args.scene.as_deref(), &args.scenes)?;
+impl Default for LabOptions {
+    fn default() -> LabOptions {
+        LabOptions {
+            scene: None,
+            port: DEFAULT_PORT,
+            address: None,
+            listen_any: false,
+            scenes: PathBuf::from("scenes"),
+            quiet: false,
+        }
+    }
+}
+
+/// Why the lab cannot run.
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
+pub enum LabError {
+    /// The options or the scene to open are wrong (a bad-input exit).
+    #[error("{0}")]
+    BadInput(miette::Report),
+    /// The server cannot start or stopped (a failure exit).
+    #[error("{0}")]
+    Failed(miette::Report),
+}
+
+impl LabError {
+    /// The report, for printing.
+    #[must_use]
+    pub fn report(self) -> miette::Report {
+        match self {
+            LabError::BadInput(r) | LabError::Failed(r) => r,
+        }
+    }
+}
+
+/// Run the lab: load the catalog, bind, print the URL on stdout and serve until Ctrl-C.
+///
+/// # Errors
+/// [`LabError::BadInput`] for an address that needs `listen_any` or a scene that cannot be
+/// opened; [`LabError::Failed`] if the server cannot start or listen.
+pub fn serve(options: &LabOptions) -> Result<(), LabError> {
+    let addr = listen_address(options)?;
+    let catalog = Catalog::new(options.scene.as_deref(), &options.scenes)?;
     let app = Lab::new(catalog);
+    let failed = |m: String| LabError::Failed(miette::miette!("{m}"));
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_io()
         .build()
-        .map_err(|e| Failure::failed(miette::miette!("cannot start the server: {e}")))?;
+        .map_err(|e| failed(format!("cannot start the server: {e}")))?;
     runtime.block_on(async move {
         let listener = tokio::net::TcpListener::bind(addr).await.map_err(|e| {
             let hint = if e.kind() == std::io::ErrorKind::AddrInUse {
@@ -95,13 +131,13 @@ pub(crate) fn lab_command(args: &LabArgs, quiet: bool) -> Result<(), Failure> {
             } else {
                 ""
             };
-            Failure::failed(miette::miette!("cannot listen on {addr}: {e}{hint}"))
+            failed(format!("cannot listen on {addr}: {e}{hint}"))
         })?;
         let bound = listener
             .local_addr()
-            .map_err(|e| Failure::failed(miette::miette!("cannot listen on {addr}: {e}")))?;
+            .map_err(|e| failed(format!("cannot listen on {addr}: {e}")))?;
         println!("illum lab: http://{bound}/");
-        if !quiet {
+        if !options.quiet {
             eprintln!(
                 "illum lab: serving {} scenes; Ctrl-C to stop",
                 app.catalog.len()
@@ -112,30 +148,30 @@ pub(crate) fn lab_command(args: &LabArgs, quiet: bool) -> Result<(), Failure> {
                 let _ = tokio::signal::ctrl_c().await;
             })
             .await
-            .map_err(|e| Failure::failed(miette::miette!("the server stopped: {e}")))
+            .map_err(|e| failed(format!("the server stopped: {e}")))
     })
 }
 
-/// Where to listen: loopback unless `--listen-any` says otherwise.
-fn listen_address(args: &LabArgs) -> Result<SocketAddr, Failure> {
-    let ip = match (args.address, args.listen_any) {
+/// Where to listen: loopback unless `listen_any` says otherwise.
+fn listen_address(options: &LabOptions) -> Result<SocketAddr, LabError> {
+    let ip = match (options.address, options.listen_any) {
         (Some(ip), _) if ip.is_loopback() => ip,
         (Some(ip), true) => ip,
         (Some(ip), false) => {
-            return Err(Failure::bad_input(miette::miette!(
+            return Err(LabError::BadInput(miette::miette!(
                 "--address {ip} is not a loopback address: the lab serves this machine only \
                  unless you also pass --listen-any (then anyone who can reach port {} can use it)",
-                args.port
+                options.port
             )))
         }
         (None, true) => IpAddr::V4(Ipv4Addr::UNSPECIFIED),
         (None, false) => IpAddr::V4(Ipv4Addr::LOCALHOST),
     };
-    Ok(SocketAddr::new(ip, args.port))
+    Ok(SocketAddr::new(ip, options.port))
 }
 
 /// The server's state, shared by every request.
-pub(crate) struct Lab {
+struct Lab {
     catalog: Catalog,
     /// What each camera sample of the last frame hit, reused while only shading changes.
     hits: HitCache,
@@ -175,7 +211,7 @@ impl Lab {
 }
 
 /// The router: the page and its API.
-pub(crate) fn router(lab: Arc<Lab>) -> Router {
+fn router(lab: Arc<Lab>) -> Router {
     Router::new()
         .route("/", get(index))
         .route("/api/scenes", get(scenes))
@@ -214,7 +250,7 @@ async fn scene(
             .into_response();
     };
     match lab.catalog.get(&q.id).await {
-        Ok(s) => json_response(&catalog::describe(lab.catalog.entry(&q.id), &s)),
+        Ok(s) => json_response(&catalog::describe(lab.catalog.entry(&q.id), &s.scene)),
         Err(r) => r.into_response(),
     }
 }
@@ -294,7 +330,7 @@ async fn render_inner(
     let worker = {
         let lab = lab.clone();
         let cancel = cancel.clone();
-        tokio::task::spawn_blocking(move || lab.hits.render(&base, &scene, &cancel, png))
+        tokio::task::spawn_blocking(move || lab.hits.render(&base.scene, &scene, &cancel, png))
     };
     let result = worker.await;
     lab.finish(client.as_deref(), &cancel);
@@ -378,7 +414,7 @@ async fn explain(
             )));
         }
         let (x, y) = (req.x, req.y);
-        tokio::task::spawn_blocking(move || illum::explain::explain(&scene, x, y))
+        tokio::task::spawn_blocking(move || illum::teach::explain::explain(&scene, x, y))
             .await
             .map_err(|e| Rejection {
                 status: StatusCode::INTERNAL_SERVER_ERROR,

@@ -19,7 +19,7 @@ fn scenes_folder() -> PathBuf {
 fn lab() -> Arc<Lab> {
     match Catalog::new(None, &scenes_folder()) {
         Ok(c) => Lab::new(c),
-        Err(f) => panic!("the catalog does not load: {:?}", f.report),
+        Err(f) => panic!("the catalog does not load: {f:?}"),
     }
 }
 
@@ -85,7 +85,7 @@ async fn out_of_range_values_are_400s_that_say_what_was_expected() {
     let cases: Vec<(Json, &str)> = vec![
         (
             json!({"image": {"width": 2000, "height": 100}}),
-            "`image.width` is 2000: the lab renders at most 1024×1024 pixels",
+            "`image.width` is 2000: expected at most 1024 pixels (the lab limit)",
         ),
         (
             json!({"image": {"width": 0}}),
@@ -97,15 +97,15 @@ async fn out_of_range_values_are_400s_that_say_what_was_expected() {
         ),
         (
             json!({"material": [{"set": {"n": 5000}}]}),
-            "`material.n` is 5000: the lab takes n ≤ 1000",
+            "`material.ks0_n0.n` is 5000: expected at most 1000 (the lab limit)",
         ),
         (
             json!({"material": [{"set": {"n": -2}}]}),
-            "`material.*.n` is -2: expected a number ≥ 0",
+            "`material.ks0_n0.n` is -2: expected a number ≥ 0",
         ),
         (
             json!({"material": [{"set": {"ks": "shiny"}}]}),
-            "`material.*.ks`: wrong type: found string \"shiny\", expected a number",
+            "`material.ks0_n0.ks`: wrong type: found string \"shiny\", expected a number",
         ),
         (
             json!({"material": [{"set": {"Ks": 1}}]}),
@@ -121,7 +121,7 @@ async fn out_of_range_values_are_400s_that_say_what_was_expected() {
         ),
         (
             json!({"shading": {"max_depth": 20}}),
-            "`shading.max_depth` is 20: the lab allows at most 8 bounces",
+            "`shading.max_depth` is 20: expected at most 8 bounces (the lab limit)",
         ),
         (
             json!({"shading": {"model": "toon"}}),
@@ -133,7 +133,7 @@ async fn out_of_range_values_are_400s_that_say_what_was_expected() {
         ),
         (
             json!({"light": vec![json!({"kind": "point", "position": [0, 0, 1]}); 9]}),
-            "`light` has 9 lights: the lab allows at most 8",
+            "`light[8]`: the scene has 9 lights, expected at most 8 (the lab limit)",
         ),
         (
             json!({"light": [{"kind": "point"}]}),
@@ -162,7 +162,7 @@ async fn out_of_range_values_are_400s_that_say_what_was_expected() {
         ),
         (
             json!({"shading": {"model": "gl"}, "material": [{"set": {"n": 500}}]}),
-            "`material.*.n` is 500: the gl model takes shininess in [0, 128]",
+            "`material.ks0_n0.n` is 500: the gl model takes shininess in [0, 128]",
         ),
     ];
     for (mut body, expected) in cases {
@@ -377,7 +377,8 @@ async fn a_request_patches_only_what_it_names() {
         &json!({"scene": "figure:phong-vs-blinn", "shading": {"model": "lambert"}}),
     )
     .await;
-    assert!(blinn.materials.iter().all(|m| m.model.is_none()));
+    assert!((0..blinn.materials.len())
+        .all(|i| blinn.settings_for(i).model == illum_shading::Model::Lambert));
     assert_eq!(blinn.shading.settings.model, illum_shading::Model::Lambert);
 
     // A depth cue on, then off.
@@ -462,7 +463,7 @@ async fn every_scene_is_described_and_its_description_sent_back_changes_nothing(
         if !d["depth_cue"].is_null() {
             body["depth_cue"] = d["depth_cue"].clone();
         }
-        let base = lab.catalog.get(id).await.unwrap();
+        let base = lab.catalog.get(id).await.unwrap().scene.clone();
         let mut scene = scene_of(&lab, &body).await;
         if d["material_models"] != json!(true) {
             // set_model leaves the materials' own models as they were: none.
@@ -596,14 +597,13 @@ fn a_newer_render_from_the_same_page_cancels_the_older() {
 
 #[test]
 fn only_loopback_unless_listen_any() {
-    let args = |address: Option<&str>, listen_any: bool| LabArgs {
-        scene: None,
+    let args = |address: Option<&str>, listen_any: bool| LabOptions {
         port: 0,
         address: address.map(|a| a.parse().unwrap()),
         listen_any,
-        scenes: PathBuf::from("scenes"),
+        ..LabOptions::default()
     };
-    let ok = |a: &LabArgs| listen_address(a).ok().map(|s| s.ip().to_string());
+    let ok = |a: &LabOptions| listen_address(a).ok().map(|s| s.ip().to_string());
     assert_eq!(ok(&args(None, false)), Some("127.0.0.1".into()));
     assert_eq!(ok(&args(Some("::1"), false)), Some("::1".into()));
     assert_eq!(
@@ -620,8 +620,8 @@ fn only_loopback_unless_listen_any() {
     let Err(f) = listen_address(&args(Some("0.0.0.0"), false)) else {
         unreachable!()
     };
-    assert_eq!(f.code, crate::EXIT_BAD_INPUT);
-    assert!(f.report.to_string().contains("--listen-any"));
+    assert!(matches!(f, LabError::BadInput(_)));
+    assert!(f.to_string().contains("--listen-any"));
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -647,7 +647,7 @@ async fn a_real_listener_on_loopback_serves_the_page() {
     .unwrap();
     assert!(answer.starts_with("HTTP/1.1 400"), "{answer}");
     assert!(
-        answer.contains("the lab renders at most 1024×1024 pixels"),
+        answer.contains("`image.width` is 2000: expected at most 1024 pixels (the lab limit)"),
         "{answer}"
     );
     server.abort();

@@ -3,8 +3,8 @@
 //! each scene described in scene-file terms for the page's controls.
 
 use super::request::Rejection;
-use crate::Failure;
-use illum::scene::{Atmosphere, Interpolation, ViewerMode};
+use crate::LabError;
+use illum::scene::{Atmosphere, Interpolation, MeshCache, ObjModelFrame, ViewerMode};
 use illum::Scene;
 use illum_shading::{Attenuation, Light, LightKind, SpecularWeight, Vec3A};
 use serde::Serialize;
@@ -13,11 +13,78 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
+/// A scene as a request changes it: its scene-file text (to which a request's overrides apply),
+/// the folder its meshes are relative to, the scene read from it, and the meshes built for it
+/// (so that each request's scene takes them instead of reading them again).
+pub(crate) struct Base {
+    /// What errors call the text.
+    pub file: String,
+    /// The scene file, with an empty table for each material it does not define itself (its
+    /// meshes' MTL materials, the default material), so that a request reaches those too.
+    pub text: String,
+    /// The folder of relative mesh paths.
+    pub dir: PathBuf,
+    /// The scene as read from `text`.
+    pub scene: Arc<Scene>,
+    /// Its meshes, built once.
+    pub meshes: MeshCache,
+}
+
+impl Base {
+    /// Read `text` (named `file`, meshes relative to `dir`) within the command line's limits:
+    /// the scenes the local user opens are theirs to choose.
+    fn read(file: String, text: String, dir: PathBuf) -> Result<Base, illum::SceneError> {
+        let meshes = MeshCache::default();
+        let limits = illum::Limits::cli();
+        let scene = Scene::from_toml_cached(&file, &text, &dir, &limits, &meshes)?;
+        // Read again with the tables a request may patch, so that its scene and this one
+        // number their materials alike.
+        let text = with_material_tables(&text, &scene);
+        let scene = Scene::from_toml_cached(&file, &text, &dir, &limits, &meshes)?;
+        Ok(Base {
+            file,
+            text,
+            dir,
+            scene: Arc::new(scene),
+            meshes,
+        })
+    }
+}
+
+/// `text` with an empty table for every material of `scene` that the text does not have as a
+/// table: an MTL material's `[material."PATH#NAME"]` (an empty patch changes nothing) and
+/// the default material's `[material.default]` (an empty table is the default), so that a
+/// request reaches every material by the scene-file keys.
+fn with_material_tables(text: &str, scene: &Scene) -> String {
+    let names: Vec<&str> = scene
+        .materials
+        .iter()
+        .map(|m| m.name.as_str())
+        .filter(|n| n.contains('#') || *n == "default")
+        .collect();
+    if names.is_empty() {
+        return text.to_owned();
+    }
+    let Ok(mut table) = text.parse::<toml::Table>() else {
+        return text.to_owned();
+    };
+    let materials = table
+        .entry("material")
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    if let toml::Value::Table(m) = materials {
+        for name in names {
+            m.entry(name.to_owned())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        }
+    }
+    toml::to_string(&table).unwrap_or_else(|_| text.to_owned())
+}
+
 /// Where a scene comes from.
 enum Source {
-    /// Already built (a figure's panel, the command line's scene).
-    Ready(Arc<Scene>),
-    /// A scene file, loaded on first use.
+    /// Already read (a figure's panel, the command line's scene).
+    Ready(Arc<Base>),
+    /// A scene file, read on first use.
     File(PathBuf),
 }
 
@@ -47,26 +114,46 @@ pub(crate) struct Listing<'a> {
 pub(crate) struct Catalog {
     entries: Vec<(Entry, Source)>,
     default: String,
-    loaded: Mutex<HashMap<String, Arc<Scene>>>,
+    loaded: Mutex<HashMap<String, Arc<Base>>>,
 }
 
 /// The id of the lecture's Phong figure, the default scene.
 pub(crate) const PHONG_GRID: &str = "figure:phong-grid";
+
+/// Whether `path` names an OBJ model (by its extension).
+fn is_obj(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
+}
 
 impl Catalog {
     /// The figures, the `*.toml` files of `folder` (if it exists) and `first` (opened first).
     ///
     /// # Errors
     /// If `first` cannot be loaded: bad input.
-    pub(crate) fn new(first: Option<&Path>, folder: &Path) -> Result<Catalog, Failure> {
+    pub(crate) fn new(first: Option<&Path>, folder: &Path) -> Result<Catalog, LabError> {
         let mut entries = Vec::new();
         let mut default = PHONG_GRID.to_owned();
         if let Some(path) = first {
-            let scene = if crate::is_obj(path) {
-                crate::obj_scene(path, None)?
+            let bad = |m: String| LabError::BadInput(miette::miette!("{m}"));
+            let base = if is_obj(path) {
+                // Framed as `illum render model.obj` frames it.
+                let frame =
+                    ObjModelFrame::read(path, None, None).map_err(|e| bad(e.to_string()))?;
+                let absolute = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
+                let text = frame.scene_toml(&absolute.to_string_lossy());
+                Base::read(
+                    format!("(scene for {})", path.display()),
+                    text,
+                    PathBuf::from("."),
+                )
             } else {
-                Scene::load(path).map_err(Failure::bad_input)?
-            };
+                let text = illum::limits::read_scene_text(path, &illum::Limits::cli())
+                    .map_err(|e| bad(format!("{}: {e}", path.display())))?;
+                let dir = path.parent().unwrap_or(Path::new(".")).to_owned();
+                Base::read(path.display().to_string(), text, dir)
+            }
+            .map_err(|e| LabError::BadInput(e.into()))?;
             default = format!("file:{}", path.display());
             entries.push((
                 Entry {
@@ -75,7 +162,7 @@ impl Catalog {
                     group: "Your scene",
                     caption: String::new(),
                 },
-                Source::Ready(Arc::new(scene)),
+                Source::Ready(Arc::new(base)),
             ));
         }
         Catalog::add_figures(&mut entries);
@@ -90,7 +177,7 @@ impl Catalog {
     fn add_figures(entries: &mut Vec<(Entry, Source)>) {
         for figure in illum::figures::all() {
             let count = figure.panels.len();
-            for (i, panel) in figure.panels.into_iter().enumerate() {
+            for (i, text) in figure.texts.into_iter().enumerate() {
                 let (id, title) = if count == 1 {
                     (format!("figure:{}", figure.name), figure.title.to_owned())
                 } else {
@@ -99,6 +186,8 @@ impl Catalog {
                         format!("{} — panel {} of {count}", figure.title, i + 1),
                     )
                 };
+                let base = Base::read(format!("{id}.toml"), text, PathBuf::from("."))
+                    .expect("the figures are valid scenes");
                 entries.push((
                     Entry {
                         id,
@@ -106,7 +195,7 @@ impl Catalog {
                         group: "The lecture's figures",
                         caption: figure.caption.clone(),
                     },
-                    Source::Ready(Arc::new(panel)),
+                    Source::Ready(Arc::new(base)),
                 ));
             }
         }
@@ -162,8 +251,8 @@ impl Catalog {
             .map(|(e, _)| e)
     }
 
-    /// The scene with this id, loading it (off the async threads) the first time.
-    pub(crate) async fn get(&self, id: &str) -> Result<Arc<Scene>, Rejection> {
+    /// The scene with this id, reading it (off the async threads) the first time.
+    pub(crate) async fn get(&self, id: &str) -> Result<Arc<Base>, Rejection> {
         let Some((_, source)) = self.entries.iter().find(|(e, _)| e.id == id) else {
             return Err(Rejection::bad(format!(
                 "there is no scene `{id}`: expected an id from /api/scenes, e.g. {PHONG_GRID}"
@@ -176,18 +265,23 @@ impl Catalog {
                     return Ok(s.clone());
                 }
                 let path = path.clone();
-                let scene = tokio::task::spawn_blocking(move || Scene::load(&path))
-                    .await
-                    .map_err(|e| Rejection::bad(format!("loading `{id}` failed: {e}")))?
-                    .map_err(|e| Rejection::bad(e.to_string()))?;
-                let scene = Arc::new(scene);
-                self.lock().insert(id.to_owned(), scene.clone());
-                Ok(scene)
+                let base = tokio::task::spawn_blocking(move || {
+                    let text = illum::limits::read_scene_text(&path, &illum::Limits::cli())
+                        .map_err(|e| format!("{}: {e}", path.display()))?;
+                    let dir = path.parent().unwrap_or(Path::new(".")).to_owned();
+                    Base::read(path.display().to_string(), text, dir).map_err(|e| e.to_string())
+                })
+                .await
+                .map_err(|e| Rejection::bad(format!("loading `{id}` failed: {e}")))?
+                .map_err(Rejection::bad)?;
+                let base = Arc::new(base);
+                self.lock().insert(id.to_owned(), base.clone());
+                Ok(base)
             }
         }
     }
 
-    fn lock(&self) -> std::sync::MutexGuard<'_, HashMap<String, Arc<Scene>>> {
+    fn lock(&self) -> std::sync::MutexGuard<'_, HashMap<String, Arc<Base>>> {
         self.loaded.lock().unwrap_or_else(|e| e.into_inner())
     }
 }
