@@ -14,10 +14,20 @@ The vocabulary (everything in eye space, colours RGBA):
                           "spot_exponent", "spot_cutoff", "constant_attenuation",
                           "linear_attenuation", "quadratic_attenuation"}, ...],   (at most 8)
               "fog": null | {"mode": "linear"|"exp"|"exp2", "start", "end", "density", "color"},
-              "vertices": [{"position": [x,y,z], "normal": [x,y,z], "side": "front"|"back"}]}]}
+              "modelview": [16 numbers, column-major, affine],   (absent: identity)
+              "normalize": bool (default true), "rescale_normal": bool (default false),
+              "color_material": null | {"face": "front"|"back"|"front_and_back",
+                                        "mode": "emission"|"ambient"|"diffuse"|"specular"|
+                                                "ambient_and_diffuse"},
+              "vertices": [{"position": [x,y,z], "normal": [x,y,z], "side": "front"|"back",
+                            "color": [r,g,b,a]}]}]}
 
 Every key except "vertices" (and a vertex's "position") is optional and takes the
-value glGet reports in a fresh context.  Unknown keys are errors.
+value glGet reports in a fresh context, but for "normalize", which is on unless
+turned off (the vocabulary always normalized).  With "modelview", vertices,
+normals, light positions and spot directions are in object space (the lights are
+given under that modelview, as glLight transforms them at the time of the call).
+Unknown keys are errors.
 """
 
 import json
@@ -75,7 +85,11 @@ FOG_DEFAULTS = {
     "color": [0.0, 0.0, 0.0, 0.0],
 }
 
-VERTEX_DEFAULTS = {"normal": [0.0, 0.0, 1.0], "side": "front"}
+VERTEX_DEFAULTS = {"normal": [0.0, 0.0, 1.0], "side": "front", "color": [1.0, 1.0, 1.0, 1.0]}
+
+COLOR_MATERIAL_DEFAULTS = {"face": "front_and_back", "mode": "ambient_and_diffuse"}
+COLOR_MATERIAL_FACES = ("front", "back", "front_and_back")
+COLOR_MATERIAL_MODES = ("emission", "ambient", "diffuse", "specular", "ambient_and_diffuse")
 
 MAX_LIGHTS = 8
 FOG_MODES = ("linear", "exp", "exp2")
@@ -172,6 +186,7 @@ def normalize_case(raw, ci):
     where = _where(ci, name if isinstance(name, str) else None)
     raw = _obj(raw, where, "the case")
     _unknown(raw, ("name", "light_model", "material", "back_material", "lights", "fog",
+                   "modelview", "normalize", "rescale_normal", "color_material",
                    "vertices"), where, "")
     if name is not None and not isinstance(name, str):
         raise CaseError("%s: name must be a string" % where)
@@ -217,6 +232,39 @@ def normalize_case(raw, ci):
         f["color"] = _vec(fog.get("color", FOG_DEFAULTS["color"]), 4, where, "fog.color")
         case["fog"] = f
 
+    mv = raw.get("modelview")
+    if mv is None:
+        case["modelview"] = None
+    else:
+        m = _vec(mv, 16, where, "modelview")
+        if m[3] != 0.0 or m[7] != 0.0 or m[11] != 0.0 or m[15] != 1.0:
+            raise CaseError("%s: modelview's last row is not (0, 0, 0, 1): only affine "
+                            "modelview matrices are taken" % where)
+        a = [[m[0], m[4], m[8]], [m[1], m[5], m[9]], [m[2], m[6], m[10]]]
+        det = (a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+               - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+               + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]))
+        if det == 0.0:
+            raise CaseError("%s: modelview's upper 3 x 3 is singular" % where)
+        case["modelview"] = m
+    case["normalize"] = _bool(raw.get("normalize", True), where, "normalize")
+    case["rescale_normal"] = _bool(raw.get("rescale_normal", False), where, "rescale_normal")
+    cm = raw.get("color_material")
+    if cm is None:
+        case["color_material"] = None
+    else:
+        cm = _obj(cm, where, "color_material")
+        _unknown(cm, COLOR_MATERIAL_DEFAULTS, where, "color_material.")
+        face = cm.get("face", COLOR_MATERIAL_DEFAULTS["face"])
+        mode = cm.get("mode", COLOR_MATERIAL_DEFAULTS["mode"])
+        if face not in COLOR_MATERIAL_FACES:
+            raise CaseError("%s: color_material.face must be one of %s, got %s"
+                            % (where, ", ".join(COLOR_MATERIAL_FACES), json.dumps(face)))
+        if mode not in COLOR_MATERIAL_MODES:
+            raise CaseError("%s: color_material.mode must be one of %s, got %s"
+                            % (where, ", ".join(COLOR_MATERIAL_MODES), json.dumps(mode)))
+        case["color_material"] = {"face": face, "mode": mode}
+
     if "vertices" not in raw:
         raise CaseError("%s: vertices is required" % where)
     verts = raw["vertices"]
@@ -226,19 +274,20 @@ def normalize_case(raw, ci):
     for vi, v in enumerate(verts):
         key = "vertices[%d]" % vi
         v = _obj(v, where, key)
-        _unknown(v, ("position", "normal", "side"), where, key + ".")
+        _unknown(v, ("position", "normal", "side", "color"), where, key + ".")
         if "position" not in v:
             raise CaseError("%s: %s.position is required" % (where, key))
         p = _vec(v["position"], 3, where, key + ".position")
         n = _vec(v.get("normal", VERTEX_DEFAULTS["normal"]), 3, where, key + ".normal")
-        if n == [0.0, 0.0, 0.0]:
+        color = _vec(v.get("color", VERTEX_DEFAULTS["color"]), 4, where, key + ".color")
+        if n == [0.0, 0.0, 0.0] and case["normalize"]:
             raise CaseError("%s: %s.normal is the zero vector (lighting is undefined)"
                             % (where, key))
         side = v.get("side", VERTEX_DEFAULTS["side"])
         if side not in ("front", "back"):
             raise CaseError("%s: %s.side must be \"front\" or \"back\", got %s"
                             % (where, key, json.dumps(side)))
-        out.append({"position": p, "normal": n, "side": side})
+        out.append({"position": p, "normal": n, "side": side, "color": color})
     case["vertices"] = out
     return case
 

@@ -17,6 +17,12 @@ quadratic attenuation, fog off/linear/exp/exp2 (start > end too, factors
 beyond [0,1] too), vertices in front of the eye with random unit normals,
 some facing away from the lights and some exactly perpendicular to one.
 
+--extended adds the state of issue 20, drawn from a second random stream (so the
+cases without it are those of the same seed): a modelview (rotation, uniform or
+non-uniform scale, translation) with the lights and vertices given in object
+space, GL_NORMALIZE off and GL_RESCALE_NORMAL on or off, non-unit normals, and
+glColorMaterial (every face and mode) with per-vertex colours.
+
 Steering: a vertex that lands on a documented Mesa deviation (DEVIATIONS.md;
 see `deviation_hits`) is redrawn, unless --raw is given.  Nothing else is
 steered.
@@ -231,6 +237,114 @@ class Gen:
         return c
 
 
+def _mat3(m):
+    """Rows of the upper 3 x 3 of a column-major 4 x 4 matrix."""
+    return [[m[0], m[4], m[8]], [m[1], m[5], m[9]], [m[2], m[6], m[10]]]
+
+
+def _inv3(a):
+    det = (a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+           - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+           + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]))
+    inv = [[0.0] * 3 for _ in range(3)]
+    for i in range(3):
+        for j in range(3):
+            r = [k for k in range(3) if k != j]
+            c = [k for k in range(3) if k != i]
+            inv[i][j] = (-1) ** (i + j) * (a[r[0]][c[0]] * a[r[1]][c[1]]
+                                           - a[r[0]][c[1]] * a[r[1]][c[0]]) / det
+    return inv
+
+
+def _mul3(a, v):
+    return [sum(a[i][k] * v[k] for k in range(3)) for i in range(3)]
+
+
+class Extended:
+    """The extended state of one case, from its own random stream."""
+
+    def __init__(self, seed):
+        self.g = Gen("extended %d" % seed)
+
+    def extend(self, c):
+        """Add the extended state to case c (its lights are in eye space) in place and
+        return what the vertices need: (M rows, M^-1 rows, translation) or None."""
+        g = self.g
+        xf = None
+        if g.chance(0.5):
+            q = [g.u(-1, 1) for _ in range(4)]
+            n = math.sqrt(sum(x * x for x in q)) or 1.0
+            w, x, y, z = [v / n for v in q]
+            R = [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                 [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                 [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]
+            k = g.rng.random()
+            if k < 0.45:
+                sc = [g.u(0.3, 3.0)] * 3  # uniform: GL_RESCALE_NORMAL is exact
+            elif k < 0.8:
+                sc = [g.u(0.5, 2.0) for _ in range(3)]
+            else:
+                sc = [1.0, 1.0, 1.0]
+            t = [g.u(-3, 3) for _ in range(3)]
+            A = [[r7(R[i][j] * sc[j]) for j in range(3)] for i in range(3)]
+            t = [r7(x) for x in t]
+            c["modelview"] = [A[0][0], A[1][0], A[2][0], 0.0,
+                              A[0][1], A[1][1], A[2][1], 0.0,
+                              A[0][2], A[1][2], A[2][2], 0.0,
+                              t[0], t[1], t[2], 1.0]
+            inv = _inv3(A)
+            for L in c["lights"]:
+                P = L["position"]
+                if P[3] == 0.0:
+                    L["position"] = [r7(x) for x in _mul3(inv, P[:3])] + [0.0]
+                else:
+                    e = [P[i] / P[3] - t[i] for i in range(3)]
+                    o = _mul3(inv, e)
+                    L["position"] = [r7(x * P[3]) for x in o] + [P[3]]
+                if "spot_direction" in L:
+                    L["spot_direction"] = [r7(x) for x in _mul3(inv, L["spot_direction"])]
+            xf = (A, inv, t)
+            if g.chance(0.6):
+                c["normalize"] = g.chance(0.5)
+            if g.chance(0.6):
+                c["rescale_normal"] = g.chance(0.6)
+        elif g.chance(0.3):
+            c["normalize"] = False
+        if g.chance(0.5):
+            cm = {}
+            if g.chance(0.8):
+                cm["face"] = g.pick(["front", "back", "front_and_back"])
+            if g.chance(0.85):
+                cm["mode"] = g.pick(["emission", "ambient", "diffuse", "specular",
+                                     "ambient_and_diffuse"])
+            c["color_material"] = cm
+        return xf
+
+    def vertex(self, c, v, xf):
+        """Vertex v (eye space) in the case's object space, with a colour and, without
+        GL_NORMALIZE, a normal that is not unit."""
+        g = self.g
+        v = dict(v)
+        if not c.get("normalize", True) and g.chance(0.5):
+            s = g.u(0.5, 1.6)
+            v["normal"] = [r7(x * s) for x in v["normal"]]
+        if xf is not None:
+            A, inv, t = xf
+            p = v["position"]
+            v["position"] = [r7(x) for x in _mul3(inv, [p[i] - t[i] for i in range(3)])]
+            # n_obj = A^T n_eye, so that n_obj A^-1 = n_eye; divided by GL_RESCALE_NORMAL's
+            # factor when it applies, so that the lit normal is n_eye again (a normal
+            # longer than about 1.6 would overflow (n.h)^128 in float32).
+            n = v["normal"]
+            k = 1.0
+            if c.get("rescale_normal", False) and not c.get("normalize", True):
+                k = math.sqrt(inv[2][0] ** 2 + inv[2][1] ** 2 + inv[2][2] ** 2)
+            v["normal"] = [r7(k * sum(A[kk][j] * n[kk] for kk in range(3))) for j in range(3)]
+        if g.chance(0.9 if c.get("color_material") is not None else 0.2):
+            v["color"] = g.color(alpha=r7(g.u()))
+        return v
+
+
 def deviation_hits(case, vertex):
     """Ids of the documented Mesa deviations (mesa_deviations.py, DEVIATIONS.md)
     that this vertex sits on; an empty list means it is safe to compare."""
@@ -238,15 +352,23 @@ def deviation_hits(case, vertex):
     return mesa_deviations.hits(norm, norm["vertices"][0])
 
 
-def generate(seed, ncases, nverts, raw=False):
+def generate(seed, ncases, nverts, raw=False, extended=False):
     g = Gen(seed)
+    ext = Extended(seed) if extended else None
     cases = []
     for i in range(ncases):
         while True:
             c = g.case(i, nverts)
+            eye = c
+            xf = None
+            if ext is not None:
+                eye = json.loads(json.dumps(c))  # the eye-space lights, for g.vertex
+                xf = ext.extend(c)
             tries = 0
             while len(c["vertices"]) < nverts and tries < 200:
-                v = g.vertex(c)
+                v = g.vertex(eye)
+                if ext is not None:
+                    v = ext.vertex(c, v, xf)
                 if not raw and deviation_hits(c, v):
                     tries += 1  # redraw: this vertex sits on a documented deviation
                     continue
@@ -271,9 +393,11 @@ def main():
     ap.add_argument("--vertices", type=int, default=10, help="vertices per case")
     ap.add_argument("--raw", action="store_true",
                     help="do not redraw vertices that hit documented Mesa deviations")
+    ap.add_argument("--extended", action="store_true",
+                    help="add modelview, normal scaling and colour material (issue 20)")
     ap.add_argument("-o", "--output", default="-")
     args = ap.parse_args()
-    text = dump(generate(args.seed, args.cases, args.vertices, args.raw))
+    text = dump(generate(args.seed, args.cases, args.vertices, args.raw, args.extended))
     if args.output == "-":
         sys.stdout.write(text)
     else:

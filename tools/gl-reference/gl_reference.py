@@ -25,6 +25,11 @@ coordinate), landing two pixels to the right / above.  So:
     (points are always front-facing, so GL_POINTS cannot test back faces);
   * the fog coordinate is the same at all three vertices, so interpolation
     does not change it.
+With a "modelview" in the case, it is loaded before the lights are given (so glLight
+moves them to eye space as at the time of the call) and stays loaded while the vertices
+are drawn; the other two triangle vertices are then the eye-space offsets above mapped
+back to object space (M^-1), so the triangle in eye space is the same as without it.
+Each vertex's glColor is given before it (GL's initial white when the case has none).
 The same triangles are drawn once in GL_FEEDBACK mode (GL_3D_COLOR) to get the
 lit primary colour of the provoking vertex, and once for real to get the
 fragment colour (colour sum + fog) from the GL_FLOAT OSMesa buffer.
@@ -105,7 +110,6 @@ class Mesa:
         GL.glDisable(GL.GL_CULL_FACE)
         GL.glDisable(GL.GL_BLEND)
         GL.glDisable(GL.GL_ALPHA_TEST)
-        GL.glDisable(GL.GL_COLOR_MATERIAL)
         GL.glDisable(GL.GL_TEXTURE_2D)
         GL.glDisable(GL.GL_COLOR_SUM)  # ignored while lighting is on (spec 3.9)
         GL.glEnable(GL.GL_LIGHTING)
@@ -125,8 +129,15 @@ class Mesa:
     # ---- per-case state ----
 
     def _set_state(self, case):
+        GL.glDisable(GL.GL_COLOR_MATERIAL)  # before glMaterial: a tracked colour would win
         GL.glMatrixMode(GL.GL_MODELVIEW)
-        GL.glLoadIdentity()  # lights are given in eye space
+        if case.get("modelview") is None:
+            GL.glLoadIdentity()  # lights are given in eye space
+        else:
+            GL.glLoadMatrixd(case["modelview"])  # lights are moved to eye space by glLight
+        for cap, on in ((GL.GL_NORMALIZE, case.get("normalize", True)),
+                        (GL.GL_RESCALE_NORMAL, case.get("rescale_normal", False))):
+            (GL.glEnable if on else GL.glDisable)(cap)
         lm = case["light_model"]
         GL.glLightModelfv(GL.GL_LIGHT_MODEL_AMBIENT, lm["ambient"])
         GL.glLightModeli(GL.GL_LIGHT_MODEL_LOCAL_VIEWER, int(lm["local_viewer"]))
@@ -168,17 +179,43 @@ class Mesa:
             GL.glFogf(GL.GL_FOG_END, fog["end"])
             GL.glFogf(GL.GL_FOG_DENSITY, fog["density"])
             GL.glFogfv(GL.GL_FOG_COLOR, fog["color"])
+        cm = case.get("color_material")
+        if cm is not None:
+            face = {"front": GL.GL_FRONT, "back": GL.GL_BACK,
+                    "front_and_back": GL.GL_FRONT_AND_BACK}[cm["face"]]
+            mode = {"emission": GL.GL_EMISSION, "ambient": GL.GL_AMBIENT,
+                    "diffuse": GL.GL_DIFFUSE, "specular": GL.GL_SPECULAR,
+                    "ambient_and_diffuse": GL.GL_AMBIENT_AND_DIFFUSE}[cm["mode"]]
+            GL.glColorMaterial(face, mode)
+            GL.glEnable(GL.GL_COLOR_MATERIAL)
         _check("case state")
+
+    def _geometry(self, case, v):
+        """(eye position of v, the triangle's three object-space vertices, provoking last)."""
+        x, y, z = v["position"]
+        m = case.get("modelview")
+        if m is None:
+            e = (x, y, z)
+            a = (x + 1.0, y, z)
+            b = (x, y + 1.0, z)
+        else:
+            M = np.array(m, dtype=np.float64).reshape(4, 4).T  # column-major
+            e = tuple(float(c) for c in (M @ np.array([x, y, z, 1.0]))[:3])
+            inv = np.linalg.inv(M)
+            a = tuple(float(c) for c in (inv @ np.array([e[0] + 1.0, e[1], e[2], 1.0]))[:3])
+            b = tuple(float(c) for c in (inv @ np.array([e[0], e[1] + 1.0, e[2], 1.0]))[:3])
+        others = (a, b) if v["side"] == "front" else (b, a)  # CCW front, CW back
+        return e, (others[0], others[1], (x, y, z))
 
     def _pixel(self, i):
         # One pixel of margin on every side keeps all three triangle vertices strictly
         # inside the clip volume: a clipped triangle would feed back clipped vertices.
         return 1 + i % COLS, 1 + i // COLS
 
-    def _draw_vertex(self, i, v):
+    def _draw_vertex(self, i, v, case):
         """Draw vertex v as the provoking vertex of its triangle (see module doc)."""
         px, py = self._pixel(i)
-        x, y, z = v["position"]
+        (x, y, z), corners = self._geometry(case, v)
         kx, ky = 4.0 / self.w, 4.0 / self.h  # one eye unit = two pixels
         xn, yn = 2.0 * px / self.w - 1.0, 2.0 * py / self.h - 1.0
         # Column-major: maps eye (x', y') to NDC (xn + kx (x'-x), yn + ky (y'-y)), z_ndc = 0, w = 1.
@@ -189,15 +226,14 @@ class Mesa:
         GL.glMatrixMode(GL.GL_PROJECTION)
         GL.glLoadMatrixd(proj)
         GL.glScissor(px, py, 1, 1)
-        a = (x + 1.0, y, z)
-        b = (x, y + 1.0, z)
-        others = (a, b) if v["side"] == "front" else (b, a)  # CCW front, CW back
         GL.glBegin(GL.GL_TRIANGLES)
+        GL.glColor4d(*v["color"])
         GL.glNormal3d(*v["normal"])
-        GL.glVertex3d(*others[0])
-        GL.glVertex3d(*others[1])
+        GL.glVertex3d(*corners[0])
+        GL.glVertex3d(*corners[1])
+        GL.glColor4d(*v["color"])
         GL.glNormal3d(*v["normal"])
-        GL.glVertex3d(x, y, z)  # last vertex = provoking vertex (GL default convention)
+        GL.glVertex3d(*corners[2])  # last vertex = provoking vertex (GL default convention)
         GL.glEnd()
 
     def run_case(self, case):
@@ -215,7 +251,7 @@ class Mesa:
         fb = (ctypes.c_float * size)()
         rawgl.glFeedbackBuffer(size, GL.GL_3D_COLOR, fb)
         rawgl.glRenderMode(GL.GL_FEEDBACK)
-        expected = self._draw_feedback(verts)
+        expected = self._draw_feedback(verts, case)
         count = rawgl.glRenderMode(GL.GL_RENDER)
         _check("feedback")
         if count < 0:
@@ -227,7 +263,7 @@ class Mesa:
         GL.glClearColor(-1.0, -1.0, -1.0, -1.0)  # sentinel: float buffers are not clamped
         GL.glClear(GL.GL_COLOR_BUFFER_BIT)
         for i, v in enumerate(verts):
-            self._draw_vertex(i, v)
+            self._draw_vertex(i, v, case)
         GL.glFinish()
         _check("render")
         out = []
@@ -239,23 +275,21 @@ class Mesa:
             out.append((lit[i], [float(c) for c in col]))
         return out
 
-    def _draw_feedback(self, verts):
+    def _draw_feedback(self, verts, case):
         """All triangles in one draw; returns each provoking vertex's window (x, y)."""
-        ext = max(max(abs(v["position"][0]), abs(v["position"][1])) for v in verts) + 2.0
+        geo = [self._geometry(case, v) for v in verts]
+        ext = max(max(abs(e[0]), abs(e[1])) for e, _ in geo) + 2.0
         sc = 1.0 / ext  # keeps every triangle vertex strictly inside the clip volume
         GL.glMatrixMode(GL.GL_PROJECTION)
         GL.glLoadMatrixd([sc, 0, 0, 0, 0, sc, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1])
         expected = []
         GL.glBegin(GL.GL_TRIANGLES)
-        for v in verts:
-            x, y, z = v["position"]
-            a = (x + 1.0, y, z)
-            b = (x, y + 1.0, z)
-            others = (a, b) if v["side"] == "front" else (b, a)  # CCW front, CW back
+        for v, ((x, y, _z), corners) in zip(verts, geo):
+            GL.glColor4d(*v["color"])
             GL.glNormal3d(*v["normal"])
-            GL.glVertex3d(*others[0])
-            GL.glVertex3d(*others[1])
-            GL.glVertex3d(x, y, z)  # provoking vertex
+            GL.glVertex3d(*corners[0])
+            GL.glVertex3d(*corners[1])
+            GL.glVertex3d(*corners[2])  # provoking vertex
             expected.append(((sc * x + 1.0) * self.w / 2.0, (sc * y + 1.0) * self.h / 2.0))
         GL.glEnd()
         return expected

@@ -23,6 +23,8 @@ IDS = {
     "D3": "spot cone boundary: Mesa tests dot > cos(cutoff), spec dot >= cos(cutoff)",
     "D4": "colour sum (separate specular) is not clamped before fog or at the framebuffer",
     "D5": "linear fog with start == end (spec divides by zero)",
+    "D6": "glColorMaterial(GL_BACK) under two-sided lighting: a back vertex's green and "
+          "blue come out wrong (0 or 1)",
     "B1": "n.L within 1e-5 of 0 with a specular term: the f_i step is ill-conditioned",
     "B2": "n.h within 1e-5 of 0 with shininess < 1: x^s is ill-conditioned at x = 0",
 }
@@ -58,9 +60,9 @@ def hits(case, vertex):
         if i not in out:
             out.append(i)
 
-    mat, _n, terms = spec_model.light_terms(case, vertex)
+    mat, _n, terms, lights, _v = spec_model.light_terms(case, vertex)
     zero_key = mesa_shininess_is_zero(case)
-    for L, t in zip(case["lights"], terms):
+    for L, t in zip(lights, terms):
         k = t["att"] * t["spot"] * _spec_product(mat, L)
         nl, nh = t["ndotl"], t["ndoth"]
         # D1: LIT on (n.L, n.L, n.L, n.L): specular factor (n.L)^(n.L) instead of 1.
@@ -93,4 +95,8 @@ def hits(case, vertex):
     fog = case["fog"]
     if fog is not None and fog["mode"] == "linear" and fog["start"] == fog["end"]:
         add("D5")
+    cm = case.get("color_material")
+    if (cm is not None and cm["face"] == "back" and case["light_model"]["two_side"]
+            and vertex["side"] == "back"):
+        add("D6")
     return out

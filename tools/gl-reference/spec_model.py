@@ -59,21 +59,81 @@ def spec_pow(x, y):
     return math.pow(x, y)
 
 
+def mat3_inverse(m):
+    """Inverse of the upper 3 x 3 of a column-major 4 x 4 matrix, as rows."""
+    a = [[m[0], m[4], m[8]], [m[1], m[5], m[9]], [m[2], m[6], m[10]]]
+    det = (a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+           - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+           + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]))
+    inv = [[0.0] * 3 for _ in range(3)]
+    for i in range(3):
+        for j in range(3):
+            r = [k for k in range(3) if k != j]
+            c = [k for k in range(3) if k != i]
+            minor = a[r[0]][c[0]] * a[r[1]][c[1]] - a[r[0]][c[1]] * a[r[1]][c[0]]
+            inv[i][j] = (-1) ** (i + j) * minor / det
+    return inv
+
+
+def transform(m, v4):
+    """M v for a column-major 4 x 4 M."""
+    return [sum(m[4 * k + i] * v4[k] for k in range(4)) for i in range(4)]
+
+
+def eye_state(case, vertex):
+    """(lights, position, normal, material-chooser) in eye space, as GL 1.5 2.11.3 and
+    2.14.2 move them: P_e = M P, n_e = n M^-1 (then normalized or rescaled), lights
+    M P and M3 s; colour material (2.14.3) applied to the face(s) it tracks."""
+    m = case.get("modelview")
+    lights = case["lights"]
+    V = list(vertex["position"])
+    n = list(vertex["normal"])
+    if m is not None:
+        V = transform(m, V + [1.0])[:3]
+        inv = mat3_inverse(m)
+        n = [sum(n[k] * inv[k][j] for k in range(3)) for j in range(3)]  # row vector n M^-1
+        lights = []
+        for L in case["lights"]:
+            L = dict(L)
+            L["position"] = transform(m, L["position"])
+            s = L["spot_direction"]
+            L["spot_direction"] = transform(m, list(s) + [0.0])[:3]
+            lights.append(L)
+        if not case.get("normalize", True) and case.get("rescale_normal", False):
+            f = 1.0 / math.sqrt(inv[2][0] ** 2 + inv[2][1] ** 2 + inv[2][2] ** 2)
+            n = [f * x for x in n]
+    if case.get("normalize", True):
+        n = unit(n)
+    return lights, V, n
+
+
+def material_for(case, vertex, back):
+    mat = case["back_material"] if back else case["material"]
+    cm = case.get("color_material")
+    if cm is not None and cm["face"] in ("front_and_back", "back" if back else "front"):
+        mat = dict(mat)
+        c = list(vertex.get("color", [1.0, 1.0, 1.0, 1.0]))
+        for k in {"emission": ["emission"], "ambient": ["ambient"], "diffuse": ["diffuse"],
+                  "specular": ["specular"],
+                  "ambient_and_diffuse": ["ambient", "diffuse"]}[cm["mode"]]:
+            mat[k] = c
+    return mat
+
+
 def light_terms(case, vertex):
     """Per-light intermediate values of 2.14.1 for one vertex, after the
     two-sided normal/material choice.  Returned for inspection (gen_cases uses
     them to find vertices that sit on a documented Mesa deviation)."""
     lm = case["light_model"]
     back = lm["two_side"] and vertex["side"] == "back"
-    mat = case["back_material"] if back else case["material"]
-    V = vertex["position"]
-    n = unit(vertex["normal"])
+    mat = material_for(case, vertex, back)
+    lights, V, n = eye_state(case, vertex)
     if back:
         n = [-n[0], -n[1], -n[2]]  # 2.14.1: back colour uses the negated normal
     # VP_e: unit vector from the vertex to the eye, or (0,0,1) for an infinite viewer.
     VPe = unit([-V[0], -V[1], -V[2]]) if lm["local_viewer"] else [0.0, 0.0, 1.0]
     terms = []
-    for L in case["lights"]:
+    for L in lights:
         P = L["position"]
         if P[3] != 0.0:
             d = [P[0] / P[3] - V[0], P[1] / P[3] - V[1], P[2] / P[3] - V[2]]
@@ -104,20 +164,20 @@ def light_terms(case, vertex):
                       "w": P[3], "cutoff": L["spot_cutoff"],
                       "cos_cutoff": None if spot_dot is None else cos_cut,
                       "spot_exponent": L["spot_exponent"]})
-    return mat, n, terms
+    return mat, n, terms, lights, V
 
 
 def shade_vertex(case, vertex, fog_distance="abs-z", parts=None):
     """(lit, color) for one vertex.  If `parts` is a dict it also receives the
     clamped primary ("primary") and secondary ("secondary") colours."""
     lm = case["light_model"]
-    mat, n, terms = light_terms(case, vertex)
+    mat, n, terms, lights, V = light_terms(case, vertex)
     acs = lm["ambient"]
     pri = [0.0, 0.0, 0.0]
     sec = [0.0, 0.0, 0.0]
     for c in range(3):
         pri[c] = mat["emission"][c] + mat["ambient"][c] * acs[c]
-    for L, t in zip(case["lights"], terms):
+    for L, t in zip(lights, terms):
         k = t["att"] * t["spot"]
         diff = max(t["ndotl"], 0.0)
         for c in range(3):
@@ -140,7 +200,7 @@ def shade_vertex(case, vertex, fog_distance="abs-z", parts=None):
     col = [clamp01(lit[c] + sec[c]) for c in range(3)] + [lit[3]]
     fog = case["fog"]
     if fog is not None:
-        x, y, z = vertex["position"]
+        x, y, z = V
         if fog_distance == "radial":
             cdist = math.sqrt(x * x + y * y + z * z)
         else:

@@ -12,6 +12,10 @@ use serde_json::Value;
 /// `GL_MAX_LIGHTS` of the reference (and the minimum GL guarantees).
 pub const MAX_LIGHTS: usize = 8;
 
+/// The largest `GL_SHININESS` and `GL_SPOT_EXPONENT` GL accepts (OpenGL 1.5 §2.14.2: values
+/// outside [0, 128] are `GL_INVALID_VALUE`).
+pub const MAX_EXPONENT: f32 = 128.0;
+
 /// An RGBA colour as GL takes it: any finite values, clamped only after lighting.
 pub type Rgba = [f32; 4];
 
@@ -170,16 +174,100 @@ pub enum Side {
     Back,
 }
 
-/// One vertex, in eye space.
+/// One vertex: in eye space, or in object space when the case has a [`Case::modelview`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Vertex {
-    /// Eye-space position (the eye at the origin, looking down −z).
+    /// The position (eye space: the eye at the origin, looking down −z).
     pub position: [f32; 3],
-    /// The normal, not necessarily unit (`GL_NORMALIZE` is on); never zero. Default (0, 0, 1).
+    /// The normal, not necessarily unit; never zero while [`Case::normalize`] is on.
+    /// Default (0, 0, 1).
     pub normal: [f32; 3],
     /// The face of its primitive.
     pub side: Side,
+    /// The current colour (`glColor`), default (1, 1, 1, 1) as in a fresh context. Lighting
+    /// reads it only through [`Case::color_material`].
+    pub color: Rgba,
 }
+
+/// `glColorMaterial`'s face: which materials follow the current colour.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ColorMaterialFace {
+    /// `GL_FRONT`.
+    Front,
+    /// `GL_BACK`.
+    Back,
+    /// `GL_FRONT_AND_BACK`, GL's default.
+    #[default]
+    FrontAndBack,
+}
+
+/// `glColorMaterial`'s mode: which material colour the current colour replaces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ColorMaterialMode {
+    /// `GL_EMISSION` (`e_cm`).
+    Emission,
+    /// `GL_AMBIENT` (`a_cm`).
+    Ambient,
+    /// `GL_DIFFUSE` (`d_cm`), whose alpha is the lit alpha.
+    Diffuse,
+    /// `GL_SPECULAR` (`s_cm`).
+    Specular,
+    /// `GL_AMBIENT_AND_DIFFUSE`, GL's default: both `a_cm` and `d_cm`.
+    #[default]
+    AmbientAndDiffuse,
+}
+
+/// `glColorMaterial(face, mode)` with `GL_COLOR_MATERIAL` enabled (OpenGL 1.5 §2.14.3): each
+/// vertex's current colour stands for the material colour `mode` of the face(s) `face`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct ColorMaterial {
+    /// Which faces' materials follow the colour.
+    pub face: ColorMaterialFace,
+    /// Which of their colours.
+    pub mode: ColorMaterialMode,
+}
+
+impl ColorMaterial {
+    /// Whether the material of `side` follows the current colour.
+    #[must_use]
+    pub fn applies_to(&self, side: Side) -> bool {
+        matches!(
+            (self.face, side),
+            (ColorMaterialFace::FrontAndBack, _)
+                | (ColorMaterialFace::Front, Side::Front)
+                | (ColorMaterialFace::Back, Side::Back)
+        )
+    }
+
+    /// `material` with the colour `mode` replaced by `color`.
+    ///
+    /// ```
+    /// use illum::gl::{ColorMaterial, ColorMaterialMode, GlMaterial};
+    /// let cm = ColorMaterial { mode: ColorMaterialMode::Diffuse, ..ColorMaterial::default() };
+    /// let m = cm.apply(GlMaterial::default(), [1.0, 0.0, 0.0, 0.5]);
+    /// assert_eq!(m.diffuse, [1.0, 0.0, 0.0, 0.5]);
+    /// assert_eq!(m.ambient, [0.2, 0.2, 0.2, 1.0]); // untouched
+    /// ```
+    #[must_use]
+    pub fn apply(&self, mut material: GlMaterial, color: Rgba) -> GlMaterial {
+        match self.mode {
+            ColorMaterialMode::Emission => material.emission = color,
+            ColorMaterialMode::Ambient => material.ambient = color,
+            ColorMaterialMode::Diffuse => material.diffuse = color,
+            ColorMaterialMode::Specular => material.specular = color,
+            ColorMaterialMode::AmbientAndDiffuse => {
+                material.ambient = color;
+                material.diffuse = color;
+            }
+        }
+        material
+    }
+}
+
+/// A column-major 4 × 4 matrix, as `glLoadMatrixf` takes it and `glGetFloatv` returns it.
+pub type Matrix = [f32; 16];
 
 /// One case: a complete lighting state and the vertices to light with it.
 #[derive(Clone, Debug, PartialEq)]
@@ -196,7 +284,23 @@ pub struct Case {
     pub lights: Vec<GlLight>,
     /// Fog, if enabled.
     pub fog: Option<GlFog>,
-    /// The vertices, at least one.
+    /// `GL_MODELVIEW` while the lights were given and the vertices drawn, column-major; `None`
+    /// is the identity (everything in eye space). With it, vertices, normals, light
+    /// positions and spot directions are in object space and GL moves them to eye space
+    /// (§2.11.3, §2.14.2): `P_e = M P`, `n_e = n M⁻¹`, spot direction `M₃ s`. It must be
+    /// affine (last row 0, 0, 0, 1) with an invertible upper 3 × 3.
+    pub modelview: Option<Matrix>,
+    /// `GL_NORMALIZE`: normals are made unit length after the transform. On by default in
+    /// this vocabulary (GL's own default is off), so cases without the key mean what they
+    /// always did.
+    pub normalize: bool,
+    /// `GL_RESCALE_NORMAL` (default off): with `normalize` off, transformed normals are
+    /// scaled by `f = 1/√(m₃₁² + m₃₂² + m₃₃²)` of `M⁻¹` (§2.11.3).
+    pub rescale_normal: bool,
+    /// `GL_COLOR_MATERIAL`, if enabled.
+    pub color_material: Option<ColorMaterial>,
+    /// The vertices: at least one for `illum shade` ([`parse_cases`]); none needed for a
+    /// shader ([`parse_states`]).
     pub vertices: Vec<Vertex>,
 }
 
@@ -284,7 +388,38 @@ struct RawCase {
     lights: Option<Vec<RawLight>>,
     #[serde(default)]
     fog: Option<RawFog>,
-    vertices: Vec<RawVertex>,
+    #[serde(default, deserialize_with = "present")]
+    modelview: Option<[f64; 16]>,
+    #[serde(default, deserialize_with = "present")]
+    normalize: Option<bool>,
+    #[serde(default, deserialize_with = "present")]
+    rescale_normal: Option<bool>,
+    #[serde(default)]
+    color_material: Option<RawColorMaterial>,
+    #[serde(default)]
+    vertices: Option<Vec<RawVertex>>,
+}
+
+/// Only for the position of a missing `vertices` key.
+#[derive(serde::Deserialize)]
+struct NeedsVertices {
+    #[allow(dead_code)]
+    vertices: serde::de::IgnoredAny,
+}
+
+#[derive(serde::Deserialize)]
+struct NeedsVerticesFile {
+    #[allow(dead_code)]
+    cases: Vec<NeedsVertices>,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawColorMaterial {
+    #[serde(default, deserialize_with = "present")]
+    face: Option<ColorMaterialFace>,
+    #[serde(default, deserialize_with = "present")]
+    mode: Option<ColorMaterialMode>,
 }
 
 #[derive(serde::Deserialize)]
@@ -363,6 +498,8 @@ struct RawVertex {
     normal: Option<[f64; 3]>,
     #[serde(default, deserialize_with = "present")]
     side: Option<Side>,
+    #[serde(default, deserialize_with = "present")]
+    color: Option<[f64; 4]>,
 }
 
 // ---- reading ----
@@ -384,6 +521,28 @@ struct RawVertex {
 /// JSON of another shape, and [`GlError::Case`] naming the case and, where it can, the key or
 /// the line and column.
 pub fn parse_cases(text: &str) -> Result<Vec<Case>, GlError> {
+    parse(text, true)
+}
+
+/// Read GL states for a shader: [`parse_cases`] with the same keys, defaults and errors, but
+/// `vertices` may be left out (a shader lights whatever the engine draws).
+///
+/// ```
+/// use illum::gl::parse_states;
+/// let s = parse_states(r#"{"lights": [{}], "modelview": [2,0,0,0, 0,2,0,0, 0,0,2,0, 0,0,0,1]}"#).unwrap();
+/// assert!(s[0].vertices.is_empty());
+/// assert_eq!(s[0].modelview.unwrap()[0], 2.0);
+/// let e = parse_states(r#"{"lights": [{"spot_cutoff": 91}]}"#).unwrap_err();
+/// assert_eq!(e.to_string(), "case 0: lights[0].spot_cutoff = 91 is outside [0, 90] and not 180 (GL_INVALID_VALUE)");
+/// ```
+///
+/// # Errors
+/// As [`parse_cases`], less the empty vertex list.
+pub fn parse_states(text: &str) -> Result<Vec<Case>, GlError> {
+    parse(text, false)
+}
+
+fn parse(text: &str, need_vertices: bool) -> Result<Vec<Case>, GlError> {
     let value: Value = serde_json::from_str(text).map_err(|e| GlError::Syntax {
         line: e.line(),
         column: e.column(),
@@ -437,7 +596,28 @@ pub fn parse_cases(text: &str) -> Result<Vec<Case>, GlError> {
                     message,
                 }
             })?;
-            validate(index, raw)
+            if need_vertices && raw.vertices.is_none() {
+                // serde's own "missing field" error, with its position, as when the key was
+                // required by the type.
+                let positioned = if single {
+                    serde_json::from_str::<NeedsVertices>(text).err()
+                } else {
+                    serde_json::from_str::<NeedsVerticesFile>(text).err()
+                };
+                let (line, column, message) = positioned.map_or_else(
+                    || (None, None, "missing field `vertices`".to_owned()),
+                    |p| (Some(p.line()), Some(p.column()), bare_message(&p)),
+                );
+                return Err(GlError::Case {
+                    index,
+                    name,
+                    key: Some("vertices".to_owned()),
+                    line,
+                    column,
+                    message,
+                });
+            }
+            validate(index, raw, need_vertices)
         })
         .collect()
 }
@@ -505,11 +685,11 @@ impl Cx {
         let Some(m) = raw else { return Ok(d) };
         let k = |s: &str| format!("{key}.{s}");
         let shininess = self.scalar(m.shininess, d.shininess, &k("shininess"))?;
-        if !(0.0..=128.0).contains(&shininess) {
+        if !(0.0..=MAX_EXPONENT).contains(&shininess) {
             return Err(self.err(
                 &k("shininess"),
                 format!(
-                    "{} = {} is outside [0, 128] (GL_INVALID_VALUE)",
+                    "{} = {} is outside [0, {MAX_EXPONENT}] (GL_INVALID_VALUE)",
                     k("shininess"),
                     show(m.shininess)
                 ),
@@ -551,11 +731,11 @@ impl Cx {
                 &k("quadratic_attenuation"),
             )?,
         };
-        if !(0.0..=128.0).contains(&l.spot_exponent) {
+        if !(0.0..=MAX_EXPONENT).contains(&l.spot_exponent) {
             return Err(self.err(
                 &k("spot_exponent"),
                 format!(
-                    "{} = {} is outside [0, 128] (GL_INVALID_VALUE)",
+                    "{} = {} is outside [0, {MAX_EXPONENT}] (GL_INVALID_VALUE)",
                     k("spot_exponent"),
                     show(raw.spot_exponent)
                 ),
@@ -624,11 +804,12 @@ impl Cx {
         Ok(f)
     }
 
-    fn vertex(&self, raw: RawVertex, i: usize) -> Result<Vertex, GlError> {
+    fn vertex(&self, raw: RawVertex, i: usize, normalize: bool) -> Result<Vertex, GlError> {
         let k = |s: &str| format!("vertices[{i}].{s}");
         let position = self.vec(Some(raw.position), [0.0; 3], &k("position"))?;
         let normal = self.vec(raw.normal, [0.0, 0.0, 1.0], &k("normal"))?;
-        if glam::Vec3A::from(normal).normalize_or_zero() == glam::Vec3A::ZERO {
+        let color = self.vec(raw.color, [1.0; 4], &k("color"))?;
+        if normalize && glam::Vec3A::from(normal).normalize_or_zero() == glam::Vec3A::ZERO {
             return Err(self.err(
                 &k("normal"),
                 format!(
@@ -641,7 +822,33 @@ impl Cx {
             position,
             normal,
             side: raw.side.unwrap_or_default(),
+            color,
         })
+    }
+
+    fn modelview(&self, raw: Option<[f64; 16]>) -> Result<Option<Matrix>, GlError> {
+        let Some(raw) = raw else { return Ok(None) };
+        let m: Matrix = self.vec(Some(raw), [0.0; 16], "modelview")?;
+        if m[3] != 0.0 || m[7] != 0.0 || m[11] != 0.0 || m[15] != 1.0 {
+            return Err(self.err(
+                "modelview",
+                format!(
+                    "modelview's last row is ({}, {}, {}, {}), not (0, 0, 0, 1): only affine \
+                     modelview matrices are taken (the list is column-major, as glLoadMatrixf)",
+                    m[3], m[7], m[11], m[15]
+                ),
+            ));
+        }
+        let upper = glam::Mat3::from_cols_slice(&[m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]]);
+        let det = upper.determinant();
+        if det == 0.0 || !upper.inverse().is_finite() {
+            return Err(self.err(
+                "modelview",
+                "modelview's upper 3 × 3 is singular: normals cannot be transformed (§2.11.3)"
+                    .to_owned(),
+            ));
+        }
+        Ok(Some(m))
     }
 }
 
@@ -654,7 +861,7 @@ fn show(x: Option<f64>) -> String {
     .to_owned()
 }
 
-fn validate(index: usize, raw: RawCase) -> Result<Case, GlError> {
+fn validate(index: usize, raw: RawCase, need_vertices: bool) -> Result<Case, GlError> {
     let cx = Cx {
         index,
         name: raw.name.clone(),
@@ -690,14 +897,27 @@ fn validate(index: usize, raw: RawCase) -> Result<Case, GlError> {
         .map(|(i, l)| cx.light(l, i))
         .collect::<Result<Vec<_>, _>>()?;
     let fog = raw.fog.map(|f| cx.fog(f)).transpose()?;
-    if raw.vertices.is_empty() {
+    let modelview = cx.modelview(raw.modelview)?;
+    let normalize = raw.normalize.unwrap_or(true);
+    let rescale_normal = raw.rescale_normal.unwrap_or(false);
+    let color_material = raw.color_material.map(|c| ColorMaterial {
+        face: c.face.unwrap_or_default(),
+        mode: c.mode.unwrap_or_default(),
+    });
+    let raw_vertices = match raw.vertices {
+        Some(v) => v,
+        None if need_vertices => {
+            return Err(cx.err("vertices", "vertices is required".to_owned()));
+        }
+        None => Vec::new(),
+    };
+    if need_vertices && raw_vertices.is_empty() {
         return Err(cx.err("vertices", "vertices must be a non-empty list".to_owned()));
     }
-    let vertices = raw
-        .vertices
+    let vertices = raw_vertices
         .into_iter()
         .enumerate()
-        .map(|(i, v)| cx.vertex(v, i))
+        .map(|(i, v)| cx.vertex(v, i, normalize))
         .collect::<Result<Vec<_>, _>>()?;
     Ok(Case {
         name: raw.name.unwrap_or_else(|| format!("case {index}")),
@@ -706,6 +926,10 @@ fn validate(index: usize, raw: RawCase) -> Result<Case, GlError> {
         back_material,
         lights,
         fog,
+        modelview,
+        normalize,
+        rescale_normal,
+        color_material,
         vertices,
     })
 }

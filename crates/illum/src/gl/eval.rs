@@ -2,7 +2,11 @@
 //! [`illum_shading::shade_each`]: two-sided selection, the lit-colour clamp, the colour sum and
 //! fog.
 
-use super::case::{Case, GlFog, GlFogMode, GlLight, GlMaterial, LightModel, Rgba, Side, Vertex};
+use super::case::{
+    Case, ColorMaterial, GlFog, GlFogMode, GlLight, GlMaterial, LightModel, Matrix, Rgba, Side,
+    Vertex,
+};
+use glam::{Mat3, Mat4, Vec4};
 use illum_shading::{
     shade_each, Attenuation, Fog, FogMode, Light, Material, Settings, SurfacePoint, Vec3A, Viewer,
 };
@@ -130,6 +134,103 @@ impl GlFog {
     }
 }
 
+/// The eye-space transform of a case: `GL_MODELVIEW` and what GL derives from it (§2.11.3).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EyeTransform {
+    /// The modelview matrix `M`.
+    pub modelview: Mat4,
+    /// The normal matrix `(M₃⁻¹)ᵀ`: `n_e = n M₃⁻¹` written as a column vector.
+    pub normal_matrix: Mat3,
+    /// `GL_RESCALE_NORMAL`'s `f = 1/√(m₃₁² + m₃₂² + m₃₃²)`, the `m` of `M⁻¹`.
+    pub rescale: f32,
+}
+
+impl EyeTransform {
+    /// The transform of `modelview` (`None`: the identity).
+    ///
+    /// ```
+    /// use illum::gl::EyeTransform;
+    /// // A uniform scale by 2: normals shrink by 1/2, and GL_RESCALE_NORMAL's f = 2 undoes it.
+    /// let t = EyeTransform::new(Some([2.,0.,0.,0., 0.,2.,0.,0., 0.,0.,2.,0., 1.,2.,3.,1.]));
+    /// assert_eq!(t.eye_position([1.0, 1.0, 1.0]).to_array(), [3.0, 4.0, 5.0]);
+    /// assert_eq!(t.normal_matrix.z_axis.z, 0.5);
+    /// assert_eq!(t.rescale, 2.0);
+    /// ```
+    #[must_use]
+    pub fn new(modelview: Option<Matrix>) -> EyeTransform {
+        let Some(m) = modelview else {
+            return EyeTransform {
+                modelview: Mat4::IDENTITY,
+                normal_matrix: Mat3::IDENTITY,
+                rescale: 1.0,
+            };
+        };
+        let modelview = Mat4::from_cols_array(&m);
+        let inverse = Mat3::from_mat4(modelview).inverse();
+        // The third row of M⁻¹ is the third column of its transpose.
+        let normal_matrix = inverse.transpose();
+        EyeTransform {
+            modelview,
+            normal_matrix,
+            rescale: 1.0 / normal_matrix.z_axis.length(),
+        }
+    }
+
+    /// A point in eye space: `M (x, y, z, 1)` (the matrix is affine, so `w` stays 1).
+    #[must_use]
+    pub fn eye_position(&self, p: [f32; 3]) -> Vec3A {
+        Vec3A::from(self.modelview.transform_point3(p.into()))
+    }
+
+    /// A normal in eye space as GL lights with it: `n M⁻¹`, then normalized
+    /// (`GL_NORMALIZE`), rescaled (`GL_RESCALE_NORMAL`) or left as it is.
+    #[must_use]
+    pub fn eye_normal(&self, n: [f32; 3], normalize: bool, rescale: bool) -> Vec3A {
+        let n = Vec3A::from(self.normal_matrix * glam::Vec3::from(n));
+        if normalize {
+            n.normalize()
+        } else if rescale {
+            n * self.rescale
+        } else {
+            n
+        }
+    }
+
+    /// A light in eye space, as `glLight` stores it under this modelview: `M P` for the
+    /// position (w kept), `M₃ s` for the spot direction.
+    #[must_use]
+    pub fn eye_light(&self, light: &GlLight) -> GlLight {
+        let p = self.modelview * Vec4::from(light.position);
+        let s = Mat3::from_mat4(self.modelview) * glam::Vec3::from(light.spot_direction);
+        GlLight {
+            position: p.to_array(),
+            spot_direction: s.to_array(),
+            ..*light
+        }
+    }
+}
+
+impl Case {
+    /// The case's [`EyeTransform`].
+    #[must_use]
+    pub fn eye_transform(&self) -> EyeTransform {
+        EyeTransform::new(self.modelview)
+    }
+
+    /// The enabled lights in eye space ([`EyeTransform::eye_light`]; as given without a
+    /// modelview).
+    #[must_use]
+    pub fn eye_lights(&self) -> Vec<GlLight> {
+        match self.modelview {
+            None => self.lights.clone(),
+            Some(_) => {
+                let t = self.eye_transform();
+                self.lights.iter().map(|l| t.eye_light(l)).collect()
+            }
+        }
+    }
+}
+
 /// What GL produces for one vertex.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct VertexColors {
@@ -158,6 +259,12 @@ pub struct Prepared {
     separate_specular: bool,
     front: (Material, f32),
     back: (Material, f32),
+    gl_front: GlMaterial,
+    gl_back: GlMaterial,
+    color_material: Option<ColorMaterial>,
+    transform: Option<EyeTransform>,
+    normalize: bool,
+    rescale: bool,
     lights: Vec<Light>,
     fog: Option<Fog>,
 }
@@ -174,7 +281,13 @@ impl Prepared {
             separate_specular: lm.separate_specular,
             front: (case.material.to_material(), case.material.alpha()),
             back: (case.back_material.to_material(), case.back_material.alpha()),
-            lights: case.lights.iter().map(GlLight::to_light).collect(),
+            gl_front: case.material,
+            gl_back: case.back_material,
+            color_material: case.color_material,
+            transform: case.modelview.map(|m| EyeTransform::new(Some(m))),
+            normalize: case.normalize,
+            rescale: case.rescale_normal,
+            lights: case.eye_lights().iter().map(GlLight::to_light).collect(),
             fog: case.fog.as_ref().map(GlFog::to_fog),
         }
     }
@@ -184,13 +297,39 @@ impl Prepared {
     ///
     /// Under two-sided lighting a back vertex takes the back material and the negated normal;
     /// without it every vertex takes the front material and its own normal, whichever way it
-    /// faces (as GL).
+    /// faces (as GL). With a modelview the position and normal are moved to eye space first
+    /// ([`EyeTransform`]); with colour material the vertex's colour replaces the tracked
+    /// material colour of the face it is lit with (§2.14.3).
     #[must_use]
     pub fn shade(&self, vertex: &Vertex) -> VertexColors {
         let back = self.two_side && vertex.side == Side::Back;
-        let (material, alpha) = if back { &self.back } else { &self.front };
-        let p = Vec3A::from(vertex.position);
-        let n = Vec3A::from(vertex.normal).normalize();
+        let tracked = self.color_material.filter(|cm| {
+            cm.applies_to(if back { Side::Back } else { Side::Front })
+        });
+        let own;
+        let (material, alpha) = match tracked {
+            Some(cm) => {
+                let base = if back { self.gl_back } else { self.gl_front };
+                let m = cm.apply(base, vertex.color);
+                own = (m.to_material(), m.alpha());
+                (&own.0, &own.1)
+            }
+            None if back => (&self.back.0, &self.back.1),
+            None => (&self.front.0, &self.front.1),
+        };
+        let (p, n) = match &self.transform {
+            None => {
+                let n = Vec3A::from(vertex.normal);
+                (
+                    Vec3A::from(vertex.position),
+                    if self.normalize { n.normalize() } else { n },
+                )
+            }
+            Some(t) => (
+                t.eye_position(vertex.position),
+                t.eye_normal(vertex.normal, self.normalize, self.rescale),
+            ),
+        };
         let n = if back { -n } else { n };
         let point = SurfacePoint::new(p, n, self.viewer.v(p));
         let s = shade_each(

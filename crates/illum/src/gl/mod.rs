@@ -35,10 +35,11 @@ mod case;
 mod eval;
 
 pub use case::{
-    parse_cases, Case, GlError, GlFog, GlFogMode, GlLight, GlMaterial, LightModel, Rgba, Side,
-    Vertex, MAX_LIGHTS,
+    parse_cases, parse_states, Case, ColorMaterial, ColorMaterialFace, ColorMaterialMode,
+    GlError, GlFog, GlFogMode, GlLight, GlMaterial, LightModel, Matrix, Rgba, Side, Vertex,
+    MAX_EXPONENT, MAX_LIGHTS,
 };
-pub use eval::{evaluate, to_json, CaseColors, Prepared, VertexColors};
+pub use eval::{evaluate, to_json, CaseColors, EyeTransform, Prepared, VertexColors};
 
 /// Read cases from JSON text and light them: the output JSON of `illum shade`.
 ///
