@@ -35,6 +35,9 @@ def main():
     ap.add_argument("b")
     ap.add_argument("--tol", type=float, default=5e-5)
     ap.add_argument("--top", type=int, default=1, help="print the N worst vertices")
+    ap.add_argument("--keys", default="lit,color",
+                    help="which colours to compare (default lit,color; shader_check.py's "
+                         "output has only color)")
     ap.add_argument("--cases", help="the cases file both outputs were made from")
     ap.add_argument("--skip-deviations", action="store_true",
                     help="with --cases: leave out vertices on documented Mesa deviations")
@@ -61,7 +64,8 @@ def main():
         print("error: %d cases in %s but %d in %s" % (len(A), args.a, len(B), args.b),
               file=sys.stderr)
         return 2
-    worst = {"lit": [], "color": []}  # (diff, case index, vertex index, channel)
+    keys = [k for k in args.keys.split(",") if k]
+    worst = {k: [] for k in keys}  # (diff, case index, vertex index, channel)
     bad = 0
     nverts = 0
     for ci, (ca, cb) in enumerate(zip(A, B)):
@@ -78,7 +82,7 @@ def main():
             if skip is not None and (ci, vi) in skip:
                 continue
             nverts += 1
-            for key in ("lit", "color"):
+            for key in keys:
                 pa, pb = xa.get(key), xb.get(key)
                 if not (isinstance(pa, list) and isinstance(pb, list)
                         and len(pa) == 4 and len(pb) == 4):
@@ -94,7 +98,7 @@ def main():
                         d = abs(float(a) - float(b))
                     worst[key].append((d, ci, vi, ch))
     status = 0
-    for key in ("lit", "color"):
+    for key in keys:
         lst = sorted(worst[key], key=lambda t: -t[0])[:max(args.top, 1)]
         if not lst:
             print("%-5s no vertices compared" % key)

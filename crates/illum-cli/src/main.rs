@@ -17,6 +17,8 @@ mod lab;
 mod mesh_report;
 mod scale;
 mod shade;
+mod shader;
+mod shader_scene;
 mod signals;
 mod teach;
 
@@ -45,6 +47,9 @@ enum Command {
     /// Light JSON cases of OpenGL state as OpenGL 1.5's fixed-function pipeline does, and
     /// print each vertex's lit and final colour as JSON (see README, "Check your port").
     Shade(shade::ShadeArgs),
+    /// Write GLSL (3.30, 1.20, ES 1.00, ES 3.00) or WGSL that computes what the fixed-function
+    /// pipeline computes for a GL state (JSON), or a scene's lecture model (TOML).
+    Shader(shader::ShaderArgs),
     /// Render one of the lecture's figures (--list to see them), with its caption beside it.
     Figure(teach::FigureArgs),
     /// Explain one pixel: what it sees and the lecture's equation with every number.
@@ -225,6 +230,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Render(args) => render_command(args, cli.quiet),
         Command::Shade(args) => shade::shade_command(args),
+        Command::Shader(args) => shader::shader_command(args),
         Command::Figure(args) => teach::figure_command(args, cli.quiet),
         Command::Explain(args) => teach::explain_command(args),
         Command::Merge(args) => scale::merge_command(args, cli.quiet),

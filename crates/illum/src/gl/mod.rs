@@ -33,6 +33,7 @@
 
 mod case;
 mod eval;
+pub mod shader;
 
 pub use case::{
     parse_cases, parse_states, Case, ColorMaterial, ColorMaterialFace, ColorMaterialMode,
