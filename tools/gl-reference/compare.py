@@ -68,6 +68,7 @@ def main():
     worst = {k: [] for k in keys}  # (diff, case index, vertex index, channel)
     bad = 0
     nverts = 0
+    marked = {}
     for ci, (ca, cb) in enumerate(zip(A, B)):
         if ca.get("name") != cb.get("name"):
             print("error: case %d is %r in A but %r in B" % (ci, ca.get("name"), cb.get("name")),
@@ -80,6 +81,11 @@ def main():
             return 2
         for vi, (xa, xb) in enumerate(zip(va, vb)):
             if skip is not None and (ci, vi) in skip:
+                continue
+            if "skip" in xa or "skip" in xb:
+                # shader_check.py --per-fragment: a vertex on a step of the equation
+                marked[xa.get("skip") or xb.get("skip")] = marked.get(
+                    xa.get("skip") or xb.get("skip"), 0) + 1
                 continue
             nverts += 1
             for key in keys:
@@ -117,6 +123,9 @@ def main():
         cnt = Counter(i for h in skip.values() for i in h)
         print("skipped %d vertices on documented deviations: %s"
               % (len(skip), ", ".join("%s %d" % kv for kv in sorted(cnt.items()))))
+    if marked:
+        print("skipped vertices marked by the output: %s"
+              % ", ".join("%s %d" % kv for kv in sorted(marked.items())))
     if bad:
         print("%d channel(s) were null (NaN or infinity)" % bad)
     return status

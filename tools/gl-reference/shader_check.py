@@ -16,7 +16,10 @@ As in gl_reference.py, vertex i of the run owns pixel (1 + i % COLS, 1 + i // CO
 the last vertex of a small triangle whose other two vertices are its eye-space position
 moved by +1 in x and in y (mapped back to object space when the case has a modelview),
 and gets a projection that puts it on its pixel's lower-left corner, with a one-pixel
-scissor box; the winding makes the triangle front- or back-facing.  A shader has no flat
+scissor box; the winding makes the triangle front- or back-facing.  The other two
+vertices land SPAN = 1024 pixels away (outside the framebuffer, clipped or in the guard
+band): with two-pixel triangles the attribute gradients were so steep that llvmpipe's
+planes, evaluated from the framebuffer's origin, lost up to 2e-4.  A shader has no flat
 shading in GLSL 1.20 or ES 1.00, so the other two vertices are given with w = 2^20
 (illum_Position is a vec4: the same points, homogeneously): perspective-correct
 interpolation then weighs them by about 1/w, and the pixel sees the provoking vertex's
@@ -47,6 +50,9 @@ import caseio  # noqa: E402
 
 COLS = 256
 W_FAR = float(2 ** 20)
+# The other two vertices are this many pixels away: a large triangle has small gradients, so
+# llvmpipe's attribute planes (evaluated from the framebuffer's origin) lose no precision.
+SPAN = 1024.0
 EXIT_GL = 3
 EXIT_SHADER = 4
 
@@ -232,7 +238,7 @@ class Harness:
         """Draw the triangle at corners [3 first, 3 first + 3) onto `pixel`."""
         px, py = pixel
         x, y, _z = eye
-        kx, ky = 4.0 / self.w, 4.0 / self.h  # one eye unit = two pixels
+        kx, ky = 2.0 * SPAN / self.w, 2.0 * SPAN / self.h  # one eye unit = SPAN pixels
         xn, yn = 2.0 * px / self.w - 1.0, 2.0 * py / self.h - 1.0
         proj = np.array([kx, 0, 0, 0, 0, ky, 0, 0, 0, 0, 0, 0,
                          xn - kx * x, yn - ky * y, 0, 1], dtype=np.float32)
@@ -252,6 +258,22 @@ class Harness:
         GL.glReadPixels(0, 0, self.w, self.h, GL.GL_RGBA, GL.GL_FLOAT, out)
         _check("read")
         return out
+
+
+def on_a_step(case, vertex):
+    """Per fragment, the pixel is lit at a point a few 1e-7 from the vertex: where the
+    equation jumps there (the f_i step at n.L = 0 with a specular term, the edge of a spot
+    cone), the two may land on different sides.  gen_cases.py puts vertices exactly on
+    n.L = 0 on purpose, so these are marked "skip": "P1" and compare.py leaves them out."""
+    import spec_model
+    mat, _n, terms, lights, _v = spec_model.light_terms(case, vertex)
+    for L, t in zip(lights, terms):
+        k = max(abs(mat["specular"][c] * L["specular"][c]) for c in range(3))
+        if abs(t["ndotl"]) < 1e-5 and k * t["att"] * t["spot"] > 1e-6:
+            return True
+        if t["spot_dot"] is not None and abs(t["spot_dot"] - t["cos_cutoff"]) < 1e-5:
+            return True
+    return False
 
 
 def pixel_of(i):
@@ -399,7 +421,10 @@ def check(args, cases, work):
             col = [float(c) for c in img[py, px]]
             if all(c == -1.0 for c in col):
                 raise GLFailure("%s: vertex %d wrote no fragment" % (case["name"], len(vs)))
-            vs.append({"color": [caseio.float32_text(c) for c in col]})
+            entry = {"color": [caseio.float32_text(c) for c in col]}
+            if args.per_fragment and on_a_step(case, case["vertices"][len(vs)]):
+                entry["skip"] = "P1"
+            vs.append(entry)
             k += 1
         results.append({"name": case["name"], "vertices": vs})
     text = '{"cases":[\n' + ",\n".join(json.dumps(r, separators=(",", ":")) for r in results) \

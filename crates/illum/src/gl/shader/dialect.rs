@@ -168,7 +168,18 @@ impl Dialect {
                 format!("  // {note}")
             };
             if self.wgsl() {
-                code.line(format!("{member}: {},{note}", self.ty(ty)));
+                // `@location(0) vec4` → `@location(0) illum_Position: vec4<f32>`
+                let (attr, ty): (String, &str) = match ty.rsplit_once(' ') {
+                    Some((attr, ty)) => (format!("{attr} "), ty),
+                    None => (String::new(), ty),
+                };
+                let ty = match ty {
+                    "vec4" | "vec3" | "vec2" | "float" | "int" | "mat3" | "mat4" | "ivec4" => {
+                        self.ty(ty)
+                    }
+                    other => other.to_owned(),
+                };
+                code.line(format!("{attr}{member}: {ty},{note}"));
             } else {
                 code.line(format!("{ty} {member};{note}"));
             }
@@ -205,11 +216,14 @@ impl Dialect {
                     );
                     code.line("#ifdef GL_FRAGMENT_PRECISION_HIGH");
                     code.line("precision highp float;");
+                    code.line("precision highp int;");
                     code.line("#else");
                     code.line("precision mediump float;");
+                    code.line("precision mediump int;");
                     code.line("#endif");
                 } else {
                     code.line("precision highp float;");
+                    code.line("precision highp int;");
                 }
             }
             Target::Wgsl => {}

@@ -239,7 +239,7 @@ fn program(src: &Source, options: &Options, d: Dialect, stage: Option<bool>) -> 
 }
 
 /// The varyings: name, GLSL type, WGSL location.
-fn varyings(options: &Options, src: &Source) -> Vec<(&'static str, &'static str)> {
+fn varyings(options: &Options, src: &Source, d: Dialect) -> Vec<(&'static str, &'static str)> {
     if options.per_fragment {
         vec![
             ("illum_EyePosition", "vec3"),
@@ -248,7 +248,7 @@ fn varyings(options: &Options, src: &Source) -> Vec<(&'static str, &'static str)
         ]
     } else {
         let mut v = vec![("illum_FrontPrimary", "vec4"), ("illum_FrontSecondary", "vec4")];
-        if two_sided(src) != Known::No {
+        if two_sided(src, d) != Known::No {
             v.push(("illum_BackPrimary", "vec4"));
             v.push(("illum_BackSecondary", "vec4"));
         }
@@ -257,11 +257,11 @@ fn varyings(options: &Options, src: &Source) -> Vec<(&'static str, &'static str)
     }
 }
 
-fn two_sided(src: &Source) -> Known {
+fn two_sided(src: &Source, d: Dialect) -> Known {
     match &src.bake {
         Some(c) if c.light_model.two_side => Known::Yes,
         Some(_) => Known::No,
-        None => Known::Run("illum_TwoSide != 0".into()),
+        None => Known::Run(format!("{} != 0", d.state("illum_TwoSide"))),
     }
 }
 
@@ -304,7 +304,7 @@ fn declarations(code: &mut Code, src: &Source, options: &Options, d: Dialect, st
             "position".into(),
             String::new(),
         )];
-        for (i, (name, ty)) in varyings(options, src).into_iter().enumerate() {
+        for (i, (name, ty)) in varyings(options, src, d).into_iter().enumerate() {
             members.push((format!("@location({i}) {ty}"), name.into(), String::new()));
         }
         let m: Vec<(&str, &str, &str)> = members
@@ -337,7 +337,7 @@ fn declarations(code: &mut Code, src: &Source, options: &Options, d: Dialect, st
         layout::declare_state(code, d);
     }
     code.line("");
-    for (name, ty) in varyings(options, src) {
+    for (name, ty) in varyings(options, src, d) {
         d.varying_decl(code, fragment, ty, name);
     }
     if fragment {
@@ -731,7 +731,7 @@ fn light_both(code: &mut Code, src: &Source, d: Dialect, color: &str, only: Opti
         Some(_) => code.line(d.let_("illum_Lit", "lit", &call("back", "-n_e"))),
         None => {
             code.line(d.let_("illum_Lit", "front", &call("front", "n_e")));
-            match two_sided(src) {
+            match two_sided(src, d) {
                 Known::Yes => {
                     code.comment("two-sided lighting: the back face has its material and -n");
                     code.line(d.let_("illum_Lit", "back", &call("back", "-n_e")));
@@ -775,7 +775,7 @@ fn vertex_main(code: &mut Code, src: &Source, options: &Options, d: Dialect) {
         light_both(code, src, d, &d.input("illum_Color"), None);
         code.line(format!("{} = front.primary;", out("illum_FrontPrimary")));
         code.line(format!("{} = front.secondary;", out("illum_FrontSecondary")));
-        if two_sided(src) != Known::No {
+        if two_sided(src, d) != Known::No {
             code.line(format!("{} = back.primary;", out("illum_BackPrimary")));
             code.line(format!("{} = back.secondary;", out("illum_BackSecondary")));
         }
@@ -833,7 +833,7 @@ fn fragment_main(code: &mut Code, src: &Source, options: &Options, d: Dialect) {
         }
         viewer(code, src, d);
         let color = inp("illum_VertexColor");
-        match two_sided(src) {
+        match two_sided(src, d) {
             Known::No => {
                 light_both(code, src, d, &color, Some("front"));
                 code.line(d.let_("vec4", "primary", "lit.primary"));
@@ -857,16 +857,10 @@ fn fragment_main(code: &mut Code, src: &Source, options: &Options, d: Dialect) {
                     "two-sided lighting: a back face has the back material and -n;\n\
                      without it every face is lit as the front",
                 );
-                code.line(d.let_("bool", "back", &format!("({c}) && !{ff}")));
-                code.line(d.let_(
-                    "illum_Lit",
-                    "lit",
-                    &d.select(
-                        "back",
-                        "illum_lighting(P_e, -n_e, VP_e, back_m)",
-                        "illum_lighting(P_e, n_e, VP_e, front_m)",
-                    ),
-                ));
+                code.line(d.var("illum_Lit", "lit", "illum_lighting(P_e, n_e, VP_e, front_m)"));
+                code.open(format!("if (({c}) && !{ff}) {{"));
+                code.line("lit = illum_lighting(P_e, -n_e, VP_e, back_m);");
+                code.close("}");
                 code.line(d.let_("vec4", "primary", "lit.primary"));
                 code.line(d.let_("vec4", "secondary", "lit.secondary"));
             }
@@ -874,7 +868,7 @@ fn fragment_main(code: &mut Code, src: &Source, options: &Options, d: Dialect) {
         code.comment("3.10: the fog coordinate c = |z_e|");
         code.line(d.let_("float", "c", "abs(P_e.z)"));
     } else {
-        match two_sided(src) {
+        match two_sided(src, d) {
             Known::No => {
                 code.line(d.let_("vec4", "primary", &inp("illum_FrontPrimary")));
                 code.line(d.let_("vec4", "secondary", &inp("illum_FrontSecondary")));
