@@ -131,15 +131,6 @@ impl Dialect {
         self.vec(v.len(), &parts.join(", "))
     }
 
-    /// `float(x)` / `f32(x)`.
-    pub(crate) fn to_float(self, x: &str) -> String {
-        if self.wgsl() {
-            format!("f32({x})")
-        } else {
-            format!("float({x})")
-        }
-    }
-
     /// The head of a function: `vec3 f(vec3 a) {` or `fn f(a: vec3<f32>) -> vec3<f32> {`.
     pub(crate) fn func(self, ret: &str, name: &str, params: &[(&str, &str)]) -> String {
         if self.wgsl() {

@@ -105,8 +105,6 @@ pub(crate) enum Known {
 pub(crate) struct LightQ {
     /// How the comments name it.
     pub(crate) label: String,
-    /// `P_pli` (vec4).
-    pub(crate) position: Q,
     /// `w = 0`.
     pub(crate) infinite: Known,
     /// `VP_pli` of a light at infinity: the unit direction of `P_pli`.

@@ -487,7 +487,6 @@ fn lighting_fn(
             ));
             let l = LightQ {
                 label: "light i (2.14.1's sum over the enabled lights)".into(),
-                position: Q::Code("L.position".into()),
                 infinite: Known::Run("L.position.w == 0.0".into()),
                 direction: Q::Code("normalize(L.position.xyz)".into()),
                 point: Q::Code("L.position.xyz / L.position.w".into()),
@@ -572,7 +571,6 @@ fn baked_light(i: usize, gl: &super::case::GlLight, matching: Match) -> LightQ {
     };
     LightQ {
         label: format!("GL_LIGHT{i}: {kind}"),
-        position: Q::Lit(gl.position.to_vec()),
         infinite: if w == 0.0 { Known::Yes } else { Known::No },
         direction: Q::Lit(direction.to_array().to_vec()),
         point: Q::Lit(vec![x / w, y / w, z / w]),
