@@ -88,16 +88,16 @@ pub(crate) fn shader_command(args: &ShaderArgs) -> Result<(), Failure> {
         },
     };
     let source = args.input.display().to_string();
-    let text = std::fs::read_to_string(&args.input)
-        .map_err(|e| Failure::bad_input(miette::miette!("{source}: cannot read: {e}")))?;
     let files = if args.input.extension().is_some_and(|e| e == "toml") {
-        crate::shader_scene::scene_files(&source, &text, &options, args.geometry.as_deref())?
+        crate::shader_scene::scene_files(&source, &args.input, &options, args.geometry.as_deref())?
     } else {
         if args.geometry.is_some() {
             return Err(Failure::bad_input(miette::miette!(
                 "--geometry: a GL state has no geometry; it is for scene files (.toml)"
             )));
         }
+        let text = std::fs::read_to_string(&args.input)
+            .map_err(|e| Failure::bad_input(miette::miette!("{source}: cannot read: {e}")))?;
         state_files(&source, &text, &options)?
     };
     let files: Vec<(String, String)> = files

@@ -42,8 +42,10 @@
 mod dialect;
 mod layout;
 mod lighting;
+mod scene;
 
 pub use layout::uniform_values;
+pub use scene::{scene_geometry, scene_shader, SceneShaderError, SceneShaders};
 
 use super::case::{Case, ColorMaterialFace, ColorMaterialMode, GlFogMode, GlMaterial, MAX_LIGHTS};
 use dialect::{float, Code, Dialect};
