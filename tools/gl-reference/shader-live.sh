@@ -8,7 +8,7 @@
 #   FIXTURE=1              instead, the committed states: tests/fixtures/gl/cases.json and
 #                          tests/fixtures/shader/cases-extended.json (2,000 states) against their
 #                          committed Mesa output (no fixed-function run needed);
-#   BAKE (default 20)      --bake on the first BAKE states (one program each);
+#   BAKE (default 20)      --bake on BAKE states, half plain, half extended (one program each);
 #   TARGETS (default all five), TOL (default 5e-5), PYTHON (default python3), KEEP=1.
 # Every target runs --uniforms per vertex and per fragment, --bake per vertex, and --match mesa
 # on tests/fixtures/gl/deviations.json (the documented deviations, against Mesa's output for
@@ -62,13 +62,16 @@ json.dump({"cases": c}, open(w + "/states.json", "w"))
 PYEOF
   "$py" "$here/gl_reference.py" "$work/states.json" -o "$work/mesa.json"
 fi
+# --bake: half the programs from the plain states, half from the extended ones.
 "$py" - "$work" "$bake" <<'PYEOF'
 import json, sys
 w, n = sys.argv[1], int(sys.argv[2])
 c = json.load(open(w + "/states.json"))["cases"]
 m = json.load(open(w + "/mesa.json"))["cases"]
-json.dump({"cases": c[:n]}, open(w + "/bake.json", "w"))
-json.dump({"cases": m[:n]}, open(w + "/bake-mesa.json", "w"))
+half = len(c) // 2  # the plain states come first, then as many extended ones
+pick = list(range(0, (n + 1) // 2)) + list(range(half, half + n // 2))
+json.dump({"cases": [c[i] for i in pick]}, open(w + "/bake.json", "w"))
+json.dump({"cases": [m[i] for i in pick]}, open(w + "/bake-mesa.json", "w"))
 PYEOF
 
 status=0

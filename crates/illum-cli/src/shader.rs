@@ -131,10 +131,17 @@ fn state_files(
             .collect(),
     };
     for (stem, state) in programs {
-        files.extend(program_files(&stem, &generate(state, options), options.target));
+        files.extend(program_files(
+            &stem,
+            &generate(state, options),
+            options.target,
+        ));
     }
     if options.mode == Mode::Uniforms {
-        files.push(("illum.uniforms.json".to_owned(), uniform_values(&states, options)));
+        files.push((
+            "illum.uniforms.json".to_owned(),
+            uniform_values(&states, options),
+        ));
     }
     Ok(files)
 }
@@ -166,9 +173,8 @@ fn write_files(dir: &Path, files: &[(String, String)]) -> Result<(), Failure> {
         }
         return Ok(());
     }
-    std::fs::create_dir_all(dir).map_err(|e| {
-        Failure::failed(miette::miette!("{}: cannot create: {e}", dir.display()))
-    })?;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Failure::failed(miette::miette!("{}: cannot create: {e}", dir.display())))?;
     for (name, text) in files {
         let path = dir.join(name);
         write_atomically(&path, text.as_bytes()).map_err(|e| {

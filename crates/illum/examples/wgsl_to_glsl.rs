@@ -34,7 +34,8 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let info = match Validator::new(ValidationFlags::all(), Capabilities::empty()).validate(&module) {
+    let info = match Validator::new(ValidationFlags::all(), Capabilities::empty()).validate(&module)
+    {
         Ok(i) => i,
         Err(e) => {
             eprintln!("{}", e.emit_to_string_with_path(&text, input));
@@ -86,7 +87,11 @@ fn main() -> ExitCode {
             }
         }
         reflection.insert(
-            if stage == naga::ShaderStage::Vertex { "vertex" } else { "fragment" },
+            if stage == naga::ShaderStage::Vertex {
+                "vertex"
+            } else {
+                "fragment"
+            },
             blocks,
         );
         let path = std::path::Path::new(out).join(file);
@@ -104,7 +109,10 @@ fn main() -> ExitCode {
             s.push_str(", ");
         }
         s.push_str(&format!("\"{stage}\": {{"));
-        let parts: Vec<String> = blocks.iter().map(|(k, v)| format!("\"{k}\": \"{v}\"")).collect();
+        let parts: Vec<String> = blocks
+            .iter()
+            .map(|(k, v)| format!("\"{k}\": \"{v}\""))
+            .collect();
         s.push_str(&parts.join(", "));
         s.push('}');
     }

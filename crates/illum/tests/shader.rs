@@ -135,7 +135,11 @@ fn mesa_ran_the_shaders_to_the_colours_of_illum_shade() {
     runs.push("glsl330-bake".to_owned());
     for run in runs {
         let got = run_colors(&serde_json::from_str(&read(&format!("runs/{run}.json"))).unwrap());
-        let n = if run.ends_with("bake") { bake_cases.len() } else { cases.len() };
+        let n = if run.ends_with("bake") {
+            bake_cases.len()
+        } else {
+            cases.len()
+        };
         assert_eq!(got.len(), n, "{run}");
         let (mut vs_illum, mut vs_mesa, mut compared, mut skipped) = (0.0f64, 0.0f64, 0, 0);
         for (ci, case) in got.iter().enumerate() {
@@ -193,8 +197,11 @@ fn every_wgsl_module_validates_with_naga() {
                     };
                     let text = generate(s, &o).vertex;
                     let (module, _) = naga_module(&text, &format!("{o:?} state {i}"));
-                    let entries: Vec<&str> =
-                        module.entry_points.iter().map(|e| e.name.as_str()).collect();
+                    let entries: Vec<&str> = module
+                        .entry_points
+                        .iter()
+                        .map(|e| e.name.as_str())
+                        .collect();
                     assert_eq!(entries, ["illum_vertex", "illum_fragment"]);
                     n += 1;
                 }
@@ -275,9 +282,11 @@ fn uniform_offsets_are_those_naga_lays_out() {
     }
     // std140 for GLSL: the same offsets (the JSON of glsl330 equals WGSL's but for the
     // matrices, which are plain uniforms in GLSL).
-    let g: Value =
-        serde_json::from_str(&uniform_values(&states, &options(Target::Glsl330, Mode::Uniforms, false)))
-            .unwrap();
+    let g: Value = serde_json::from_str(&uniform_values(
+        &states,
+        &options(Target::Glsl330, Mode::Uniforms, false),
+    ))
+    .unwrap();
     let state_entries = |v: &Value| -> Vec<Value> {
         v["cases"][3]["uniforms"]
             .as_array()
@@ -298,25 +307,23 @@ fn one(text: &str) -> Case {
 fn baked_constants_are_the_state_worked_out() {
     // e_cm + a_cm a_cs = 0.125 + 0.5 · 0.25 = 0.25 (exact in binary); a point light at
     // (0, 0, 2) with k = (1, 0.5, 0); light 0's white diffuse times d_cm = 0.75.
-    let s = one(
-        r#"{"light_model": {"ambient": [0.25, 0.25, 0.25, 1]},
+    let s = one(r#"{"light_model": {"ambient": [0.25, 0.25, 0.25, 1]},
             "material": {"emission": [0.125, 0.125, 0.125, 1], "ambient": [0.5, 0.5, 0.5, 1],
                          "diffuse": [0.75, 0.75, 0.75, 0.5]},
-            "lights": [{"position": [0, 0, 4, 2], "linear_attenuation": 0.5}]}"#,
-    );
+            "lights": [{"position": [0, 0, 4, 2], "linear_attenuation": 0.5}]}"#);
     let g = generate(&s, &options(Target::Glsl330, Mode::Bake, false)).vertex;
     assert!(g.contains("vec3 primary = vec3(0.25);"), "{g}");
     assert!(g.contains("vec3 d_i = vec3(0.0, 0.0, 2.0) - P_e;"), "{g}");
-    assert!(
-        g.contains("float att = 1.0 / (vec3(1.0, 0.5, 0.0).x + vec3(1.0, 0.5, 0.0).y * dist_i"),
-        "{g}"
-    );
+    assert!(g.contains("float att = 1.0 / (1.0 + 0.5 * dist_i);"), "{g}");
     assert!(g.contains("max(n_VP, 0.0) * vec3(0.75)"), "{g}");
-    assert!(g.contains("clamp(0.5, 0.0, 1.0)"), "{g}"); // the lit alpha: d_cm's
-    // No specular colour: no specular term is written at all.
+    assert!(g.contains("vec3(0.0), vec3(1.0)), 0.5)"), "{g}"); // the lit alpha: d_cm's
+                                                               // No specular colour: no specular term is written at all.
     assert!(!g.contains("specular = specular +"), "{g}");
     let w = generate(&s, &options(Target::Wgsl, Mode::Bake, false)).vertex;
-    assert!(w.contains("var primary: vec3<f32> = vec3<f32>(0.25);"), "{w}");
+    assert!(
+        w.contains("var primary: vec3<f32> = vec3<f32>(0.25);"),
+        "{w}"
+    );
     naga_module(&w, "baked");
 }
 
@@ -343,7 +350,9 @@ fn each_target_declares_the_fixed_interface() {
             Target::Glsl120 => "#version 120",
             Target::Es100 => "#version 100",
             Target::Es300 => "#version 300 es",
-            Target::Wgsl => "// illum shader module: OpenGL 1.5 fixed-function lighting (2.14.1), the clamp",
+            Target::Wgsl => {
+                "// illum shader module: OpenGL 1.5 fixed-function lighting (2.14.1), the clamp"
+            }
         };
         assert_eq!(first, want);
         // Every comment and line is ASCII (GLSL ES 1.00 takes nothing else).
@@ -364,4 +373,63 @@ fn bad_state_is_refused_with_illum_shades_message() {
         parse_states(text).unwrap_err().to_string(),
         "case 0 (\"bad\"): lights[1].spot_cutoff = 91 is outside [0, 90] and not 180 (GL_INVALID_VALUE)"
     );
+}
+
+fn scene(text: &str) -> illum::Scene {
+    illum::Scene::from_toml("test.toml", text).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn scene_shaders_validate_for_every_model_and_interpolation() {
+    use illum::gl::shader::scene_shader;
+    for (model, interpolation, atmosphere) in [
+        ("phong", "phong", ""),
+        (
+            "blinn-phong",
+            "gouraud",
+            "[depth_cue]\nfront = 5\nback = 20\n",
+        ),
+        ("lambert", "phong", "[fog]\nmode = \"exp\"\ndensity = 0.1\n"),
+        ("ambient", "gouraud", ""),
+    ] {
+        let s = scene(&format!(
+            "[shading]\nmodel = \"{model}\"\ninterpolation = \"{interpolation}\"\n{atmosphere}\
+             [[light]]\nkind = \"spot\"\nposition = [0, 5, 5]\ndirection = [0, -1, -1]\ncutoff = 30\n\
+             attenuation = {{ kc = 1, kl = 0.1, kq = 0.01 }}\n\
+             [[light]]\nkind = \"directional\"\ndirection = [1, -1, 0]\n\
+             [[object]]\nkind = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\n"
+        ));
+        let o = options(Target::Wgsl, Mode::Bake, false);
+        let out = scene_shader(&s, &o).unwrap_or_else(|e| panic!("{model}: {e}"));
+        naga_module(&out.shaders.vertex, model);
+        let g = scene_shader(&s, &options(Target::Glsl330, Mode::Bake, false)).unwrap();
+        // Gouraud lights the vertices: the lecture's equation is in the vertex shader.
+        let in_vertex = g.shaders.vertex.contains("illum_local(");
+        assert_eq!(in_vertex, interpolation == "gouraud", "{model}");
+        assert!(
+            g.shaders
+                .vertex
+                .contains("f_att = min(1, 1/(kc + kl d + kq d^2))")
+                == in_vertex
+        );
+    }
+}
+
+#[test]
+fn scenes_a_shader_cannot_draw_are_refused_by_key() {
+    use illum::gl::shader::scene_shader;
+    let base = "[[light]]\nkind = \"point\"\nposition = [0, 5, 5]\n\
+                [[object]]\nkind = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\n";
+    for (extra, key) in [
+        ("[shading]\nshadows = true\n", "shading.shadows"),
+        (
+            "[shading]\ninterpolation = \"flat\"\n",
+            "shading.interpolation",
+        ),
+        ("[shading]\nmodel = \"gl\"\n", "material."),
+        ("[image]\nsamples = 2\n", "image.samples"),
+    ] {
+        let e = scene_shader(&scene(&format!("{extra}{base}")), &Options::default()).unwrap_err();
+        assert!(e.to_string().starts_with(key), "{extra}: {e}");
+    }
 }

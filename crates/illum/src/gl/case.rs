@@ -839,7 +839,8 @@ impl Cx {
                 ),
             ));
         }
-        let upper = glam::Mat3::from_cols_slice(&[m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]]);
+        let upper =
+            glam::Mat3::from_cols_slice(&[m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]]);
         let det = upper.determinant();
         if det == 0.0 || !upper.inverse().is_finite() {
             return Err(self.err(

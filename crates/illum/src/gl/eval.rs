@@ -303,9 +303,9 @@ impl Prepared {
     #[must_use]
     pub fn shade(&self, vertex: &Vertex) -> VertexColors {
         let back = self.two_side && vertex.side == Side::Back;
-        let tracked = self.color_material.filter(|cm| {
-            cm.applies_to(if back { Side::Back } else { Side::Front })
-        });
+        let tracked = self
+            .color_material
+            .filter(|cm| cm.applies_to(if back { Side::Back } else { Side::Front }));
         let own;
         let (material, alpha) = match tracked {
             Some(cm) => {

@@ -36,9 +36,9 @@ mod eval;
 pub mod shader;
 
 pub use case::{
-    parse_cases, parse_states, Case, ColorMaterial, ColorMaterialFace, ColorMaterialMode,
-    GlError, GlFog, GlFogMode, GlLight, GlMaterial, LightModel, Matrix, Rgba, Side, Vertex,
-    MAX_EXPONENT, MAX_LIGHTS,
+    parse_cases, parse_states, Case, ColorMaterial, ColorMaterialFace, ColorMaterialMode, GlError,
+    GlFog, GlFogMode, GlLight, GlMaterial, LightModel, Matrix, Rgba, Side, Vertex, MAX_EXPONENT,
+    MAX_LIGHTS,
 };
 pub use eval::{evaluate, to_json, CaseColors, EyeTransform, Prepared, VertexColors};
 

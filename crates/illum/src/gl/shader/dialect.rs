@@ -291,7 +291,12 @@ pub(crate) fn float(x: f32) -> String {
         return "(0.0 / 0.0)".to_owned();
     }
     if x.is_infinite() {
-        return if x > 0.0 { "3.4028235e38" } else { "-3.4028235e38" }.to_owned();
+        return if x > 0.0 {
+            "3.4028235e38"
+        } else {
+            "-3.4028235e38"
+        }
+        .to_owned();
     }
     let mut s = String::new();
     let _ = write!(s, "{x:?}");

@@ -32,32 +32,60 @@ const MATERIAL: &[Member] = &[
 ];
 
 const STATE: &[Member] = &[
-    ("illum_MaterialParameters", "illum_FrontMaterial", "GL_FRONT"),
+    (
+        "illum_MaterialParameters",
+        "illum_FrontMaterial",
+        "GL_FRONT",
+    ),
     ("illum_MaterialParameters", "illum_BackMaterial", "GL_BACK"),
-    ("illum_LightParameters[8]", "illum_LightSource", "GL_LIGHT0 .. GL_LIGHT7, eye space"),
+    (
+        "illum_LightParameters[8]",
+        "illum_LightSource",
+        "GL_LIGHT0 .. GL_LIGHT7, eye space",
+    ),
     ("vec4", "illum_LightModelAmbient", "a_cs"),
     ("vec4", "illum_FogColor", "C_f, clamped to [0, 1]"),
     ("float", "illum_FogStart", "GL_FOG_START"),
     ("float", "illum_FogEnd", "GL_FOG_END"),
     ("float", "illum_FogDensity", "GL_FOG_DENSITY"),
     ("int", "illum_FogMode", "0 no fog, 1 linear, 2 exp, 3 exp2"),
-    ("int", "illum_LightCount", "lights 0 .. count - 1 are enabled"),
+    (
+        "int",
+        "illum_LightCount",
+        "lights 0 .. count - 1 are enabled",
+    ),
     ("int", "illum_LocalViewer", "GL_LIGHT_MODEL_LOCAL_VIEWER"),
     ("int", "illum_TwoSide", "GL_LIGHT_MODEL_TWO_SIDE"),
-    ("int", "illum_SeparateSpecular", "GL_SEPARATE_SPECULAR_COLOR"),
+    (
+        "int",
+        "illum_SeparateSpecular",
+        "GL_SEPARATE_SPECULAR_COLOR",
+    ),
     (
         "int",
         "illum_ColorMaterialMode",
         "0 off, 1 emission, 2 ambient, 3 diffuse, 4 specular, 5 ambient and diffuse",
     ),
-    ("int", "illum_ColorMaterialFace", "1 front, 2 back, 3 front and back"),
-    ("int", "illum_NormalMode", "0 as given, 1 GL_NORMALIZE, 2 GL_RESCALE_NORMAL"),
+    (
+        "int",
+        "illum_ColorMaterialFace",
+        "1 front, 2 back, 3 front and back",
+    ),
+    (
+        "int",
+        "illum_NormalMode",
+        "0 as given, 1 GL_NORMALIZE, 2 GL_RESCALE_NORMAL",
+    ),
 ];
 
 const TRANSFORMS: &[Member] = &[
     ("mat4", "illum_ModelView", "GL_MODELVIEW"),
     ("mat4", "illum_Projection", "GL_PROJECTION"),
-    ("mat3", "illum_NormalMatrix", "transpose(inverse(mat3(illum_ModelView)))"),
+    (
+        "mat3",
+        "illum_NormalMatrix",
+        "transpose(inverse(mat3(illum_ModelView)))",
+    ),
 ];
 
 fn wgsl_member_type(d: Dialect, ty: &str) -> String {
@@ -89,7 +117,9 @@ pub(crate) fn declare_types(code: &mut Code, d: Dialect) {
     code.comment("One face's material (glMaterial)");
     decl_struct(code, d, "illum_MaterialParameters", MATERIAL);
     if d.wgsl() {
-        code.comment("The GL state (illum_State, group 0, binding 1): values from illum shader --uniforms");
+        code.comment(
+            "The GL state (illum_State, group 0, binding 1): values from illum shader --uniforms",
+        );
         decl_struct(code, d, "illum_StateBlock", STATE);
     }
 }
@@ -201,11 +231,36 @@ impl Entries {
 
 fn material(e: &mut Entries, name: &str, base: usize, m: &GlMaterial) {
     let at = |k: &str| base + offset_of(MATERIAL, k);
-    e.push(format!("{name}.emission"), "vec4", at("emission"), nums(&m.emission));
-    e.push(format!("{name}.ambient"), "vec4", at("ambient"), nums(&m.ambient));
-    e.push(format!("{name}.diffuse"), "vec4", at("diffuse"), nums(&m.diffuse));
-    e.push(format!("{name}.specular"), "vec4", at("specular"), nums(&m.specular));
-    e.push(format!("{name}.shininess"), "float", at("shininess"), num(m.shininess));
+    e.push(
+        format!("{name}.emission"),
+        "vec4",
+        at("emission"),
+        nums(&m.emission),
+    );
+    e.push(
+        format!("{name}.ambient"),
+        "vec4",
+        at("ambient"),
+        nums(&m.ambient),
+    );
+    e.push(
+        format!("{name}.diffuse"),
+        "vec4",
+        at("diffuse"),
+        nums(&m.diffuse),
+    );
+    e.push(
+        format!("{name}.specular"),
+        "vec4",
+        at("specular"),
+        nums(&m.specular),
+    );
+    e.push(
+        format!("{name}.shininess"),
+        "float",
+        at("shininess"),
+        num(m.shininess),
+    );
 }
 
 /// The values of one state's uniforms.
@@ -235,8 +290,18 @@ fn case_uniforms(case: &Case, options: &Options) -> Vec<Value> {
         block: target.has_blocks().then_some("illum_State"),
         list: Vec::new(),
     };
-    material(&mut e, "illum_FrontMaterial", offset_of(STATE, "illum_FrontMaterial"), &case.material);
-    material(&mut e, "illum_BackMaterial", offset_of(STATE, "illum_BackMaterial"), &case.back_material);
+    material(
+        &mut e,
+        "illum_FrontMaterial",
+        offset_of(STATE, "illum_FrontMaterial"),
+        &case.material,
+    );
+    material(
+        &mut e,
+        "illum_BackMaterial",
+        offset_of(STATE, "illum_BackMaterial"),
+        &case.back_material,
+    );
     let lights_at = offset_of(STATE, "illum_LightSource");
     let stride = align_size("illum_LightParameters").1;
     for (i, l) in case.eye_lights().iter().enumerate() {
@@ -244,38 +309,86 @@ fn case_uniforms(case: &Case, options: &Options) -> Vec<Value> {
         let n = |k: &str| format!("illum_LightSource[{i}].{k}");
         let dir = glam::Vec3A::from(l.spot_direction).normalize();
         let cos = match options.matching {
-            Match::Spec => illum_shading::Spot::new(l.spot_direction.into(), l.spot_cutoff, 0.0)
-                .cos_cutoff,
+            Match::Spec => {
+                illum_shading::Spot::new(l.spot_direction.into(), l.spot_cutoff, 0.0).cos_cutoff
+            }
             Match::Mesa => mesa_cos_cutoff(l.spot_cutoff),
         };
         e.push(n("ambient"), "vec4", at("ambient"), nums(&l.ambient));
         e.push(n("diffuse"), "vec4", at("diffuse"), nums(&l.diffuse));
         e.push(n("specular"), "vec4", at("specular"), nums(&l.specular));
         e.push(n("position"), "vec4", at("position"), nums(&l.position));
-        e.push(n("spotDirection"), "vec3", at("spotDirection"), nums(&dir.to_array()));
-        e.push(n("spotExponent"), "float", at("spotExponent"), num(l.spot_exponent));
+        e.push(
+            n("spotDirection"),
+            "vec3",
+            at("spotDirection"),
+            nums(&dir.to_array()),
+        );
+        e.push(
+            n("spotExponent"),
+            "float",
+            at("spotExponent"),
+            num(l.spot_exponent),
+        );
         e.push(
             n("attenuation"),
             "vec3",
             at("attenuation"),
-            nums(&[l.constant_attenuation, l.linear_attenuation, l.quadratic_attenuation]),
+            nums(&[
+                l.constant_attenuation,
+                l.linear_attenuation,
+                l.quadratic_attenuation,
+            ]),
         );
         e.push(n("spotCosCutoff"), "float", at("spotCosCutoff"), num(cos));
-        e.push(n("spotCutoff"), "float", at("spotCutoff"), num(l.spot_cutoff));
+        e.push(
+            n("spotCutoff"),
+            "float",
+            at("spotCutoff"),
+            num(l.spot_cutoff),
+        );
     }
     let at = |k: &str| offset_of(STATE, k);
     let lm = &case.light_model;
-    e.push("illum_LightModelAmbient".into(), "vec4", at("illum_LightModelAmbient"), nums(&lm.ambient));
+    e.push(
+        "illum_LightModelAmbient".into(),
+        "vec4",
+        at("illum_LightModelAmbient"),
+        nums(&lm.ambient),
+    );
     let fog = case.fog.unwrap_or_default();
     let fc = fog.color.map(|c| c.clamp(0.0, 1.0));
-    e.push("illum_FogColor".into(), "vec4", at("illum_FogColor"), nums(&fc));
-    e.push("illum_FogStart".into(), "float", at("illum_FogStart"), num(fog.start));
-    e.push("illum_FogEnd".into(), "float", at("illum_FogEnd"), num(fog.end));
-    e.push("illum_FogDensity".into(), "float", at("illum_FogDensity"), num(fog.density));
+    e.push(
+        "illum_FogColor".into(),
+        "vec4",
+        at("illum_FogColor"),
+        nums(&fc),
+    );
+    e.push(
+        "illum_FogStart".into(),
+        "float",
+        at("illum_FogStart"),
+        num(fog.start),
+    );
+    e.push(
+        "illum_FogEnd".into(),
+        "float",
+        at("illum_FogEnd"),
+        num(fog.end),
+    );
+    e.push(
+        "illum_FogDensity".into(),
+        "float",
+        at("illum_FogDensity"),
+        num(fog.density),
+    );
     let (cm_mode, cm_face) = color_material_codes(case);
     for (k, v) in [
         ("illum_FogMode", fog_mode_code(case)),
-        ("illum_LightCount", i32::try_from(case.lights.len()).unwrap_or(0)),
+        (
+            "illum_LightCount",
+            i32::try_from(case.lights.len()).unwrap_or(0),
+        ),
         ("illum_LocalViewer", i32::from(lm.local_viewer)),
         ("illum_TwoSide", i32::from(lm.two_side)),
         ("illum_SeparateSpecular", i32::from(lm.separate_specular)),

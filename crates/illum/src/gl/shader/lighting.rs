@@ -57,7 +57,8 @@ pub(crate) fn mul(d: Dialect, a: &Q, b: &Q) -> Q {
 }
 
 fn paren(c: &str) -> String {
-    if c.chars().all(|ch| ch.is_alphanumeric() || ch == '_' || ch == '.')
+    if c.chars()
+        .all(|ch| ch.is_alphanumeric() || ch == '_' || ch == '.')
         || (c.ends_with(')') && !c.starts_with('(') && balanced_call(c))
     {
         c.to_owned()
@@ -171,10 +172,27 @@ pub(crate) fn light(code: &mut Code, d: Dialect, l: &LightQ, m: &MatQ, s: &Scene
             }
             return false;
         }
-        let k = l.attenuation.code(d);
-        let k = paren(&k);
         code.comment("att_i = 1 / (k_0i + k_1i |VP_pli| + k_2i |VP_pli|^2)");
-        let e = format!("1.0 / ({k}.x + {k}.y * dist_i + {k}.z * dist_i * dist_i)");
+        let e = match &l.attenuation {
+            Q::Lit(k) => {
+                // The known factors, the zero ones left out.
+                let mut terms = Vec::new();
+                if k[0] != 0.0 {
+                    terms.push(float(k[0]));
+                }
+                if k[1] != 0.0 {
+                    terms.push(format!("{} * dist_i", float(k[1])));
+                }
+                if k[2] != 0.0 {
+                    terms.push(format!("{} * dist_i * dist_i", float(k[2])));
+                }
+                format!("1.0 / ({})", terms.join(" + "))
+            }
+            Q::Code(k) => {
+                let k = paren(k);
+                format!("1.0 / ({k}.x + {k}.y * dist_i + {k}.z * dist_i * dist_i)")
+            }
+        };
         if assign {
             code.line(format!("att = {e};"));
         } else {
@@ -213,10 +231,7 @@ pub(crate) fn light(code: &mut Code, d: Dialect, l: &LightQ, m: &MatQ, s: &Scene
         };
         let e = d.select(
             &format!("c_i {test} {}", l.cos_cutoff.code(d)),
-            &format!(
-                "illum_pow(max(c_i, 0.0), {})",
-                l.spot_exponent.code(d)
-            ),
+            &format!("illum_pow(max(c_i, 0.0), {})", l.spot_exponent.code(d)),
             "0.0",
         );
         if assign {
@@ -316,13 +331,14 @@ fn mesa_specular(
     };
     // D2: otherwise LIT's pow(0, 0) is 0 where n.h <= 0 and the face's shininess is 0.
     let d2 = d.select(
-        &format!("n_VP > 0.0 && !(n_h <= 0.0 && {} == 0.0)", m.shininess.code(d)),
+        &format!(
+            "n_VP > 0.0 && !(n_h <= 0.0 && {} == 0.0)",
+            m.shininess.code(d)
+        ),
         pow_spec,
         "0.0",
     );
-    code.comment(
-        "f_i (n.h_i)^s_rm as Mesa computes it (--match mesa; DEVIATIONS.md D1, D2)",
-    );
+    code.comment("f_i (n.h_i)^s_rm as Mesa computes it (--match mesa; DEVIATIONS.md D1, D2)");
     match &s.mesa_zero_shininess {
         Known::Yes => d1,
         Known::No => d2,

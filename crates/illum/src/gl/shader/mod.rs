@@ -249,7 +249,10 @@ fn varyings(options: &Options, src: &Source, d: Dialect) -> Vec<(&'static str, &
             ("illum_VertexColor", "vec4"),
         ]
     } else {
-        let mut v = vec![("illum_FrontPrimary", "vec4"), ("illum_FrontSecondary", "vec4")];
+        let mut v = vec![
+            ("illum_FrontPrimary", "vec4"),
+            ("illum_FrontSecondary", "vec4"),
+        ];
         if two_sided(src, d) != Known::No {
             v.push(("illum_BackPrimary", "vec4"));
             v.push(("illum_BackSecondary", "vec4"));
@@ -284,7 +287,11 @@ fn declarations(code: &mut Code, src: &Source, options: &Options, d: Dialect, st
             &[
                 ("mat4", "illum_ModelView", "GL_MODELVIEW"),
                 ("mat4", "illum_Projection", "GL_PROJECTION"),
-                ("mat3", "illum_NormalMatrix", "transpose(inverse(mat3(illum_ModelView)))"),
+                (
+                    "mat3",
+                    "illum_NormalMatrix",
+                    "transpose(inverse(mat3(illum_ModelView)))",
+                ),
             ],
         );
         code.line("@group(0) @binding(0) var<uniform> illum_Transform: illum_Transforms;");
@@ -324,7 +331,12 @@ fn declarations(code: &mut Code, src: &Source, options: &Options, d: Dialect, st
     if !fragment {
         d.vertex_input_decl(code, "vec4", "illum_Position", "object space");
         d.vertex_input_decl(code, "vec3", "illum_Normal", "object space");
-        d.vertex_input_decl(code, "vec4", "illum_Color", "the current colour, for colour material");
+        d.vertex_input_decl(
+            code,
+            "vec4",
+            "illum_Color",
+            "the current colour, for colour material",
+        );
         code.line("");
         if uniforms {
             code.line("uniform mat4 illum_ModelView;     // GL_MODELVIEW");
@@ -358,13 +370,20 @@ fn helpers(code: &mut Code, src: &Source, options: &Options, d: Dialect) {
         "illum_Lit",
         &[
             ("vec4", "primary", "clamped primary colour, alpha = d_cm's"),
-            ("vec4", "secondary", "clamped secondary colour (separate specular)"),
+            (
+                "vec4",
+                "secondary",
+                "clamped secondary colour (separate specular)",
+            ),
         ],
     );
     code.line("");
     code.comment("x^y with 0^0 = 1, as the specification (GLSL's pow(0, 0) is undefined)");
     code.open(d.func("float", "illum_pow", &[("float", "x"), ("float", "y")]));
-    code.line(format!("return {};", d.select("y == 0.0", "1.0", "pow(x, y)")));
+    code.line(format!(
+        "return {};",
+        d.select("y == 0.0", "1.0", "pow(x, y)")
+    ));
     code.close("}");
     code.line("");
     match &src.bake {
@@ -518,7 +537,10 @@ fn lighting_fn(
         }
     }
     code.comment("2.14.6: the lit colours are clamped to [0, 1]; alpha is d_cm's");
-    let alpha = format!("clamp({}, 0.0, 1.0)", m.diffuse.alpha().code(d));
+    let alpha = match m.diffuse.alpha() {
+        Q::Lit(a) => float(a[0].clamp(0.0, 1.0)),
+        q => format!("clamp({}, 0.0, 1.0)", q.code(d)),
+    };
     let v4 = |rgb: &str, a: &str| d.vec(4, &format!("{rgb}, {a}"));
     let separate = v4("clamp(primary, vec3_0, vec3_1)", &alpha);
     let single = v4("clamp(primary + specular, vec3_0, vec3_1)", &alpha);
@@ -549,8 +571,9 @@ fn baked_light(i: usize, gl: &super::case::GlLight, matching: Match) -> LightQ {
     let spot = gl.spot_cutoff != 180.0;
     let spot_dir = glam::Vec3A::from(gl.spot_direction).normalize();
     let cos = match matching {
-        Match::Spec => illum_shading::Spot::new(gl.spot_direction.into(), gl.spot_cutoff, 0.0)
-            .cos_cutoff,
+        Match::Spec => {
+            illum_shading::Spot::new(gl.spot_direction.into(), gl.spot_cutoff, 0.0).cos_cutoff
+        }
         Match::Mesa => mesa_cos_cutoff(gl.spot_cutoff),
     };
     let direction = glam::Vec3A::new(x, y, z).normalize();
@@ -646,7 +669,9 @@ fn eye_space(code: &mut Code, src: &Source, d: Dialect) {
                     code.line(d.var("vec3", "n_e", &nrm));
                 }
                 Some(m) => {
-                    code.comment("Eye space (2.11): P_e = M P, n_e = n M^-1, with the state's modelview");
+                    code.comment(
+                        "Eye space (2.11): P_e = M P, n_e = n M^-1, with the state's modelview",
+                    );
                     code.line(d.let_("vec4", "eye", &format!("{} * {pos}", mat_lit(d, &m, 4))));
                     code.line(d.var(
                         "vec3",
@@ -700,7 +725,12 @@ fn uniform_material(code: &mut Code, d: Dialect, var: &str, face: &str, back: bo
         face.to_lowercase()
     ));
     code.open(format!("if ({mode} != 0 && {faces} != {other}) {{"));
-    for (k, field) in [(1, "emission"), (2, "ambient"), (3, "diffuse"), (4, "specular")] {
+    for (k, field) in [
+        (1, "emission"),
+        (2, "ambient"),
+        (3, "diffuse"),
+        (4, "specular"),
+    ] {
         code.line(format!("if ({mode} == {k}) {{ {var}.{field} = {color}; }}"));
     }
     code.line(format!(
@@ -774,7 +804,10 @@ fn vertex_main(code: &mut Code, src: &Source, options: &Options, d: Dialect) {
         viewer(code, src, d);
         light_both(code, src, d, &d.input("illum_Color"), None);
         code.line(format!("{} = front.primary;", out("illum_FrontPrimary")));
-        code.line(format!("{} = front.secondary;", out("illum_FrontSecondary")));
+        code.line(format!(
+            "{} = front.secondary;",
+            out("illum_FrontSecondary")
+        ));
         if two_sided(src, d) != Known::No {
             code.line(format!("{} = back.primary;", out("illum_BackPrimary")));
             code.line(format!("{} = back.secondary;", out("illum_BackSecondary")));
@@ -797,7 +830,9 @@ fn fragment_main(code: &mut Code, src: &Source, options: &Options, d: Dialect) {
         code.line("@fragment");
         let mut params = "fin: illum_VertexOutput".to_owned();
         params.push_str(", @builtin(front_facing) front_facing: bool");
-        code.open(format!("fn illum_fragment({params}) -> illum_FragmentOutput {{"));
+        code.open(format!(
+            "fn illum_fragment({params}) -> illum_FragmentOutput {{"
+        ));
     } else {
         code.open("void main() {");
     }
@@ -840,12 +875,24 @@ fn fragment_main(code: &mut Code, src: &Source, options: &Options, d: Dialect) {
                 code.line(d.let_("vec4", "secondary", "lit.secondary"));
             }
             Known::Yes => {
-                code.line(d.var("illum_Lit", "lit", "illum_Lit(vec4_0, vec4_0)".replace("vec4_0", &d.vec(4, "0.0")).as_str()));
+                code.line(
+                    d.var(
+                        "illum_Lit",
+                        "lit",
+                        "illum_Lit(vec4_0, vec4_0)"
+                            .replace("vec4_0", &d.vec(4, "0.0"))
+                            .as_str(),
+                    ),
+                );
                 code.comment("two-sided lighting: a back face has the back material and -n");
                 code.open(format!("if ({ff}) {{"));
-                code.line(format!("lit = illum_lighting_front(P_e, n_e, VP_e, {color});"));
+                code.line(format!(
+                    "lit = illum_lighting_front(P_e, n_e, VP_e, {color});"
+                ));
                 code.reopen("} else {");
-                code.line(format!("lit = illum_lighting_back(P_e, -n_e, VP_e, {color});"));
+                code.line(format!(
+                    "lit = illum_lighting_back(P_e, -n_e, VP_e, {color});"
+                ));
                 code.close("}");
                 code.line(d.let_("vec4", "primary", "lit.primary"));
                 code.line(d.let_("vec4", "secondary", "lit.secondary"));
@@ -857,7 +904,11 @@ fn fragment_main(code: &mut Code, src: &Source, options: &Options, d: Dialect) {
                     "two-sided lighting: a back face has the back material and -n;\n\
                      without it every face is lit as the front",
                 );
-                code.line(d.var("illum_Lit", "lit", "illum_lighting(P_e, n_e, VP_e, front_m)"));
+                code.line(d.var(
+                    "illum_Lit",
+                    "lit",
+                    "illum_lighting(P_e, n_e, VP_e, front_m)",
+                ));
                 code.open(format!("if (({c}) && !{ff}) {{"));
                 code.line("lit = illum_lighting(P_e, -n_e, VP_e, back_m);");
                 code.close("}");
@@ -931,7 +982,11 @@ fn fog(code: &mut Code, src: &Source, options: &Options, d: Dialect) {
                 "f = (end - c)/(end - start), as Mesa computes it: c (-1/(end - start)) + end/(end - start),\n\
                  and f = c - end when start = end (DEVIATIONS.md D5)",
             );
-            let a = d.select(&format!("{end} == {start}"), "1.0", &format!("-1.0 / ({end} - {start})"));
+            let a = d.select(
+                &format!("{end} == {start}"),
+                "1.0",
+                &format!("-1.0 / ({end} - {start})"),
+            );
             code.line(d.let_("float", "fog_a", &a));
             format!("c * fog_a + {end} * -fog_a")
         } else {

@@ -45,7 +45,10 @@ pub struct SceneShaders {
 fn check(scene: &Scene) -> Result<(), SceneShaderError> {
     let sh = &scene.shading;
     if sh.shadows {
-        return Err(refuse("shading.shadows", "a shader casts no shadow rays; set it to false"));
+        return Err(refuse(
+            "shading.shadows",
+            "a shader casts no shadow rays; set it to false",
+        ));
     }
     if sh.settings.specular_weight == SpecularWeight::Fresnel {
         return Err(refuse(
@@ -61,7 +64,10 @@ fn check(scene: &Scene) -> Result<(), SceneShaderError> {
         ));
     }
     if scene.image.samples != 1 {
-        return Err(refuse("image.samples", "the harness draws one sample a pixel; set it to 1"));
+        return Err(refuse(
+            "image.samples",
+            "the harness draws one sample a pixel; set it to 1",
+        ));
     }
     for (i, m) in scene.materials.iter().enumerate() {
         let model = m.model.unwrap_or(sh.settings.model);
@@ -81,7 +87,10 @@ fn check(scene: &Scene) -> Result<(), SceneShaderError> {
             ));
         }
         if m.fresnel {
-            return Err(refuse(format!("material.{}", m.name), "Fresnel weights are ray-traced"));
+            return Err(refuse(
+                format!("material.{}", m.name),
+                "Fresnel weights are ray-traced",
+            ));
         }
     }
     if sh.settings.model == Model::Gl {
@@ -92,7 +101,10 @@ fn check(scene: &Scene) -> Result<(), SceneShaderError> {
     }
     for (i, l) in scene.lights.iter().enumerate() {
         if matches!(l.kind, LightKind::DirectionalSpot { .. }) {
-            return Err(refuse(format!("light[{i}]"), "a spot light at infinity is the gl model's"));
+            return Err(refuse(
+                format!("light[{i}]"),
+                "a spot light at infinity is the gl model's",
+            ));
         }
     }
     for (i, o) in scene.objects.iter().enumerate() {
@@ -156,7 +168,11 @@ const MATERIAL: &[(&str, &str, &str)] = &[
     ("vec4", "illum_Os", "O_s"),
     ("vec4", "illum_Emission", "E"),
     ("float", "illum_N", "n, the specular exponent"),
-    ("int", "illum_Model", "0 ambient, 1 lambert, 2 phong, 3 blinn-phong"),
+    (
+        "int",
+        "illum_Model",
+        "0 ambient, 1 lambert, 2 phong, 3 blinn-phong",
+    ),
 ];
 
 fn model_code(m: Model) -> i32 {
@@ -264,17 +280,37 @@ fn local_fn(code: &mut Code, scene: &Scene, d: Dialect) {
          S = max(R.V, 0)^n, R = 2N(N.L) - L (phong), or max(N.H, 0)^n, H = (L + V)/|L + V|\n\
          (blinn-phong); S = 0 where N.L <= 0.",
     );
-    code.open(d.func("vec3", "illum_local", &[("vec3", "p"), ("vec3", "N"), ("vec3", "V")]));
+    code.open(d.func(
+        "vec3",
+        "illum_local",
+        &[("vec3", "p"), ("vec3", "N"), ("vec3", "V")],
+    ));
     let m = |n: &str| format!("{}.xyz", mat(d, n));
     code.line(d.let_("int", "model", &mat(d, "illum_Model")));
-    code.line(d.let_("vec3", "k_a_O_d", &format!("{} * {}", m("illum_Ka"), m("illum_Od"))));
-    code.line(d.let_("vec3", "k_d_O_d", &format!("{} * {}", m("illum_Kd"), m("illum_Od"))));
-    code.line(d.let_("vec3", "k_s_O_s", &format!("{} * {}", m("illum_Ks"), m("illum_Os"))));
+    code.line(d.let_(
+        "vec3",
+        "k_a_O_d",
+        &format!("{} * {}", m("illum_Ka"), m("illum_Od")),
+    ));
+    code.line(d.let_(
+        "vec3",
+        "k_d_O_d",
+        &format!("{} * {}", m("illum_Kd"), m("illum_Od")),
+    ));
+    code.line(d.let_(
+        "vec3",
+        "k_s_O_s",
+        &format!("{} * {}", m("illum_Ks"), m("illum_Os")),
+    ));
     code.comment("E + k_a I_a O_d");
     code.line(d.var(
         "vec3",
         "I",
-        &format!("{} + k_a_O_d * {}", m("illum_Emission"), v3(d, sh.settings.ambient)),
+        &format!(
+            "{} + k_a_O_d * {}",
+            m("illum_Emission"),
+            v3(d, sh.settings.ambient)
+        ),
     ));
     for (i, light) in scene.lights.iter().enumerate() {
         code.open("{");
@@ -373,7 +409,10 @@ fn local_fn(code: &mut Code, scene: &Scene, d: Dialect) {
         code.line(d.let_("float", "N_L", "dot(N, L)"));
         if light.ambient != Vec3A::ZERO {
             code.comment("the light's own ambient: f_att spot k_a I_a,l O_d");
-            code.line(format!("I = I + {};", scaled(format!("k_a_O_d * {}", v3(d, light.ambient)))));
+            code.line(format!(
+                "I = I + {};",
+                scaled(format!("k_a_O_d * {}", v3(d, light.ambient)))
+            ));
         }
         let lit = match scale {
             Some(s) => format!("N_L > 0.0 && {s} > 0.0"),
@@ -406,7 +445,10 @@ fn local_fn(code: &mut Code, scene: &Scene, d: Dialect) {
         code.comment("I_p (k_d O_d max(N.L, 0) + k_s O_s S)");
         let diffuse = format!("{} * (k_d_O_d * N_L)", v3(d, light.diffuse));
         let specular = format!("{} * (k_s_O_s * S)", v3(d, light.specular));
-        code.line(format!("I = I + {};", scaled(format!("({diffuse} + {specular})"))));
+        code.line(format!(
+            "I = I + {};",
+            scaled(format!("({diffuse} + {specular})"))
+        ));
         code.close("}");
         code.close("}");
     }
@@ -444,7 +486,10 @@ fn program(scene: &Scene, d: Dialect, stage: Option<bool>, per_vertex: bool) -> 
             ("illum_BackColor", "vec3"),
         ]
     } else {
-        &[("illum_WorldPosition", "vec3"), ("illum_WorldNormal", "vec3")]
+        &[
+            ("illum_WorldPosition", "vec3"),
+            ("illum_WorldNormal", "vec3"),
+        ]
     };
     if d.wgsl() {
         code.open("struct illum_Transforms {");
@@ -493,7 +538,10 @@ fn program(scene: &Scene, d: Dialect, stage: Option<bool>, per_vertex: bool) -> 
     if lighting_here {
         code.comment("x^y with 0^0 = 1 (GLSL's pow(0, 0) is undefined)");
         code.open(d.func("float", "illum_pow", &[("float", "x"), ("float", "y")]));
-        code.line(format!("return {};", d.select("y == 0.0", "1.0", "pow(x, y)")));
+        code.line(format!(
+            "return {};",
+            d.select("y == 0.0", "1.0", "pow(x, y)")
+        ));
         code.close("}");
         code.line("");
         local_fn(&mut code, scene, d);
@@ -527,16 +575,34 @@ fn program(scene: &Scene, d: Dialect, stage: Option<bool>, per_vertex: bool) -> 
         } else {
             code.open("void main() {");
         }
-        code.line(d.let_("vec3", "p", &format!("{}.xyz / {}.w", inp("illum_Position"), inp("illum_Position"))));
+        code.line(d.let_(
+            "vec3",
+            "p",
+            &format!(
+                "{}.xyz / {}.w",
+                inp("illum_Position"),
+                inp("illum_Position")
+            ),
+        ));
         code.line(format!("{} = p;", out("illum_WorldPosition")));
         if per_vertex {
             code.line(d.let_("vec3", "N", &format!("normalize({})", inp("illum_Normal"))));
             view(&mut code);
             code.comment("both sides: the fragment takes the one it shows");
-            code.line(format!("{} = illum_local(p, N, V);", out("illum_FrontColor")));
-            code.line(format!("{} = illum_local(p, -N, V);", out("illum_BackColor")));
+            code.line(format!(
+                "{} = illum_local(p, N, V);",
+                out("illum_FrontColor")
+            ));
+            code.line(format!(
+                "{} = illum_local(p, -N, V);",
+                out("illum_BackColor")
+            ));
         } else {
-            code.line(format!("{} = {};", out("illum_WorldNormal"), inp("illum_Normal")));
+            code.line(format!(
+                "{} = {};",
+                out("illum_WorldNormal"),
+                inp("illum_Normal")
+            ));
         }
         let clip = format!(
             "{} * ({} * {})",
@@ -555,7 +621,11 @@ fn program(scene: &Scene, d: Dialect, stage: Option<bool>, per_vertex: bool) -> 
     }
     if stage != Some(false) {
         let inp = |n: &str| d.varying(true, n);
-        let ff = if d.wgsl() { "front_facing" } else { "gl_FrontFacing" };
+        let ff = if d.wgsl() {
+            "front_facing"
+        } else {
+            "gl_FrontFacing"
+        };
         if d.wgsl() {
             code.line("@fragment");
             code.open("fn illum_fragment(fin: illum_VertexOutput, @builtin(front_facing) front_facing: bool) -> illum_FragmentOutput {");
@@ -571,7 +641,11 @@ fn program(scene: &Scene, d: Dialect, stage: Option<bool>, per_vertex: bool) -> 
             ));
         } else {
             code.comment("the interpolated normal, on the side the viewer sees");
-            code.line(d.let_("vec3", "n_i", &format!("normalize({})", inp("illum_WorldNormal"))));
+            code.line(d.let_(
+                "vec3",
+                "n_i",
+                &format!("normalize({})", inp("illum_WorldNormal")),
+            ));
             code.line(d.let_("vec3", "N", &d.select(ff, "n_i", "-n_i")));
             view(&mut code);
             code.line(d.var("vec3", "I", "illum_local(p, N, V)"));
@@ -633,7 +707,11 @@ fn program(scene: &Scene, d: Dialect, stage: Option<bool>, per_vertex: bool) -> 
             }
         }
         code.comment("the film: clamp to [0, 1]");
-        code.line(format!("I = clamp(I, {}, {});", d.vec(3, "0.0"), d.vec(3, "1.0")));
+        code.line(format!(
+            "I = clamp(I, {}, {});",
+            d.vec(3, "0.0"),
+            d.vec(3, "1.0")
+        ));
         if scene.image.encoding == Encoding::Srgb {
             code.comment("image.encoding = \"srgb\"");
             let srgb = |c: &str| {
@@ -645,7 +723,10 @@ fn program(scene: &Scene, d: Dialect, stage: Option<bool>, per_vertex: bool) -> 
             };
             code.line(format!(
                 "I = {};",
-                d.vec(3, &format!("{}, {}, {}", srgb("I.x"), srgb("I.y"), srgb("I.z")))
+                d.vec(
+                    3,
+                    &format!("{}, {}, {}", srgb("I.x"), srgb("I.y"), srgb("I.z"))
+                )
             ));
         }
         let out = format!("{}(I, 1.0)", d.ty("vec4"));
@@ -686,13 +767,31 @@ pub fn scene_geometry(scene: &Scene) -> Result<String, SceneShaderError> {
         let margin = 0.01 * (zmax - zmin).max(1.0);
         (zmin - margin, zmax + margin)
     } else {
-        let near = if zmin > 0.0 { 0.5 * zmin } else { 1e-3 * zmax.max(1.0) };
+        let near = if zmin > 0.0 {
+            0.5 * zmin
+        } else {
+            1e-3 * zmax.max(1.0)
+        };
         (near, 2.0 * zmax.max(near * 2.0))
     };
     let (r, u, f, e) = (frame.right, frame.up, frame.forward, frame.eye);
     let view = [
-        r.x, u.x, -f.x, 0.0, r.y, u.y, -f.y, 0.0, r.z, u.z, -f.z, 0.0, -r.dot(e), -u.dot(e),
-        f.dot(e), 1.0,
+        r.x,
+        u.x,
+        -f.x,
+        0.0,
+        r.y,
+        u.y,
+        -f.y,
+        0.0,
+        r.z,
+        u.z,
+        -f.z,
+        0.0,
+        -r.dot(e),
+        -u.dot(e),
+        f.dot(e),
+        1.0,
     ];
     let (hw, hh) = (frame.half_width, frame.half_height);
     let proj = if frame.orthographic {
@@ -734,10 +833,18 @@ pub fn scene_geometry(scene: &Scene) -> Result<String, SceneShaderError> {
             0.0,
         ]
     };
-    let list = |m: &[f32]| m.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(" ");
+    let list = |m: &[f32]| {
+        m.iter()
+            .map(|x| format!("{x:?}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
     let mut out = String::new();
     let bg = scene.image.background;
-    let _ = writeln!(out, "# illum shader --geometry: the triangles illum render --backend raster draws");
+    let _ = writeln!(
+        out,
+        "# illum shader --geometry: the triangles illum render --backend raster draws"
+    );
     let _ = writeln!(out, "# illum_ModelView {}", list(&view));
     let _ = writeln!(out, "# illum_Projection {}", list(&proj));
     let _ = writeln!(out, "# image {} {}", scene.image.width, scene.image.height);
@@ -764,7 +871,11 @@ pub fn scene_geometry(scene: &Scene) -> Result<String, SceneShaderError> {
             }
             let v = tri.v.map(|k| vbase + k as usize);
             let n = [0, 1, 2].map(|k| nbase + 3 * t + k);
-            let _ = writeln!(out, "f {}//{} {}//{} {}//{}", v[0], n[0], v[1], n[1], v[2], n[2]);
+            let _ = writeln!(
+                out,
+                "f {}//{} {}//{} {}//{}",
+                v[0], n[0], v[1], n[1], v[2], n[2]
+            );
         }
         vbase += m.positions.len();
         nbase += 3 * m.triangles.len();
