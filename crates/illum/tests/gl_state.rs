@@ -187,8 +187,10 @@ fn extended_random_states_match_mesa() {
         for (vi, v) in evaluate(case).vertices.iter().enumerate() {
             for ch in 0..4 {
                 for (ours, theirs) in [(v.lit, &mesa_lit), (v.color, &mesa_color)] {
+                    // A NaN on either side counts as infinitely far.
                     let d = (f64::from(ours[ch]) - theirs[ci][vi][ch]).abs();
-                    if !(d <= worst.0) {
+                    let d = if d.is_nan() { f64::INFINITY } else { d };
+                    if d > worst.0 {
                         worst = (d, ci, vi);
                     }
                 }

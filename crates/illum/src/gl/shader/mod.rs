@@ -741,16 +741,13 @@ fn uniform_material(code: &mut Code, d: Dialect, var: &str, face: &str, back: bo
 
 /// Both faces' lit colours at one point: `front` and `back` (`illum_Lit`).
 fn light_both(code: &mut Code, src: &Source, d: Dialect, color: &str, only: Option<&str>) {
-    match &src.bake {
-        None => {
-            if only != Some("back") {
-                uniform_material(code, d, "front_m", "Front", false, color);
-            }
-            if only != Some("front") {
-                uniform_material(code, d, "back_m", "Back", true, color);
-            }
+    if src.bake.is_none() {
+        if only != Some("back") {
+            uniform_material(code, d, "front_m", "Front", false, color);
         }
-        Some(_) => {}
+        if only != Some("front") {
+            uniform_material(code, d, "back_m", "Back", true, color);
+        }
     }
     let call = |face: &str, n: &str| match &src.bake {
         None => format!("illum_lighting(P_e, {n}, VP_e, {face}_m)"),
