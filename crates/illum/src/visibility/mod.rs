@@ -432,7 +432,12 @@ impl<'a> Tracer<'a> {
     /// corner rays, which bound all of its rays) can hit, into `out`, nearest possible hit
     /// first; `false` past `limit` objects (then use [`Tracer::closest_hit`]). A BVH node is
     /// kept when its bounding sphere reaches into the rays' cone or cylinder.
-    pub(crate) fn camera_candidates(&self, rays: &[Ray], limit: usize, out: &mut Vec<Candidate>) -> bool {
+    pub(crate) fn camera_candidates(
+        &self,
+        rays: &[Ray],
+        limit: usize,
+        out: &mut Vec<Candidate>,
+    ) -> bool {
         out.clear();
         let Some(reach) = self.camera_reach(rays) else {
             return false;

@@ -8,7 +8,7 @@
 use super::dialect::{float, Code, Dialect};
 use super::{Options, Shaders, Target};
 use crate::geometry::Shape;
-use crate::render::raster_scene;
+use crate::raster::raster_scene;
 use crate::scene::{Atmosphere, DepthDistance, Encoding, Interpolation, Scene, ViewerMode};
 use illum_shading::{Attenuation, FogMode, LightKind, Model, SpecularWeight, Vec3A};
 use serde_json::{json, Value};
