@@ -14,7 +14,9 @@
 # Installs what is missing: libosmesa6 and glslang-tools (apt-get), the Python packages of
 # tools/gl-reference/requirements.txt (pip; into a virtual environment under the cargo target
 # directory when the system Python refuses or lacks pip). Works from a clean clone, as root,
-# with CI=true and no stdin. About 2 minutes on 2 cores once the release build is there.
+# with CI=true and no stdin. The checks take 74-92 s on this 2-core machine (shared with other
+# builds); the first run also builds the wgsl_to_glsl example (naga) in release, 3-4 minutes
+# more, while the release `illum` is already there from gl-mesa.sh.
 #
 # Environment: SHADER_MESA_SEED (default 20260420), SHADER_MESA_CASES (default 40 plain + 40
 # extended), SHADER_MESA_BAKE (default 15), PYTHON (default python3), KEEP=1.
