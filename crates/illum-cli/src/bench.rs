@@ -315,66 +315,12 @@ pub fn ensure_bench_data(scenes_dir: &Path, quiet: bool) -> Result<PathBuf, Fail
     if let Some(parent) = path.parent() {
         std::fs::create_dir_all(parent).map_err(fail)?;
     }
-    write_atomically(&path, displaced_sphere_obj(SLICES, STACKS).as_bytes()).map_err(fail)?;
+    write_atomically(
+        &path,
+        illum::geometry::displaced_sphere_obj(SLICES, STACKS).as_bytes(),
+    )
+    .map_err(fail)?;
     Ok(path)
-}
-
-/// A unit sphere with a radial displacement, `r = 1 + 0.05·sin(12θ)·sin(12φ)` (θ from the +y
-/// pole, φ around y from +x), as a Wavefront OBJ: `slices` vertices a ring, `stacks` bands
-/// from pole to pole (a fan at each pole), faces counter-clockwise seen from outside, and no
-/// normals (illum computes them, angle-weighted). The same text on every machine: the
-/// coordinates are printed to 6 decimals.
-fn displaced_sphere_obj(slices: usize, stacks: usize) -> String {
-    use std::f64::consts::PI;
-    let vertices = (stacks - 1) * slices + 2;
-    let triangles = 2 * slices * (stacks - 1);
-    let mut s = String::with_capacity(vertices * 32 + triangles * 24);
-    let _ = writeln!(
-        s,
-        "# illum benchmark mesh, written by `illum bench --prepare`: a sphere of {slices} × \
-         {stacks} with r = 1 + 0.05 sin(12θ) sin(12φ)\n# {vertices} vertices, {triangles} \
-         triangles"
-    );
-    let mut vertex = |theta: f64, phi: f64| {
-        let r = 1.0 + 0.05 * (12.0 * theta).sin() * (12.0 * phi).sin();
-        let (x, y, z) = (
-            r * theta.sin() * phi.cos(),
-            r * theta.cos(),
-            r * theta.sin() * phi.sin(),
-        );
-        // No "-0.000000": the sign of a zero depends on rounding details.
-        let clean = |v: f64| if v.abs() < 5e-7 { 0.0 } else { v };
-        let _ = writeln!(s, "v {:.6} {:.6} {:.6}", clean(x), clean(y), clean(z));
-    };
-    vertex(0.0, 0.0);
-    for i in 1..stacks {
-        let theta = PI * i as f64 / stacks as f64;
-        for j in 0..slices {
-            vertex(theta, 2.0 * PI * j as f64 / slices as f64);
-        }
-    }
-    vertex(PI, 0.0);
-    // 1-based: the north pole is 1, ring i (1..stacks) slice j is 2 + (i − 1)·slices + j.
-    let at = |i: usize, j: usize| 2 + (i - 1) * slices + j % slices;
-    let south = 2 + (stacks - 1) * slices;
-    for j in 0..slices {
-        let _ = writeln!(s, "f 1 {} {}", at(1, j + 1), at(1, j));
-    }
-    for i in 1..stacks - 1 {
-        for j in 0..slices {
-            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
-            let _ = writeln!(s, "f {a} {c} {b}\nf {a} {d} {c}");
-        }
-    }
-    for j in 0..slices {
-        let _ = writeln!(
-            s,
-            "f {} {} {south}",
-            at(stacks - 1, j),
-            at(stacks - 1, j + 1)
-        );
-    }
-    s
 }
 
 #[cfg(test)]
@@ -386,52 +332,6 @@ mod tests {
         assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
         assert_eq!(median(vec![4.0, 1.0, 3.0, 2.0]), 2.5);
         assert_eq!(median(vec![7.0]), 7.0);
-    }
-
-    #[test]
-    fn the_displaced_sphere_is_closed_outward_and_counted() {
-        let (slices, stacks) = (24, 13);
-        let text = displaced_sphere_obj(slices, stacks);
-        let v: Vec<[f64; 3]> = text
-            .lines()
-            .filter_map(|l| l.strip_prefix("v "))
-            .map(|l| {
-                let c: Vec<f64> = l.split(' ').map(|x| x.parse().unwrap()).collect();
-                [c[0], c[1], c[2]]
-            })
-            .collect();
-        let f: Vec<[usize; 3]> = text
-            .lines()
-            .filter_map(|l| l.strip_prefix("f "))
-            .map(|l| {
-                let c: Vec<usize> = l.split(' ').map(|x| x.parse().unwrap()).collect();
-                [c[0] - 1, c[1] - 1, c[2] - 1]
-            })
-            .collect();
-        assert_eq!(v.len(), (stacks - 1) * slices + 2);
-        assert_eq!(f.len(), 2 * slices * (stacks - 1));
-        let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-        let mut edges = std::collections::HashMap::new();
-        for t in &f {
-            let [a, b, c] = t.map(|i| v[i]);
-            let (e1, e2) = (sub(b, a), sub(c, a));
-            let n = [
-                e1[1] * e2[2] - e1[2] * e2[1],
-                e1[2] * e2[0] - e1[0] * e2[2],
-                e1[0] * e2[1] - e1[1] * e2[0],
-            ];
-            let centroid = [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0);
-            let outward: f64 = (0..3).map(|k| n[k] * centroid[k]).sum();
-            assert!(outward > 0.0, "triangle {t:?} faces inward");
-            for (p, q) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
-                *edges.entry((p, q)).or_insert(0) += 1;
-            }
-        }
-        // Closed and consistently wound: every directed edge once, and its reverse once.
-        for (&(p, q), &n) in &edges {
-            assert_eq!(n, 1);
-            assert_eq!(edges.get(&(q, p)), Some(&1), "edge {p}–{q} has no twin");
-        }
     }
 
     #[test]

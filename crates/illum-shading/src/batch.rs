@@ -132,7 +132,7 @@ impl PointBatch {
         }
         let b = self.blocks.last_mut().expect("a block was just pushed");
         b.mixed |= material != b.material[0];
-        // Written out: a loop over (lanes, value) pairs cost twice the stores' instructions.
+        // Written out: a loop over (lanes, value) pairs compiles to more than the stores.
         b.p[0][k] = point.p.x;
         b.p[1][k] = point.p.y;
         b.p[2][k] = point.p.z;

@@ -58,8 +58,8 @@ impl RayLanes {
         }
         // A partial packet (image edges, shadow blocks): gathered as plain floats, axis by
         // axis, then loaded (element stores into the vectors cost more). The transpose with
-        // zero columns past the last ray gives the same lanes, but its per-column checks cost
-        // the full packets 3 % of the grid's instructions.
+        // zero columns past the last ray gives the same lanes, but its per-column checks slow
+        // the full packets down (BENCHMARKS.md, "Tried and dropped").
         let mut at = [[[0.0f32; 4]; GROUPS]; 6];
         for (i, r) in rays.iter().enumerate() {
             let (g, k) = (i / 4, i % 4);
