@@ -782,6 +782,50 @@ impl<S: Lane> Raise<S> for PerLane<'_> {
     }
 }
 
+/// A light's colour times the material's, for the half's lanes: read lane by lane from
+/// `lanes_of` when the block has several materials (`mixed`), else the block's one `uniform`
+/// product — the same product either way (`fold`'s, kept finite).
+///
+/// A function, not a closure in [`shade_half`]: a closure is compiled without the AVX2
+/// copy's target features and called out of line with its intrinsics (ARCHITECTURE.md,
+/// "Plain `[f32; 8]` lane loops").
+#[inline(always)]
+fn times<S: Lane>(
+    mixed: bool,
+    at: &At<'_>,
+    light: Vec3A,
+    uniform: &Vec3A,
+    lanes_of: &[Lanes16; 3],
+) -> Lanes3<S> {
+    if mixed {
+        let m = at.lanes3::<S>(lanes_of);
+        let max = S::splat(f32::MAX);
+        [
+            (S::splat(light.x) * m[0]).min(max),
+            (S::splat(light.y) * m[1]).min(max),
+            (S::splat(light.z) * m[2]).min(max),
+        ]
+    } else {
+        splat3(*uniform)
+    }
+}
+
+/// `L` itself, for the spot, a shadow question or the record: `to · inv` where the lane's
+/// distance is usable (`ok`), else (0, 0, 1); a light at infinity's
+/// one direction `at`. A function for the reason [`times`] gives.
+#[inline(always)]
+fn l_of<S: Lane>(to_inv: &Option<(Lanes3<S>, S, S::Mask)>, at: Vec3A) -> Lanes3<S> {
+    let (zero, one) = (S::splat(0.0), S::splat(1.0));
+    match to_inv {
+        Some((to, inv, ok)) => [
+            S::select(*ok, to[0] * *inv, zero),
+            S::select(*ok, to[1] * *inv, zero),
+            S::select(*ok, to[2] * *inv, one),
+        ],
+        None => splat3(at),
+    }
+}
+
 /// Shade one half-block: for each light `L`, `N·L` and `L·V`, the attenuation, the spot and
 /// the shadow fraction, the formulas' diffuse and specular factors, and the three terms summed
 /// into the colour (`E + k_a I_a O_d` first, then light by light ambient, diffuse, specular).
@@ -815,21 +859,6 @@ fn shade_half<S: Lane + Store3, V: Visibility, R: Record, const MODEL: u8, const
     let uniform_exponent = f.exponent;
     // The terms summed apart, for the record.
     let (mut ambient, mut diffuse, mut specular) = ([zero; 3], [zero; 3], [zero; 3]);
-    // A light's colour times the material's: the same product lane by lane either way
-    // (`fold`'s, kept finite).
-    let times = |light: Vec3A, uniform: &Vec3A, lanes_of: &[Lanes16; 3]| -> Lanes3<S> {
-        if MIXED {
-            let m = at.lanes3::<S>(lanes_of);
-            let max = S::splat(f32::MAX);
-            [
-                (S::splat(light.x) * m[0]).min(max),
-                (S::splat(light.y) * m[1]).min(max),
-                (S::splat(light.z) * m[2]).min(max),
-            ]
-        } else {
-            splat3(*uniform)
-        }
-    };
     for (index, light) in h.model_lights.iter().enumerate() {
         // N·L, L·V, and (for the spot, the shadow question and the record) L and d.
         let (n_dot_l, l_dot_v, to_inv, distance, f_att);
@@ -873,20 +902,9 @@ fn shade_half<S: Lane + Store3, V: Visibility, R: Record, const MODEL: u8, const
             f_att = one;
             to_inv = None;
         }
-        // L itself, where the spot, a shadow question or the record needs it.
-        let l_of = |to_inv: &Option<(Lanes3<S>, S, S::Mask)>| -> Lanes3<S> {
-            match to_inv {
-                Some((to, inv, ok)) => [
-                    S::select(*ok, to[0] * *inv, zero),
-                    S::select(*ok, to[1] * *inv, zero),
-                    S::select(*ok, to[2] * *inv, one),
-                ],
-                None => splat3(light.at),
-            }
-        };
         let spot = match light.cone {
             Some(cone) => {
-                let l = l_of(&to_inv);
+                let l = l_of(&to_inv, light.at);
                 let l = [l[0].to_array(), l[1].to_array(), l[2].to_array()];
                 let mut s = S::splat(0.0).to_array();
                 for (k, s) in s.as_mut().iter_mut().enumerate() {
@@ -932,7 +950,7 @@ fn shade_half<S: Lane + Store3, V: Visibility, R: Record, const MODEL: u8, const
         }
         if MODEL != AMBIENT {
             if !V::ALWAYS_VISIBLE {
-                let l = l_of(&to_inv);
+                let l = l_of(&to_inv, light.at);
                 let l = [l[0].to_array(), l[1].to_array(), l[2].to_array()];
                 let (dl, fl, spl) = (distance.to_array(), f_att.to_array(), spot.to_array());
                 let sl = scale.to_array();
@@ -978,12 +996,30 @@ fn shade_half<S: Lane + Store3, V: Visibility, R: Record, const MODEL: u8, const
         }
 
         let ka = if light.has_ambient || R::ON {
-            times(light.ambient, product(colors, index, 2), &mixed.ka_od)
+            times(
+                MIXED,
+                at,
+                light.ambient,
+                product(colors, index, 2),
+                &mixed.ka_od,
+            )
         } else {
             [zero; 3]
         };
-        let kd = times(light.diffuse, product(colors, index, 0), &mixed.kd_od);
-        let ks = times(light.specular, product(colors, index, 1), &mixed.specular);
+        let kd = times(
+            MIXED,
+            at,
+            light.diffuse,
+            product(colors, index, 0),
+            &mixed.kd_od,
+        );
+        let ks = times(
+            MIXED,
+            at,
+            light.specular,
+            product(colors, index, 1),
+            &mixed.specular,
+        );
         if light.has_ambient {
             for ch in 0..3 {
                 c[ch] = scale.mul_add(ka[ch], c[ch]);
@@ -1022,7 +1058,7 @@ fn shade_half<S: Lane + Store3, V: Visibility, R: Record, const MODEL: u8, const
                 Some(if MIXED { Vec3A::ZERO } else { f.k_s })
             };
             let lanes = Recorded {
-                l: l_of(&to_inv),
+                l: l_of(&to_inv, light.at),
                 n: &n,
                 v: &v,
                 distance,

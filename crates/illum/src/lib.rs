@@ -19,6 +19,7 @@
 #![deny(missing_docs)]
 
 pub mod camera;
+mod control;
 pub mod film;
 pub mod geometry;
 pub mod gl;
@@ -26,6 +27,7 @@ pub mod integrator;
 pub mod limits;
 pub mod mesh;
 pub mod raster;
+
 mod raycast;
 pub mod render;
 pub mod scene;

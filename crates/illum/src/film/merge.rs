@@ -8,7 +8,7 @@
 
 use super::png::encode_rgb8;
 use super::Compression;
-use crate::render::Region;
+use crate::film::Region;
 use crate::scene::{Encoding, Scene};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};

@@ -5,6 +5,7 @@ mod atomic;
 mod exr;
 mod merge;
 mod png;
+mod region;
 mod stale;
 
 pub use apng::ApngWriter;
@@ -16,6 +17,7 @@ pub use merge::{
 };
 pub(crate) use png::FastRows;
 pub use png::{encode_png, encode_rgb8, Compression, PngError};
+pub use region::Region;
 
 use crate::scene::Encoding;
 use glam::Vec3A;

@@ -33,10 +33,10 @@ mod scene;
 pub use scene::{raster_scene, SPHERE_SLICES, SPHERE_STACKS};
 
 use crate::camera::CameraFrame;
+use crate::control::{Cancelled, RenderOptions};
 use crate::film::Film;
 use crate::geometry::{Shape, ShapeHit};
 use crate::integrator::{mean, Integrator, Scratch};
-use crate::render::{Cancelled, RenderOptions};
 use crate::scene::{Cull, Scene};
 use crate::visibility::Hit;
 use clip::{ClipVertex, Clipper, Polygon};
@@ -673,10 +673,15 @@ impl<'a> Rasterizer<'a> {
                 let tw = (px1 - px0) as usize;
                 for (row, samples) in shaded.chunks(tw * per_pixel).enumerate() {
                     let start = (py0 as usize + row) * w as usize + px0 as usize;
+                    // One sample is its own mean: without `chunks(1)`, as the ray caster.
                     // SAFETY: tiles are disjoint rectangles of the film, each written by
                     // the one task that renders it, and the row lies inside the film.
                     unsafe {
-                        out.write(start, samples.chunks(per_pixel).map(mean));
+                        if per_pixel == 1 {
+                            out.write(start, samples.iter().copied());
+                        } else {
+                            out.write(start, samples.chunks(per_pixel).map(mean));
+                        }
                     }
                 }
                 let pixels = u64::from(px1 - px0) * u64::from(py1 - py0);

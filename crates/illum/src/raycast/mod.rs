@@ -8,10 +8,11 @@
 //! exactly those of one ray at a time through the BVH. The tile's samples are then shaded by
 //! [`Integrator::shade_samples`] and each pixel is the [`mean`] of its samples.
 
+use crate::control::{Cancelled, RenderOptions};
 use crate::film::Film;
+use crate::film::Region;
 use crate::geometry::Ray;
 use crate::integrator::{mean, Integrator, Scratch};
-use crate::render::{Cancelled, Region, RenderOptions};
 use crate::scene::Scene;
 use crate::visibility::{Candidate, Hit};
 use glam::Vec3A;
@@ -175,7 +176,16 @@ fn render_tile(
     }
     s.colors.resize(s.rays.len(), Vec3A::ZERO);
     integrator.shade_samples(&s.rays, &s.hits, &mut s.colors, &mut s.shade);
-    for (&(x, y), c) in s.order.iter().zip(s.colors.chunks(per_pixel)) {
-        rows[((y - y0) * r.width() + x - r.x0) as usize] = mean(c);
+    let at = |x: u32, y: u32| ((y - y0) * r.width() + x - r.x0) as usize;
+    if per_pixel == 1 {
+        // `mean` of one sample is the sample; through `chunks(1)` and `mean`'s length match
+        // this loop cost the Phong grid 4 % of its instructions (BENCHMARKS.md).
+        for (&(x, y), &c) in s.order.iter().zip(&s.colors) {
+            rows[at(x, y)] = c;
+        }
+    } else {
+        for (&(x, y), c) in s.order.iter().zip(s.colors.chunks(per_pixel)) {
+            rows[at(x, y)] = mean(c);
+        }
     }
 }

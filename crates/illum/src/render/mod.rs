@@ -11,36 +11,15 @@ mod png;
 mod region;
 mod reshade;
 
+pub use crate::film::Region;
 pub use png::{render_png, RenderPngError};
-pub use region::{crop, render_region, Region};
+pub use region::{crop, render_region};
 pub use reshade::KeptHits;
+
+pub use crate::control::{Cancelled, RenderOptions};
 
 use crate::film::Film;
 use crate::scene::Scene;
-use std::sync::atomic::{AtomicBool, Ordering};
-
-/// The render was stopped through [`RenderOptions::cancel`].
-#[derive(Debug, thiserror::Error, miette::Diagnostic)]
-#[error("the render was cancelled")]
-pub struct Cancelled;
-
-/// Hooks into a running render.
-#[derive(Default)]
-pub struct RenderOptions<'a> {
-    /// Called from worker threads with the number of rows finished so far.
-    pub progress: Option<&'a (dyn Fn(u32) + Sync)>,
-    /// Set to stop the render; rows not yet started are skipped.
-    pub cancel: Option<&'a AtomicBool>,
-}
-
-impl RenderOptions<'_> {
-    /// Whether the cancel flag is set.
-    #[must_use]
-    #[inline]
-    pub fn cancelled(&self) -> bool {
-        self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
-    }
-}
 
 /// Render the whole image with the scene's backend (the ray caster unless `render.backend`
 /// says "raster").

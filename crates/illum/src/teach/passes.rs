@@ -1,9 +1,9 @@
 //! Per-term passes: the picture split into the terms of the lighting equation.
 
+use crate::control::{Cancelled, RenderOptions};
 use crate::film::Film;
 use crate::geometry::Ray;
 use crate::integrator::{mean, Integrator, Sample, Scratch};
-use crate::render::{Cancelled, RenderOptions};
 use crate::scene::{Atmosphere, Scene};
 use glam::Vec3A;
 use rayon::prelude::*;

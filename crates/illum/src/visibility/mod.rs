@@ -463,6 +463,7 @@ impl<'a> Tracer<'a> {
     /// [`Tracer::camera_candidates`] for rays inside the reach of a larger bundle whose
     /// candidates are `parent` (a block within a tile): those of `parent` the rays can meet,
     /// still nearest first.
+    #[inline]
     pub(crate) fn camera_candidates_within(
         &self,
         rays: &[Ray],

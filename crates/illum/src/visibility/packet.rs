@@ -443,7 +443,11 @@ impl ClosestPacket {
     /// The hit of ray `i`, if it has one.
     #[inline]
     pub fn hit(&self, i: usize) -> Option<(u32, ShapeHit)> {
-        (self.object[i] != u32::MAX).then(|| (self.object[i], self.shape[i]))
+        if self.object[i] == u32::MAX {
+            None
+        } else {
+            Some((self.object[i], self.shape[i]))
+        }
     }
 }
 
