@@ -280,7 +280,7 @@ impl LabRequest {
                             known.join(", ")
                         )));
                     }
-                    format!("material.{}", quoted(t))
+                    format!("material.{}", illum::scene::key_segment(t))
                 }
             };
             for (k, v) in &m.set {
@@ -338,19 +338,6 @@ fn set_message(e: SceneError) -> Rejection {
         SceneError::Set(s) => s.message,
         other => other.to_string(),
     })
-}
-
-/// A name as a key path segment: quoted unless it is a bare TOML key.
-fn quoted(name: &str) -> String {
-    if !name.is_empty()
-        && name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-    {
-        name.to_owned()
-    } else {
-        format!("\"{name}\"")
-    }
 }
 
 /// A JSON object as a TOML table; `path` names it in messages.

@@ -160,43 +160,47 @@ pub(crate) struct Portable(pub(crate) [f32; 8]);
 #[repr(align(32))]
 pub(crate) struct PortableMask([u32; 8]);
 
-macro_rules! portable_op {
-    ($trait:ident, $method:ident, $op:tt) => {
-        impl $trait for Portable {
-            type Output = Portable;
-            #[inline(always)]
-            fn $method(self, o: Portable) -> Portable {
-                let mut r = [0.0; 8];
-                for k in 0..8 {
-                    r[k] = self.0[k] $op o.0[k];
-                }
-                Portable(r)
-            }
+impl Portable {
+    /// `f` on each pair of lanes: the one loop every lane-wise operation below is.
+    #[inline(always)]
+    fn zip_with(self, o: Portable, f: impl Fn(f32, f32) -> f32) -> Portable {
+        let mut r = [0.0; 8];
+        for k in 0..8 {
+            r[k] = f(self.0[k], o.0[k]);
         }
-    };
+        Portable(r)
+    }
 }
-portable_op!(Add, add, +);
-portable_op!(Sub, sub, -);
-portable_op!(Mul, mul, *);
-portable_op!(Div, div, /);
 
-macro_rules! mask_op {
-    ($trait:ident, $method:ident, $op:tt) => {
-        impl $trait for PortableMask {
-            type Output = PortableMask;
+impl PortableMask {
+    /// `f` on each pair of mask lanes.
+    #[inline(always)]
+    fn zip_with(self, o: PortableMask, f: impl Fn(u32, u32) -> u32) -> PortableMask {
+        let mut r = [0; 8];
+        for k in 0..8 {
+            r[k] = f(self.0[k], o.0[k]);
+        }
+        PortableMask(r)
+    }
+}
+
+macro_rules! lane_wise {
+    ($lanes:ident, $trait:ident, $method:ident, $op:tt) => {
+        impl $trait for $lanes {
+            type Output = $lanes;
             #[inline(always)]
-            fn $method(self, o: PortableMask) -> PortableMask {
-                let mut r = [0; 8];
-                for k in 0..8 {
-                    r[k] = self.0[k] $op o.0[k];
-                }
-                PortableMask(r)
+            fn $method(self, o: $lanes) -> $lanes {
+                self.zip_with(o, |x, y| x $op y)
             }
         }
     };
 }
-mask_op!(BitAnd, bitand, &);
-mask_op!(BitOr, bitor, |);
+lane_wise!(Portable, Add, add, +);
+lane_wise!(Portable, Sub, sub, -);
+lane_wise!(Portable, Mul, mul, *);
+lane_wise!(Portable, Div, div, /);
+lane_wise!(PortableMask, BitAnd, bitand, &);
+lane_wise!(PortableMask, BitOr, bitor, |);
 
 impl Lane for Portable {
     type Mask = PortableMask;
@@ -221,27 +225,15 @@ impl Lane for Portable {
     }
     #[inline(always)]
     fn sqrt(self) -> Portable {
-        let mut r = [0.0; 8];
-        for k in 0..8 {
-            r[k] = self.0[k].sqrt();
-        }
-        Portable(r)
+        self.zip_with(self, |x, _| x.sqrt())
     }
     #[inline(always)]
     fn max(self, o: Portable) -> Portable {
-        let mut r = [0.0; 8];
-        for k in 0..8 {
-            r[k] = Lane::max(self.0[k], o.0[k]);
-        }
-        Portable(r)
+        self.zip_with(o, Lane::max)
     }
     #[inline(always)]
     fn min(self, o: Portable) -> Portable {
-        let mut r = [0.0; 8];
-        for k in 0..8 {
-            r[k] = Lane::min(self.0[k], o.0[k]);
-        }
-        Portable(r)
+        self.zip_with(o, Lane::min)
     }
     #[inline(always)]
     fn gt(self, o: Portable) -> PortableMask {

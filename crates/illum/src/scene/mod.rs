@@ -19,7 +19,8 @@ pub use auto::{
 };
 pub use error::{Invalid, Location, SceneError};
 pub use overrides::{
-    apply_overrides, load_with_overrides, Overridden, Override, SetError, PHONG_GRID_TOML,
+    apply_overrides, key_segment, load_with_overrides, Overridden, Override, SetError,
+    PHONG_GRID_TOML,
 };
 pub use sweep::{Sweep, SweepScale};
 

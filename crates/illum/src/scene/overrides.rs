@@ -382,6 +382,33 @@ fn describe(v: &Value) -> String {
     }
 }
 
+/// Whether `c` may stand in a bare (unquoted) key: the rule of TOML's bare keys, which
+/// `--set` key paths share.
+#[must_use]
+pub(crate) fn is_bare_key_char(c: char) -> bool {
+    c.is_ascii_alphanumeric() || c == '_' || c == '-'
+}
+
+/// `name` as one segment of a `--set` key path: bare when it can be, else in the quotes
+/// [`parse_path`] reads back (`"…"`, or `'…'` for a name holding `"`).
+///
+/// ```
+/// use illum::scene::key_segment;
+/// assert_eq!(key_segment("white"), "white");
+/// assert_eq!(key_segment("spot.obj#skin"), "\"spot.obj#skin\"");
+/// assert_eq!(key_segment("say \"hi\""), "'say \"hi\"'");
+/// ```
+#[must_use]
+pub fn key_segment(name: &str) -> String {
+    if !name.is_empty() && name.chars().all(is_bare_key_char) {
+        name.to_owned()
+    } else if name.contains('"') {
+        format!("'{name}'")
+    } else {
+        format!("\"{name}\"")
+    }
+}
+
 /// `a.b[2]."quoted.key".0` → segments.
 fn parse_path(key: &str) -> Result<Vec<Segment>, String> {
     let bad = |why: &str| {
@@ -416,7 +443,7 @@ fn parse_path(key: &str) -> Result<Vec<Segment>, String> {
             _ => {
                 let mut s = String::new();
                 while let Some(&c) = chars.peek() {
-                    if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                    if is_bare_key_char(c) {
                         s.push(c);
                         chars.next();
                     } else {
@@ -594,5 +621,23 @@ fn attribute(o: &Override, e: SceneError) -> SceneError {
             SetError::error(&o.arg, span, message)
         }
         other => other,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{key_segment, parse_path, Segment};
+
+    #[test]
+    fn key_segment_reads_back_as_one_name() {
+        for name in ["white", "spot.obj#skin", "a b", "say \"hi\"", "it's", "", "x-1_2"] {
+            let path = parse_path(&format!("material.{}.n", key_segment(name))).unwrap();
+            match &path[..] {
+                [Segment::Name(m), Segment::Name(got), Segment::Name(n)] => {
+                    assert_eq!((m.as_str(), got.as_str(), n.as_str()), ("material", name, "n"));
+                }
+                other => panic!("{name:?} → {other:?}"),
+            }
+        }
     }
 }

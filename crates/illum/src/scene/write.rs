@@ -223,11 +223,7 @@ impl Scene {
 
 /// A table key: bare if it can be, else quoted.
 fn toml_key(name: &str) -> String {
-    if !name.is_empty()
-        && name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-    {
+    if !name.is_empty() && name.chars().all(super::overrides::is_bare_key_char) {
         name.to_owned()
     } else {
         string(name)
