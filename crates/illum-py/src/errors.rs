@@ -53,7 +53,12 @@ pub(crate) fn scene_error(py: Python<'_>, e: &illum::SceneError) -> PyErr {
             obj(py, inv.location.column),
             inv.message.clone(),
         ),
-        illum::SceneError::Set(set) => (py.None().into_bound(py), py.None().into_bound(py), py.None().into_bound(py), set.message.clone()),
+        illum::SceneError::Set(set) => (
+            py.None().into_bound(py),
+            py.None().into_bound(py),
+            py.None().into_bound(py),
+            set.message.clone(),
+        ),
     };
     let err = SceneError::new_err(text);
     let value = err.value(py);

@@ -12,10 +12,12 @@
 //!   ([`watch::run_cancellable`]); films are handed to NumPy without a copy;
 //! * [`shade`]: [`illum_shading::shade_batch`] over NumPy arrays, and [`illum_shading::shade`]
 //!   point by point for comparison;
-//! * [`gl`]: [`illum::gl::shade_json`].
+//! * [`mod@gl`]: `illum.gl.shade`, by [`illum::gl::shade_json`].
 //!
 //! Errors become Python exceptions with the CLI's message ([`errors`]).
 #![deny(missing_docs)]
+// The crate documents itself for its maintainers: its items are private to the extension.
+#![allow(rustdoc::private_intra_doc_links)]
 
 mod errors;
 mod gl;

@@ -38,7 +38,10 @@ pub(crate) fn pool(threads: Option<usize>) -> PyResult<Option<Arc<rayon::ThreadP
 }
 
 /// Run `f` in `pool` (or the global pool).
-pub(crate) fn install<T: Send>(pool: Option<&rayon::ThreadPool>, f: impl FnOnce() -> T + Send) -> T {
+pub(crate) fn install<T: Send>(
+    pool: Option<&rayon::ThreadPool>,
+    f: impl FnOnce() -> T + Send,
+) -> T {
     match pool {
         Some(p) => p.install(f),
         None => f(),

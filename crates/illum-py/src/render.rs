@@ -18,7 +18,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyTuple};
 
-/// The pixels of a film, owned for the NumPy arrays that view them.
+/// The pixels of a film, owned for the NumPy arrays that view them (their base object).
 #[pyclass(module = "illum._illum", frozen)]
 pub(crate) struct FilmBuffer {
     width: usize,
@@ -259,7 +259,8 @@ pub(crate) fn encode_png<'py>(
     Ok(PyBytes::new(py, &png))
 }
 
-/// What every camera sample of a scene hits, kept to shade it again: `illum.KeptHits`.
+/// What every camera sample of a scene hits, kept to shade it again (``illum::render::KeptHits``);
+/// ``illum.KeptHits`` wraps it.
 #[pyclass(name = "KeptHits", module = "illum", frozen)]
 pub(crate) struct PyKeptHits {
     kept: KeptHits,
@@ -269,6 +270,7 @@ pub(crate) struct PyKeptHits {
 
 #[pymethods]
 impl PyKeptHits {
+    /// Find what every camera sample of ``scene`` hits, with ``threads`` workers.
     #[new]
     #[pyo3(signature = (scene, *, threads = None))]
     fn new(py: Python<'_>, scene: PyRef<'_, PyScene>, threads: Option<usize>) -> PyResult<Self> {
@@ -316,6 +318,7 @@ impl PyKeptHits {
         film_array(py, film)
     }
 
+    /// The number of samples kept.
     fn __len__(&self) -> usize {
         self.kept.len()
     }

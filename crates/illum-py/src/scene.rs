@@ -9,7 +9,7 @@
 
 use crate::errors::scene_error;
 use illum::geometry::{Face, Mesh, Shape, Transform};
-use illum::scene::{load_with_overrides, Override, NamedMaterial, Object, PHONG_GRID_TOML};
+use illum::scene::{load_with_overrides, NamedMaterial, Object, Override, PHONG_GRID_TOML};
 use illum::Limits;
 use illum_shading::{Material, Vec3A};
 use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
@@ -25,7 +25,17 @@ const BUILTIN_LABEL: &str = "scenes/phong-grid.toml (the built-in scene)";
 /// The name of the material an array mesh without one gets, as an object without one does.
 const DEFAULT_MATERIAL: &str = "default";
 
-/// A triangle mesh from arrays: positions, faces and (optionally) a normal per position.
+/// A triangle mesh from NumPy arrays, to add to a scene: ``scene.add(mesh, material="name")``.
+///
+/// ``positions`` is V×3 (world space), ``faces`` F×3 indices into it (counter-clockwise is the
+/// front), ``normals`` None (angle-weighted vertex normals are computed, as for an OBJ file
+/// without ``vn``) or V×3, one per position. The mesh is shaded as a scene's meshes are, with
+/// ``shading.interpolation``.
+///
+/// >>> tetra = Mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],
+/// ...              [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+/// >>> len(tetra)
+/// 4
 #[pyclass(name = "Mesh", module = "illum", frozen)]
 pub(crate) struct PyMesh {
     positions: Vec<Vec3A>,
@@ -35,6 +45,7 @@ pub(crate) struct PyMesh {
 
 #[pymethods]
 impl PyMesh {
+    /// Check the arrays and keep them (see the class).
     #[new]
     #[pyo3(signature = (positions, faces, normals = None))]
     fn new(
@@ -104,6 +115,7 @@ impl PyMesh {
         self.faces.len()
     }
 
+    /// ``illum.Mesh(V positions, F triangles, … normals)``.
     fn __repr__(&self) -> String {
         format!(
             "illum.Mesh({} positions, {} triangles, {} normals)",
@@ -172,8 +184,12 @@ struct ArrayObject {
     index: u32,
 }
 
-/// A scene: the text of a scene file and the checked scene made from it (and from the meshes
-/// added from arrays).
+/// A scene, as ``illum render`` reads it: a scene file's text and the checked scene made from
+/// it, plus the meshes added from arrays.
+///
+/// Make one with ``Scene.load(path)``, ``Scene.from_toml(text)`` or ``Scene.phong_grid()``;
+/// change it with ``set`` (the keys and checks of ``--set``); render it with
+/// ``illum.render``. Every error is a ``SceneError`` with the CLI's ``file:line:col`` message.
 #[pyclass(name = "Scene", module = "illum")]
 pub(crate) struct PyScene {
     /// The name in messages.
@@ -188,12 +204,7 @@ pub(crate) struct PyScene {
 }
 
 impl PyScene {
-    fn from_parts(
-        py: Python<'_>,
-        file: String,
-        text: String,
-        base: PathBuf,
-    ) -> PyResult<PyScene> {
+    fn from_parts(py: Python<'_>, file: String, text: String, base: PathBuf) -> PyResult<PyScene> {
         let scene = py
             .detach(|| illum::Scene::from_toml_in(&file, &text, &base))
             .map_err(|e| scene_error(py, &e))?;
@@ -233,11 +244,7 @@ impl PyScene {
             file: self.file.clone(),
             text: self.text.clone(),
             base: self.base.clone(),
-            arrays: self
-                .arrays
-                .iter()
-                .cloned()
-                .collect(),
+            arrays: self.arrays.to_vec(),
             scene: self.scene.clone(),
         }
     }
@@ -294,17 +301,25 @@ fn toml_value(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
         return Ok(toml::Value::String(v.extract()?));
     }
     if let Ok(list) = v.cast::<PyList>() {
-        return list.iter().map(|x| toml_value(&x)).collect::<PyResult<_>>().map(toml::Value::Array);
+        return list
+            .iter()
+            .map(|x| toml_value(&x))
+            .collect::<PyResult<_>>()
+            .map(toml::Value::Array);
     }
     if let Ok(t) = v.cast::<PyTuple>() {
-        return t.iter().map(|x| toml_value(&x)).collect::<PyResult<_>>().map(toml::Value::Array);
+        return t
+            .iter()
+            .map(|x| toml_value(&x))
+            .collect::<PyResult<_>>()
+            .map(toml::Value::Array);
     }
     if let Ok(d) = v.cast::<PyDict>() {
         let mut table = toml::Table::new();
         for (k, x) in d.iter() {
-            let k: String = k.extract().map_err(|_| {
-                PyTypeError::new_err("a table's keys must be strings")
-            })?;
+            let k: String = k
+                .extract()
+                .map_err(|_| PyTypeError::new_err("a table's keys must be strings"))?;
             table.insert(k, toml_value(&x)?);
         }
         return Ok(toml::Value::Table(table));
@@ -331,6 +346,10 @@ fn overrides_of(key: &str, value: Option<&Bound<'_, PyAny>>, py: Python<'_>) -> 
 
 #[pymethods]
 impl PyScene {
+    /// Read and check the scene file at ``path`` (TOML; meshes relative to its folder).
+    ///
+    /// Raises ``FileNotFoundError``/``OSError`` if it cannot be read, ``SceneError`` at the
+    /// first problem in it.
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<PyScene> {
         let limits = Limits::cli();
@@ -351,6 +370,11 @@ impl PyScene {
         PyScene::from_parts(py, path.display().to_string(), text, base)
     }
 
+    /// Check a scene from TOML text; ``name`` names it in messages, ``base`` is the folder its
+    /// mesh paths are relative to (default: the working directory).
+    ///
+    /// >>> Scene.from_toml("[image]\nwidth = 64\nheight = 32\n").width
+    /// 64
     #[staticmethod]
     #[pyo3(signature = (text, name = "<string>", base = None))]
     fn from_toml(
@@ -367,6 +391,10 @@ impl PyScene {
         )
     }
 
+    /// The built-in scene: the lecture's Phong figure, 960×540 — ``illum render`` with no
+    /// arguments. ``I_a = I_p = 1``, ``k_a = 0.1``, ``k_d = 0.45``; left to right ``n = 3, 5,
+    /// 10, 27, 200``, top to bottom ``k_s = 0.1, 0.25, 0.5`` (materials ``ks0_n0`` …
+    /// ``ks2_n4``). Its text is ``scenes/phong-grid.toml``.
     #[staticmethod]
     fn phong_grid() -> PyScene {
         PyScene {
@@ -378,6 +406,14 @@ impl PyScene {
         }
     }
 
+    /// Set the value at dotted key ``key`` — ``scene.set("material.white.n", 27)``, or
+    /// ``scene.set("light.0.position=[0, 20, 40]")`` as on the command line — with the checks
+    /// and messages of ``illum render --set``: the whole scene is checked again, and a value
+    /// the file could not have raises ``SceneError`` (the scene is then unchanged).
+    ///
+    /// Keys are the file's keys joined by dots: ``shading.model``, ``light.0.position`` (an
+    /// index into ``[[light]]``), ``camera.eye.1`` (one element of an array). Values are
+    /// numbers, bools, strings, lists and dicts (TOML tables), or NumPy values.
     #[pyo3(signature = (key, value = None))]
     fn set(&mut self, py: Python<'_>, key: &str, value: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
         let o = overrides_of(key, value, py)?;
@@ -394,13 +430,17 @@ impl PyScene {
         Ok(())
     }
 
-    /// The shading of `sets` applied, the geometry kept: see `Scene._shaded` in the stub.
+    /// A new scene: this one with ``sets`` (``[(key, value)]``) applied to its shading only —
+    /// ``[image]``'s background and encoding, ``[shading]``, the lights, the materials and the
+    /// atmosphere — checked as ``set`` checks them but without loading the meshes again; the
+    /// objects are this scene's. What the lab's controls re-shade with (the CLI lab does the
+    /// same).
     fn _shaded(&self, py: Python<'_>, sets: Vec<(String, Bound<'_, PyAny>)>) -> PyResult<PyScene> {
         let overrides = sets
             .iter()
             .map(|(k, v)| overrides_of(k, Some(v), py))
             .collect::<PyResult<Vec<_>>>()?;
-        let shading = shading_only(&self.text).map_err(|e| PyValueError::new_err(e))?;
+        let shading = shading_only(&self.text).map_err(PyValueError::new_err)?;
         let checked = load_with_overrides(&self.file, &shading, &self.base, &overrides)
             .map_err(|e| scene_error(py, &e))?
             .scene;
@@ -424,8 +464,16 @@ impl PyScene {
         Ok(out)
     }
 
+    /// Add ``mesh`` (an ``illum.Mesh``) as an object of material ``material`` (the name of a
+    /// ``[material.NAME]`` table; None: the default material, as for an object without one).
+    /// Meshes from arrays are kept through ``set`` but are not part of ``to_toml()``.
     #[pyo3(signature = (mesh, material = None))]
-    fn add(&mut self, py: Python<'_>, mesh: &Bound<'_, PyMesh>, material: Option<String>) -> PyResult<()> {
+    fn add(
+        &mut self,
+        py: Python<'_>,
+        mesh: &Bound<'_, PyMesh>,
+        material: Option<String>,
+    ) -> PyResult<()> {
         let limits = Limits::cli();
         if self.scene.objects.len() >= limits.max_objects {
             return Err(PyValueError::new_err(format!(
@@ -452,50 +500,66 @@ impl PyScene {
         Ok(())
     }
 
+    /// The scene file's text, with every ``set`` applied (then written back from the parsed
+    /// table, so comments are gone): what ``illum render --dump-scene`` writes.
     fn to_toml(&self) -> String {
         self.text.clone()
     }
 
+    /// An independent copy (meshes are shared, not copied: they do not change).
     fn copy(&self) -> PyScene {
         self.duplicate()
     }
 
+    /// ``copy.copy(scene)``: ``scene.copy()``.
     fn __copy__(&self) -> PyScene {
         self.duplicate()
     }
 
+    /// ``copy.deepcopy(scene)``: ``scene.copy()``.
     fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> PyScene {
         self.duplicate()
     }
 
+    /// The scene's name in messages: its path, or the name given to ``from_toml``.
     #[getter]
     fn name(&self) -> &str {
         &self.file
     }
 
+    /// ``image.width``, in pixels.
     #[getter]
     fn width(&self) -> u32 {
         self.scene.image.width
     }
 
+    /// ``image.height``, in pixels.
     #[getter]
     fn height(&self) -> u32 {
         self.scene.image.height
     }
 
+    /// ``image.samples``: N×N sub-pixel samples a pixel.
     #[getter]
     fn samples(&self) -> u32 {
         self.scene.image.samples
     }
 
+    /// ``image.encoding``: "linear" or "srgb", how the image becomes 8-bit.
     #[getter]
     fn encoding(&self) -> &'static str {
         encoding_name(self.scene.image.encoding)
     }
 
+    /// The names of the scene's materials, in the order objects index them (``[material.*]``
+    /// in name order, then "default" if an object uses it, then those of meshes' MTL files).
     #[getter]
     fn materials(&self) -> Vec<String> {
-        self.scene.materials.iter().map(|m| m.name.clone()).collect()
+        self.scene
+            .materials
+            .iter()
+            .map(|m| m.name.clone())
+            .collect()
     }
 
     /// What the lab's controls start from: the shading, lights and materials in scene-file
@@ -549,6 +613,7 @@ impl PyScene {
         Ok(d)
     }
 
+    /// ``illum.Scene("name": W×H, … lights, … objects, … materials)``.
     fn __repr__(&self) -> String {
         let s = &self.scene;
         format!(

@@ -116,7 +116,10 @@ impl Color<'_> {
         if v.shape() == [3] {
             return Ok(Color::Const(Vec3A::new(v[[0]], v[[1]], v[[2]])));
         }
-        if v.ndim() != shape.len() + 1 || v.shape()[..shape.len()] != *shape || v.shape()[shape.len()] != 3 {
+        if v.ndim() != shape.len() + 1
+            || v.shape()[..shape.len()] != *shape
+            || v.shape()[shape.len()] != 3
+        {
             return Err(PyValueError::new_err(format!(
                 "{name} has shape {:?}: expected [r, g, b] or the points' shape × 3, {:?}",
                 v.shape(),
@@ -134,6 +137,24 @@ impl Color<'_> {
     }
 }
 
+/// `s` as consecutive triples (x, y, z).
+///
+/// # Panics
+/// If its length is not a multiple of 3.
+fn triples(s: &[f32]) -> &[[f32; 3]] {
+    assert_eq!(s.len() % 3, 0, "a whole number of vectors");
+    // SAFETY: `[f32; 3]` has the alignment of `f32` and the size of three, so `s.len() / 3`
+    // of them occupy exactly the memory of `s`, which is borrowed for the result's lifetime.
+    unsafe { std::slice::from_raw_parts(s.as_ptr().cast::<[f32; 3]>(), s.len() / 3) }
+}
+
+/// The points' distances to the light: one for all, or one each.
+#[derive(Clone, Copy)]
+enum Dists<'a> {
+    One(f32),
+    Each(&'a [f32]),
+}
+
 /// Which function shades the points.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Path {
@@ -147,7 +168,12 @@ enum Path {
 type Bad = (&'static str, usize, f32);
 
 /// The first bad value of `values` (points from `start`), if any.
-fn check(name: &'static str, values: &[f32], start: usize, ok: impl Fn(f32) -> bool) -> Option<Bad> {
+fn check(
+    name: &'static str,
+    values: &[f32],
+    start: usize,
+    ok: impl Fn(f32) -> bool,
+) -> Option<Bad> {
     values
         .iter()
         .position(|&x| !ok(x))
@@ -206,7 +232,10 @@ pub(crate) fn shade_arrays<'py>(
     };
     let model = Model::from_name(model).ok_or_else(|| {
         let all: Vec<&str> = Model::ALL.iter().map(|m| m.name()).collect();
-        PyValueError::new_err(format!("model = {model:?}: expected one of {}", all.join(", ")))
+        PyValueError::new_err(format!(
+            "model = {model:?}: expected one of {}",
+            all.join(", ")
+        ))
     })?;
     let attenuation = attenuation_of(&attenuation)?;
     for (name, c) in [("I_a", i_a), ("I_p", i_p)] {
@@ -243,7 +272,13 @@ pub(crate) fn shade_arrays<'py>(
 
     let coefficient = |x: f32| x.is_finite() && x >= 0.0;
     let mut consts: Vec<Bad> = Vec::new();
-    for (name, f) in [("k_a", &k_a), ("k_d", &k_d), ("k_s", &k_s), ("n", &exponent), ("d", &d)] {
+    for (name, f) in [
+        ("k_a", &k_a),
+        ("k_d", &k_d),
+        ("k_s", &k_s),
+        ("n", &exponent),
+        ("d", &d),
+    ] {
         if let Number::Const(x) = f {
             consts.extend(check(name, &[*x], 0, coefficient));
         }
@@ -301,7 +336,13 @@ pub(crate) fn shade_arrays<'py>(
                     for b in [&mut s.n, &mut s.l, &mut s.v, &mut s.o_d, &mut s.o_s] {
                         grow(b, 3 * len);
                     }
-                    for b in [&mut s.k_a, &mut s.k_d, &mut s.k_s, &mut s.exponent, &mut s.d] {
+                    for b in [
+                        &mut s.k_a,
+                        &mut s.k_d,
+                        &mut s.k_s,
+                        &mut s.exponent,
+                        &mut s.d,
+                    ] {
                         grow(b, len);
                     }
                     let nn = read(&nv, 3 * start, &mut s.n);
@@ -314,21 +355,22 @@ pub(crate) fn shade_arrays<'py>(
                     let dd = d.chunk(start, &mut s.d);
                     let od = o_d.chunk(3 * start, &mut s.o_d);
                     let os = o_s.chunk(3 * start, &mut s.o_s);
-                    for (name, vals) in [("k_a", ka), ("k_d", kd), ("k_s", ks), ("n", ex), ("d", dd)] {
+                    for (name, vals) in
+                        [("k_a", ka), ("k_d", kd), ("k_s", ks), ("n", ex), ("d", dd)]
+                    {
                         if let Some(b) = vals.and_then(|x| check(name, x, start, coefficient)) {
                             return Some(b);
                         }
                     }
                     for (name, vals) in [("O_d", od), ("O_s", os)] {
-                        if let Some(b) = vals.and_then(|x| check(name, x, 3 * start, f32::is_finite)) {
+                        if let Some(b) =
+                            vals.and_then(|x| check(name, x, 3 * start, f32::is_finite))
+                        {
                             return Some((b.0, b.1 / 3, b.2));
                         }
                     }
-                    let at3 = |a: &[f32], i: usize| Vec3A::new(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
-                    let point = |i: usize| {
-                        let dist = dd.map_or(d_const, |x| x[i]);
-                        SurfacePoint::new(-dist * at3(ll, i), at3(nn, i), at3(vv, i))
-                    };
+                    let at3 =
+                        |a: &[f32], i: usize| Vec3A::new(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
                     let material = |i: usize| {
                         lecture(
                             ka.map_or(the_material.k_a.x, |x| x[i]),
@@ -339,31 +381,59 @@ pub(crate) fn shade_arrays<'py>(
                             os.map_or(the_material.o_s, |x| at3(x, i)),
                         )
                     };
+                    // One loop over the points for every case, the distance a slice or one
+                    // number, so that the compiler keeps it tight.
+                    let dists = dd.map_or(Dists::One(d_const), Dists::Each);
+                    let points = triples(nn)
+                        .iter()
+                        .zip(triples(ll))
+                        .zip(triples(vv))
+                        .enumerate()
+                        .map(|(i, ((n, l), v))| {
+                            let dist = match dists {
+                                Dists::Each(x) => x[i],
+                                Dists::One(x) => x,
+                            };
+                            SurfacePoint::new(
+                                -dist * Vec3A::from_array(*l),
+                                Vec3A::from_array(*n),
+                                Vec3A::from_array(*v),
+                            )
+                        });
                     match path {
                         Path::Batch => {
                             s.batch.clear();
                             s.materials.clear();
                             if uniform_material {
                                 s.materials.push(the_material);
-                                for i in 0..len {
-                                    s.batch.push(&point(i), 0);
+                                for p in points {
+                                    s.batch.push(&p, 0);
                                 }
                             } else {
-                                for i in 0..len {
+                                for (i, p) in points.enumerate() {
                                     s.materials.push(material(i));
-                                    s.batch.push(&point(i), i as u32);
+                                    s.batch.push(&p, i as u32);
                                 }
                             }
                             s.colors.resize(len, Vec3A::ZERO);
-                            shade_batch(&settings, &s.materials, &lights, &s.batch, Unshadowed, &mut s.colors);
+                            shade_batch(
+                                &settings,
+                                &s.materials,
+                                &lights,
+                                &s.batch,
+                                Unshadowed,
+                                &mut s.colors,
+                            );
                             for (o, c) in out.chunks_exact_mut(3).zip(&s.colors) {
-                                o.copy_from_slice(&c.to_array());
+                                o[0] = c.x;
+                                o[1] = c.y;
+                                o[2] = c.z;
                             }
                         }
                         Path::Scalar => {
-                            for (i, o) in out.chunks_exact_mut(3).enumerate() {
+                            for ((i, p), o) in points.enumerate().zip(out.chunks_exact_mut(3)) {
                                 let m = material(i);
-                                let c = shade(&settings, &m, &lights, &point(i), |_, _| 1.0).color();
+                                let c = shade(&settings, &m, &lights, &p, |_, _| 1.0).color();
                                 o.copy_from_slice(&c.to_array());
                             }
                         }

@@ -52,14 +52,20 @@ pub(crate) fn run_cancellable<T: Send>(
                 cancel: Some(cancel),
             };
             let out = crate::pools::install(pool, || work(&options));
-            *done.0.lock().unwrap_or_else(std::sync::PoisonError::into_inner) = true;
+            *done
+                .0
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner) = true;
             done.1.notify_all();
             out
         });
         let mut raised = None;
         loop {
             let finished = py.detach(|| {
-                let guard = done.0.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                let guard = done
+                    .0
+                    .lock()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner);
                 let (guard, _) = done
                     .1
                     .wait_timeout_while(guard, POLL, |finished| !*finished)
