@@ -24,11 +24,12 @@ pyo3::create_exception!(
 );
 
 /// The CLI's report of a diagnostic: its headline and the pointer into the file, without
-/// colour (what `illum render` prints to a pipe).
+/// colour and wrapped at 80 columns (what `illum render` prints to a pipe).
 pub(crate) fn report(diagnostic: &dyn miette::Diagnostic) -> String {
     let mut out = String::new();
     let handler =
-        miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor());
+        miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
+            .with_width(80);
     if handler.render_report(&mut out, diagnostic).is_err() {
         return diagnostic.to_string();
     }

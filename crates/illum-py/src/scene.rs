@@ -12,7 +12,7 @@ use illum::geometry::{Face, Mesh, Shape, Transform};
 use illum::scene::{load_with_overrides, NamedMaterial, Object, Override, PHONG_GRID_TOML};
 use illum::Limits;
 use illum_shading::{Material, Vec3A};
-use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{AllowTypeChange, PyArrayLike2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
@@ -49,9 +49,9 @@ impl PyMesh {
     #[new]
     #[pyo3(signature = (positions, faces, normals = None))]
     fn new(
-        positions: PyReadonlyArray2<'_, f32>,
-        faces: PyReadonlyArray2<'_, i64>,
-        normals: Option<PyReadonlyArray2<'_, f32>>,
+        positions: PyArrayLike2<'_, f32, AllowTypeChange>,
+        faces: PyArrayLike2<'_, i64, AllowTypeChange>,
+        normals: Option<PyArrayLike2<'_, f32, AllowTypeChange>>,
     ) -> PyResult<PyMesh> {
         let positions = vectors("positions", &positions)?;
         let limits = Limits::cli();
@@ -153,7 +153,7 @@ impl PyMesh {
 }
 
 /// Rows of an N×3 array as vectors, every value finite.
-fn vectors(name: &str, a: &PyReadonlyArray2<'_, f32>) -> PyResult<Vec<Vec3A>> {
+fn vectors(name: &str, a: &PyArrayLike2<'_, f32, AllowTypeChange>) -> PyResult<Vec<Vec3A>> {
     if a.shape()[1] != 3 {
         return Err(PyValueError::new_err(format!(
             "{name} has shape {:?}: expected N×3",
