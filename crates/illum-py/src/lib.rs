@@ -44,6 +44,7 @@ fn _illum(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(render::to_rgb8, m)?)?;
     m.add_function(wrap_pyfunction!(render::encode_png, m)?)?;
     m.add_function(wrap_pyfunction!(render::pass_names, m)?)?;
+    m.add_function(wrap_pyfunction!(render::render_timed, m)?)?;
     m.add_function(wrap_pyfunction!(shade::shade_arrays, m)?)?;
     m.add_function(wrap_pyfunction!(gl::gl_shade_json, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

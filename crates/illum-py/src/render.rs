@@ -167,6 +167,31 @@ pub(crate) fn render<'py>(
     Ok(PyTuple::new(py, [beauty.into_any(), dict.into_any()])?.into_any())
 }
 
+/// [`render`] without passes, timed for `tools/bench/python_bench.py`: the film, the seconds
+/// [`illum::render_with`] took (on the worker thread, the library's render alone) and the
+/// seconds the hand-over to NumPy took.
+#[pyfunction]
+#[pyo3(signature = (scene, width = None, height = None, threads = None))]
+pub(crate) fn render_timed<'py>(
+    py: Python<'py>,
+    scene: PyRef<'_, PyScene>,
+    width: Option<i64>,
+    height: Option<i64>,
+    threads: Option<usize>,
+) -> PyResult<(Bound<'py, PyArray3<f32>>, f64, f64)> {
+    let s = with_options(&scene.scene, width, height, None, None)?;
+    drop(scene);
+    let pool = crate::pools::pool(threads)?;
+    let (film, rendered) = run_cancellable(py, pool.as_deref(), s.image.height, |options| {
+        let start = std::time::Instant::now();
+        let film = illum::render_with(&s, options)?;
+        Ok((film, start.elapsed().as_secs_f64()))
+    })?;
+    let start = std::time::Instant::now();
+    let array = film_array(py, film)?;
+    Ok((array, rendered, start.elapsed().as_secs_f64()))
+}
+
 /// The names of the passes, in order.
 #[pyfunction]
 pub(crate) fn pass_names() -> Vec<&'static str> {

@@ -153,3 +153,12 @@ def shade_arrays(
 
 def gl_shade_json(text: str) -> str:
     """``illum shade``'s output JSON for its input JSON."""
+
+def render_timed(
+    scene: Scene,
+    width: Optional[int] = None,
+    height: Optional[int] = None,
+    threads: Optional[int] = None,
+) -> Tuple[np.ndarray, float, float]:
+    """``render`` timed inside: the film, the seconds of the library's render and of the
+    hand-over to NumPy (for ``tools/bench/python_bench.py``)."""
