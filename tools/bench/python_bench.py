@@ -2,8 +2,10 @@
 """The Python package's speed (BENCHMARKS.md, "Python"), in one run, alternating the contenders.
 
 1. The 1080p Phong grid rendered from Python: `illum.render` as a caller sees it (the call,
-   the render on its own thread, the hand-over) against the library's render alone
-   (`illum::render_with`, timed inside the extension) and the hand-over to NumPy (timed there).
+   the render handed to the pool while the caller watches for Ctrl-C, the hand-over) against
+   the library's render called as a Rust program calls it (`illum::render`, timed inside the
+   extension) and the hand-over to NumPy (timed there); and both at 1×1, where the render is
+   nothing and what is left is the cost of a call.
 2. 1,000,000 points shaded in float32 with the lecture's Phong equation: `illum.shade` (the
    renderer's batched kernel; all threads and one) against the same formula written as plain
    float32 NumPy expressions on the same arrays; the two results are checked to agree.
@@ -63,6 +65,20 @@ def main():
           f"library render {median_ms(lib):.2f} ms + hand-over {1e3 * statistics.median(hand):.4f} ms "
           f"= {median_ms(lib) + 1e3 * statistics.median(hand):.2f} ms; "
           f"difference {median_ms(total) - median_ms(lib) - 1e3 * statistics.median(hand):+.2f} ms")
+
+    # The fixed cost of a call, where the render is nothing: a 1×1 image, many times.
+    small_py, small_lib = [], []
+    for _ in range(20 * args.runs):
+        t = time.perf_counter()
+        image = illum.render(scene, width=1, height=1)
+        small_py.append(time.perf_counter() - t)
+        del image
+        t = time.perf_counter()
+        image, _, _ = _illum.render_timed(scene, width=1, height=1)
+        small_lib.append(time.perf_counter() - t)
+        del image
+    print(f"render 1x1 (the cost of a call): illum.render {1e6 * statistics.median(small_py):.1f} us, "
+          f"the library's render and hand-over called directly {1e6 * statistics.median(small_lib):.1f} us")
 
     rng = np.random.default_rng(22)
 

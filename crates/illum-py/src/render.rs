@@ -17,6 +17,7 @@ use numpy::{PyArray1, PyArray3, PyArrayMethods, PyReadonlyArray3, PyUntypedArray
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyTuple};
+use std::sync::Arc;
 
 /// The pixels of a film, owned for the NumPy arrays that view them (their base object).
 #[pyclass(module = "illum._illum", frozen)]
@@ -150,13 +151,13 @@ pub(crate) fn render<'py>(
     let pool = crate::pools::pool(threads)?;
     let rows = s.image.height;
     if passes.is_empty() {
-        let film = run_cancellable(py, pool.as_deref(), rows, |options| {
+        let film = run_cancellable(py, pool.as_deref(), rows, move |options| {
             Ok(illum::render_with(&s, options)?)
         })?;
         return Ok(film_array(py, film)?.into_any());
     }
     let wanted = passes_of(&passes)?;
-    let out = run_cancellable(py, pool.as_deref(), rows, |options| {
+    let out = run_cancellable(py, pool.as_deref(), rows, move |options| {
         render_passes(&s, &wanted, options).map_err(Cancelled::from)
     })?;
     let dict = PyDict::new(py);
@@ -168,8 +169,9 @@ pub(crate) fn render<'py>(
 }
 
 /// [`render`] without passes, timed for `tools/bench/python_bench.py`: the film, the seconds
-/// [`illum::render_with`] took (on the worker thread, the library's render alone) and the
-/// seconds the hand-over to NumPy took.
+/// the library's render took, called as a Rust program calls it ([`illum::render()`] on this
+/// thread, which waits for the pool; no watcher, no Ctrl-C), and the seconds the hand-over to
+/// NumPy took.
 #[pyfunction]
 #[pyo3(signature = (scene, width = None, height = None, threads = None))]
 pub(crate) fn render_timed<'py>(
@@ -182,11 +184,14 @@ pub(crate) fn render_timed<'py>(
     let s = with_options(&scene.scene, width, height, None, None)?;
     drop(scene);
     let pool = crate::pools::pool(threads)?;
-    let (film, rendered) = run_cancellable(py, pool.as_deref(), s.image.height, |options| {
-        let start = std::time::Instant::now();
-        let film = illum::render_with(&s, options)?;
-        Ok((film, start.elapsed().as_secs_f64()))
-    })?;
+    // As a Rust program calls the library: on this thread, waiting for the pool.
+    let (film, rendered) = py.detach(|| {
+        crate::pools::install(pool.as_deref(), || {
+            let start = std::time::Instant::now();
+            let film = illum::render(&s);
+            (film, start.elapsed().as_secs_f64())
+        })
+    });
     let start = std::time::Instant::now();
     let array = film_array(py, film)?;
     Ok((array, rendered, start.elapsed().as_secs_f64()))
@@ -288,7 +293,7 @@ pub(crate) fn encode_png<'py>(
 /// ``illum.KeptHits`` wraps it.
 #[pyclass(name = "KeptHits", module = "illum", frozen)]
 pub(crate) struct PyKeptHits {
-    kept: KeptHits,
+    kept: Arc<KeptHits>,
     threads: Option<usize>,
     rows: u32,
 }
@@ -302,13 +307,14 @@ impl PyKeptHits {
         let s = scene.scene.clone();
         drop(scene);
         let pool = crate::pools::pool(threads)?;
-        let kept = run_cancellable(py, pool.as_deref(), s.image.height, |options| {
+        let rows = s.image.height;
+        let kept = run_cancellable(py, pool.as_deref(), rows, move |options| {
             Ok(KeptHits::find(&s, options)?)
         })?;
         Ok(PyKeptHits {
-            kept,
+            kept: Arc::new(kept),
             threads,
-            rows: s.image.height,
+            rows,
         })
     }
 
@@ -337,8 +343,9 @@ impl PyKeptHits {
         let s = scene.scene.clone();
         drop(scene);
         let pool = crate::pools::pool(self.threads)?;
-        let film = run_cancellable(py, pool.as_deref(), self.rows, |options| {
-            Ok(self.kept.shade(&s, options)?)
+        let kept = Arc::clone(&self.kept);
+        let film = run_cancellable(py, pool.as_deref(), self.rows, move |options| {
+            Ok(kept.shade(&s, options)?)
         })?;
         film_array(py, film)
     }
