@@ -10,7 +10,8 @@
 # the same, so it is cached).
 #
 # The extension is built outside the workspace (the root Cargo.toml excludes it), so
-# `cargo test --workspace` never needs Python. Installs python3-venv with apt-get when venv is
+# `cargo test --workspace` never needs Python; its `cargo fmt --check` and `cargo clippy -D
+# warnings` are run here. Installs python3-venv with apt-get when venv is
 # missing (as root, or with sudo -n); pip takes the tools in crates/illum-py/requirements-test.txt
 # from PyPI. Works from a clean clone, with CI=true and no stdin.
 # Environment: PYTHON (default python3), KEEP=1 keeps the virtualenv and the wheel.
@@ -45,6 +46,10 @@ py="$work/venv/bin/python"
 lap "test tools installed"
 
 export CARGO_TARGET_DIR="$target"
+# The crate is outside the workspace, so .ci/run's fmt and clippy steps do not see it.
+cargo fmt --manifest-path crates/illum-py/Cargo.toml -- --check
+cargo clippy --quiet --manifest-path crates/illum-py/Cargo.toml --release -- -D warnings
+lap "fmt and clippy done"
 "$work/venv/bin/maturin" build --release -m crates/illum-py/Cargo.toml -i "$py" \
   -o "$work/wheels" 2>&1 | grep -v '^ *Compiling ' || true
 wheel=$(find "$work/wheels" -name 'illum-*-cp39-abi3-*.whl' | head -n 1)
