@@ -1,6 +1,7 @@
 """Renders from Python are `illum render`'s: the same PNG bytes, the same pixels."""
 
 import io
+import json
 
 import numpy as np
 import pytest
@@ -119,3 +120,23 @@ def test_the_shading_only_copy_equals_set():
                                   illum.render(full, width=96, height=54))
     with pytest.raises(illum.SceneError, match=r"--set light.0.intensity=-1: "):
         scene._shaded([("light.0.intensity", -1)])
+
+
+@pytest.mark.parametrize("path, pixel", [(None, (480, 270)), ("scenes/depth-cue.toml", (200, 180)),
+                                         ("scenes/glass-sphere.toml", (300, 200))])
+def test_explain_is_explain_json(root, cli, path, pixel):
+    x, y = pixel
+    args = ([root / path] if path else []) + ["--pixel", f"{x},{y}", "--json"]
+    run = cli("explain", *args)
+    assert run.returncode == 0, run.stderr
+    assert dict(illum.explain(scene_of(root, path), x, y)) == json.loads(run.stdout)
+    text = cli("explain", *args[:-1]).stdout
+    assert str(illum.explain(scene_of(root, path), x, y)) == text
+
+
+def test_to_toml_reads_back_as_the_same_scene(root):
+    scene = illum.Scene.load(root / "scenes" / "colored.toml")
+    scene.set("material.white.n", 64)
+    again = illum.Scene.from_toml(scene.to_toml(), base=root / "scenes")
+    np.testing.assert_array_equal(illum.render(again, width=160, height=90),
+                                  illum.render(scene, width=160, height=90))

@@ -27,7 +27,7 @@ Errors in scenes raise :class:`SceneError` with the command line's message,
 from __future__ import annotations
 
 import json as _json
-from typing import Any, Dict, Iterable, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, Iterable, Mapping, Optional, Sequence, Tuple, Union, cast
 
 import numpy as np
 
@@ -140,8 +140,8 @@ def render(
     )
     encoding = scene.encoding
     if not names:
-        return _image(out, encoding)
-    beauty, layers = out
+        return _image(cast(np.ndarray, out), encoding)
+    beauty, layers = cast(Tuple[np.ndarray, Dict[str, np.ndarray]], out)
     return _image(beauty, encoding), {k: _image(v, encoding) for k, v in layers.items()}
 
 

@@ -5,12 +5,17 @@ arguments already broadcast and converted by the Python layer.
 """
 
 from os import PathLike
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
+__all__ = [
+    "SceneError", "GlError", "Scene", "Mesh", "KeptHits", "FilmBuffer", "render", "explain",
+    "to_rgb8", "encode_png", "pass_names", "render_timed", "shade_arrays", "gl_shade_json",
+    "__version__",
+]
 
 class SceneError(ValueError):
     """A scene that cannot be used. ``str(e)`` is the CLI's headline, ``file:line:col:
@@ -30,19 +35,21 @@ class SceneError(ValueError):
 class GlError(ValueError):
     """GL state ``illum.gl.shade`` refuses, with ``illum shade``'s message."""
 
+@final
 class Mesh:
     """A triangle mesh from arrays: ``positions`` V×3, ``faces`` F×3 indices (counter-clockwise
     is the front), ``normals`` None (computed, angle-weighted) or V×3."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         positions: npt.ArrayLike,
         faces: npt.ArrayLike,
         normals: Optional[npt.ArrayLike] = None,
-    ) -> None: ...
+    ) -> "Mesh": ...
     def __len__(self) -> int:
         """The number of triangles."""
 
+@final
 class Scene:
     """A scene file's text and the checked scene made from it, plus meshes added from arrays."""
 
@@ -93,14 +100,16 @@ class Scene:
     def materials(self) -> List[str]:
         """The names of the scene's materials, in index order."""
 
+@final
 class KeptHits:
     """What every camera sample of a scene hits (``illum::render::KeptHits``)."""
 
-    def __init__(self, scene: Scene, *, threads: Optional[int] = None) -> None: ...
+    def __new__(cls, scene: Scene, *, threads: Optional[int] = None) -> "KeptHits": ...
     def fits(self, scene: Scene) -> bool: ...
     def shade(self, scene: Scene) -> np.ndarray: ...
     def __len__(self) -> int: ...
 
+@final
 class FilmBuffer:
     """The memory of a rendered film, the base object of the arrays that view it."""
 

@@ -92,7 +92,7 @@ class Lab:
         c = base._controls()
         self._start = c
         names = list(c["materials"])
-        first = c["materials"][names[0]] if names else {
+        first: Dict[str, Any] = c["materials"][names[0]] if names else {
             "ka": 0.1, "kd": 0.45, "ks": 0.5, "n": 27.0, "color": [1, 1, 1],
             "specular_color": [1, 1, 1]}
         slider = dict(continuous_update=True, readout_format=".3f",
@@ -136,8 +136,8 @@ class Lab:
                 options=[("none", "none"), ("1/(d + d0)", "d0"),
                          ("min(1, 1/(kc + kl d + kq d²))", "clamped")],
                 value="none", description="f_att")
-            for k, v in (("d0", 1.0), ("kc", 1.0), ("kl", 0.0), ("kq", 0.0)):
-                ctl[k] = W.FloatText(value=v, description=k,
+            for name, v in (("d0", 1.0), ("kc", 1.0), ("kl", 0.0), ("kq", 0.0)):
+                ctl[name] = W.FloatText(value=v, description=name,
                                      style={"description_width": "2em"},
                                      layout={"width": "9em"})
         ctl["x"] = W.BoundedIntText(value=base.width // 2, min=0, max=base.width - 1,
