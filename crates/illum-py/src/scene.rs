@@ -9,7 +9,10 @@
 
 use crate::errors::scene_error;
 use illum::geometry::{Face, Mesh, Shape, Transform};
-use illum::scene::{load_with_overrides, NamedMaterial, Object, Override, PHONG_GRID_TOML};
+use illum::scene::{
+    apply_overrides, load_with_overrides, MeshCache, NamedMaterial, Object, Override,
+    PHONG_GRID_TOML,
+};
 use illum::Limits;
 use illum_shading::{Material, Vec3A};
 use numpy::{AllowTypeChange, PyArrayLike2, PyUntypedArrayMethods};
@@ -199,20 +202,25 @@ pub(crate) struct PyScene {
     /// The folder mesh paths are relative to.
     base: PathBuf,
     arrays: Vec<ArrayObject>,
+    /// The meshes of the text, built once for every `set`: shared by copies, it keeps those
+    /// of the scene last set (a copy set to other geometry builds its own again once).
+    meshes: Arc<MeshCache>,
     /// The checked scene, with the array meshes last among its objects.
     pub(crate) scene: illum::Scene,
 }
 
 impl PyScene {
     fn from_parts(py: Python<'_>, file: String, text: String, base: PathBuf) -> PyResult<PyScene> {
+        let meshes = Arc::new(MeshCache::default());
         let scene = py
-            .detach(|| illum::Scene::from_toml_in(&file, &text, &base))
+            .detach(|| illum::Scene::from_toml_cached(&file, &text, &base, &Limits::cli(), &meshes))
             .map_err(|e| scene_error(py, &e))?;
         Ok(PyScene {
             file,
             text,
             base,
             arrays: Vec::new(),
+            meshes,
             scene,
         })
     }
@@ -238,6 +246,38 @@ impl PyScene {
         Ok(())
     }
 
+    /// The scene with `overrides` applied to the text, checked as `--set` checks it, the array
+    /// meshes added; and the new text. The meshes of the text come from the scene's
+    /// [`MeshCache`] where they were built before.
+    ///
+    /// Rebuilding an array mesh for a new material index is kept even if a later one fails:
+    /// each remembers the index it was built for.
+    fn overridden(
+        &mut self,
+        py: Python<'_>,
+        overrides: &[Override],
+    ) -> PyResult<(illum::Scene, String)> {
+        let (file, text, base, meshes) = (&self.file, &self.text, &self.base, &*self.meshes);
+        let checked = py.detach(|| {
+            let new_text = apply_overrides(file, text, overrides)?;
+            match illum::Scene::from_toml_cached(file, &new_text, base, &Limits::cli(), meshes) {
+                Ok(scene) => {
+                    // Meshes of earlier texts go: a loop setting a transform again and again
+                    // keeps one mesh, not one for every value it took.
+                    meshes.keep_only(&scene);
+                    Ok((scene, new_text))
+                }
+                // `load_with_overrides` names the override to blame, as the CLI does.
+                Err(e) => Err(load_with_overrides(file, text, base, overrides)
+                    .err()
+                    .unwrap_or(e)),
+            }
+        });
+        let (mut scene, new_text) = checked.map_err(|e| scene_error(py, &e))?;
+        PyScene::add_arrays(&mut scene, &mut self.arrays)?;
+        Ok((scene, new_text))
+    }
+
     /// Copy for a scene that then changes on its own.
     pub(crate) fn duplicate(&self) -> PyScene {
         PyScene {
@@ -245,6 +285,7 @@ impl PyScene {
             text: self.text.clone(),
             base: self.base.clone(),
             arrays: self.arrays.to_vec(),
+            meshes: Arc::clone(&self.meshes),
             scene: self.scene.clone(),
         }
     }
@@ -402,6 +443,7 @@ impl PyScene {
             text: PHONG_GRID_TOML.to_owned(),
             base: PathBuf::from("."),
             arrays: Vec::new(),
+            meshes: Arc::default(),
             scene: illum::Scene::phong_grid(),
         }
     }
@@ -417,50 +459,24 @@ impl PyScene {
     #[pyo3(signature = (key, value = None))]
     fn set(&mut self, py: Python<'_>, key: &str, value: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
         let o = overrides_of(key, value, py)?;
-        let (file, text, base) = (&self.file, &self.text, &self.base);
-        let done = py
-            .detach(|| load_with_overrides(file, text, base, std::slice::from_ref(&o)))
-            .map_err(|e| scene_error(py, &e))?;
-        let mut scene = done.scene;
-        // Rebuilding an array mesh for a new material index is kept even if a later one fails:
-        // each remembers the index it was built for.
-        PyScene::add_arrays(&mut scene, &mut self.arrays)?;
-        self.text = done.text;
+        let (scene, text) = self.overridden(py, std::slice::from_ref(&o))?;
+        self.text = text;
         self.scene = scene;
         Ok(())
     }
 
-    /// A new scene: this one with ``sets`` (``[(key, value)]``) applied to its shading only —
-    /// ``[image]``'s background and encoding, ``[shading]``, the lights, the materials and the
-    /// atmosphere — checked as ``set`` checks them but without loading the meshes again; the
-    /// objects are this scene's. What the lab's controls re-shade with (the CLI lab does the
-    /// same).
+    /// A new scene: this one with every ``(key, value)`` of ``sets`` set in order, checked as
+    /// ``set`` checks them, the meshes taken from those already built. What the lab's
+    /// controls re-shade with.
     fn _shaded(&self, py: Python<'_>, sets: Vec<(String, Bound<'_, PyAny>)>) -> PyResult<PyScene> {
         let overrides = sets
             .iter()
             .map(|(k, v)| overrides_of(k, Some(v), py))
             .collect::<PyResult<Vec<_>>>()?;
-        let shading = shading_only(&self.text).map_err(PyValueError::new_err)?;
-        let checked = load_with_overrides(&self.file, &shading, &self.base, &overrides)
-            .map_err(|e| scene_error(py, &e))?
-            .scene;
-        let text = illum::scene::apply_overrides(&self.file, &self.text, &overrides)
-            .map_err(|e| scene_error(py, &e))?;
         let mut out = self.duplicate();
+        let (scene, text) = out.overridden(py, &overrides)?;
         out.text = text;
-        let s = &mut out.scene;
-        s.image.background = checked.image.background;
-        s.image.encoding = checked.image.encoding;
-        s.shading = checked.shading;
-        s.atmosphere = checked.atmosphere;
-        s.lights = checked.lights;
-        for m in &mut s.materials {
-            if let Some(c) = checked.materials.iter().find(|c| c.name == m.name) {
-                m.material = c.material;
-                m.model = c.model;
-                m.fresnel = c.fresnel;
-            }
-        }
+        out.scene = scene;
         Ok(out)
     }
 
@@ -634,12 +650,4 @@ pub(crate) fn encoding_name(e: illum::Encoding) -> &'static str {
         illum::Encoding::Linear => "linear",
         illum::Encoding::Srgb => "srgb",
     }
-}
-
-/// The scene text without its objects: what the lab's controls can change, checked without
-/// loading a mesh.
-fn shading_only(text: &str) -> Result<String, String> {
-    let mut table: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
-    table.remove("object");
-    toml::to_string(&table).map_err(|e| e.to_string())
 }

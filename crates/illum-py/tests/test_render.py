@@ -122,6 +122,21 @@ def test_the_shading_only_copy_equals_set():
         scene._shaded([("light.0.intensity", -1)])
 
 
+def test_set_on_a_mesh_scene_is_a_fresh_load(root):
+    # The meshes a scene built are kept for the next `set` (and dropped when the geometry
+    # changes): whatever was set before, the scene is the one its text loads.
+    scene = illum.Scene.load(root / "scenes/teapot.toml")
+    for x in (0.5, 1.0, 0.0):
+        scene.set("object.0.transform.translate", [x, 0, 0])
+    scene.set("material.plastic.ks", 0.2)
+    shaded = scene._shaded([("light.1.intensity", 0.6)])
+    fresh = illum.Scene.from_toml(scene.to_toml(), base=root / "scenes")
+    fresh.set("light.1.intensity", 0.6)
+    assert shaded.to_toml() == fresh.to_toml()
+    kw = dict(width=120, height=90, samples=1)
+    np.testing.assert_array_equal(illum.render(shaded, **kw), illum.render(fresh, **kw))
+
+
 @pytest.mark.parametrize("path, pixel", [(None, (480, 270)), ("scenes/depth-cue.toml", (200, 180)),
                                          ("scenes/glass-sphere.toml", (300, 200))])
 def test_explain_is_explain_json(root, cli, path, pixel):

@@ -70,7 +70,8 @@ class Scene:
         """Set the value at dotted key ``key`` with the checks and messages of ``--set``
         (``set("KEY=VALUE")`` as on the command line)."""
     def _shaded(self, sets: Sequence[Tuple[str, Any]]) -> "Scene":
-        """A new scene with ``sets`` applied to the shading only, the geometry kept."""
+        """A new scene: this one with every ``(key, value)`` of ``sets`` set in order, its
+        meshes taken from those already built."""
     def add(self, mesh: Mesh, material: Optional[str] = None) -> None:
         """Add a mesh from arrays as an object of material ``material``."""
     def to_toml(self) -> str:

@@ -9,8 +9,9 @@ The controls are those of ``illum lab``: the model, ``k_a``, ``k_d``, ``k_s``, `
 scale, 1 to 1000), ``O_d`` and ``O_s`` for every material or one of them, ``I_a``, each light's
 position, intensity and attenuation, and the viewer. What every pixel sees is found once
 (:class:`illum.KeptHits`); each change is only shaded again, through the library's re-shade
-API, so the picture follows the sliders. Every value is checked as a scene file's value, with
-the same messages, which the panel shows. "explain" prints every term of the equation at the
+API, so the picture follows the sliders. Every change is a ``scene.set`` — checked as a scene
+file's value, with the same messages, which the panel shows — of a scene whose meshes are
+built once. "explain" prints every term of the equation at the
 pixel given, as ``illum explain`` does.
 """
 
@@ -74,7 +75,8 @@ class Lab:
     """The panel :func:`lab` makes: ``panel.widget`` is the ipywidgets box (a Jupyter cell
     showing the panel shows it), ``panel.controls`` the controls by name, ``panel.image``
     the image widget and ``panel.state`` the overrides the controls have made, ``{key:
-    value}`` in ``scene.set``'s keys."""
+    value}`` in ``scene.set``'s keys, applied in order (``material.*.ks`` for every
+    material)."""
 
     def __init__(self, scene: Scene, *, width=None, height=None, threads=None) -> None:
         W = _import_widgets()
@@ -185,27 +187,33 @@ class Lab:
         chosen = self.controls["material"].value
         return list(self._start["materials"]) if chosen == _EVERY else [chosen]
 
+    def _put(self, key: str, value: Any) -> None:
+        """Set ``key`` last: the overrides apply in order, so a value for every material
+        (``material.*.ks``) set after one material's replaces it."""
+        self.state.pop(key, None)
+        self.state[key] = value
+
     def _changed(self, name: str) -> None:
         if self._syncing:
             return
         c = self.controls
+        chosen = c["material"].value
+        target = "*" if chosen == _EVERY else chosen
         if name in ("ka", "kd", "ks", "n"):
-            for m in self._materials():
-                self.state[f"material.{m}.{name}"] = float(c[name].value)
+            self._put(f"material.{target}.{name}", float(c[name].value))
         elif name in ("color", "specular_color"):
-            for m in self._materials():
-                self.state[f"material.{m}.{name}"] = _rgb(c[name].value)
+            self._put(f"material.{target}.{name}", _rgb(c[name].value))
         elif name == "model":
-            self.state["shading.model"] = c["model"].value
+            self._put("shading.model", c["model"].value)
         elif name == "ambient":
-            self.state["shading.ambient"] = float(c["ambient"].value)
+            self._put("shading.ambient", float(c["ambient"].value))
         elif name == "viewer":
-            self.state["shading.viewer"] = c["viewer"].value
+            self._put("shading.viewer", c["viewer"].value)
         elif name.startswith("light_") or name == "intensity":
             i = c["light"].value
             key = "position" if "position" in self._lights[i] else "direction"
-            self.state[f"light.{i}.{key}"] = [float(c[f"light_{a}"].value) for a in "xyz"]
-            self.state[f"light.{i}.intensity"] = float(c["intensity"].value)
+            self._put(f"light.{i}.{key}", [float(c[f"light_{a}"].value) for a in "xyz"])
+            self._put(f"light.{i}.intensity", float(c["intensity"].value))
         else:  # the attenuation and its coefficients
             i = c["light"].value
             kind = c["attenuation"].value
@@ -215,7 +223,7 @@ class Lab:
                 value = {"d0": float(c["d0"].value)}
             else:
                 value = {k: float(c[k].value) for k in ("kc", "kl", "kq")}
-            self.state[f"light.{i}.attenuation"] = value
+            self._put(f"light.{i}.attenuation", value)
         self._draw()
 
     def _pick_material(self) -> None:

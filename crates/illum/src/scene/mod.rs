@@ -353,6 +353,48 @@ impl MeshCache {
         let mut m = self.meshes.lock().unwrap_or_else(|e| e.into_inner());
         m.insert(key, mesh);
     }
+
+    /// Keep only the meshes `scene` uses: a cache that follows one scene through change after
+    /// change (a transform set again and again) stays the size of that scene's meshes.
+    ///
+    /// ```
+    /// use illum::scene::{MeshCache, Scene};
+    /// use illum::Limits;
+    /// let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    /// let at = |x: f32| {
+    ///     format!("[[object]]\nkind = \"mesh\"\npath = \"scenes/models/teapot.obj\"\ntransform = {{ translate = [{x}, 0, 0] }}\n")
+    /// };
+    /// let cache = MeshCache::default();
+    /// for x in 0..3 {
+    ///     let s = Scene::from_toml_cached("t.toml", &at(x as f32), &root, &Limits::cli(), &cache).unwrap();
+    ///     cache.keep_only(&s);
+    ///     assert_eq!(cache.len(), 1);
+    /// }
+    /// ```
+    pub fn keep_only(&self, scene: &Scene) {
+        let used: Vec<*const crate::geometry::Mesh> = scene
+            .objects
+            .iter()
+            .filter_map(|o| match &o.shape {
+                Shape::Mesh(m) => Some(Arc::as_ptr(m)),
+                _ => None,
+            })
+            .collect();
+        let mut m = self.meshes.lock().unwrap_or_else(|e| e.into_inner());
+        m.retain(|_, b| used.contains(&Arc::as_ptr(&b.mesh)));
+    }
+
+    /// How many meshes the cache keeps.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.meshes.lock().unwrap_or_else(|e| e.into_inner()).len()
+    }
+
+    /// Whether the cache keeps no mesh.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
 }
 
 /// What a mesh object is built from: the file, the transform (as bits), and how its faces
