@@ -15,7 +15,7 @@ pub use mesh::{Face, Mesh, MeshHit, MeshTriangle, Transform};
 pub use plane::Plane;
 pub use ray::Ray;
 pub use sphere::Sphere;
-pub use tessellate::uv_sphere;
+pub use tessellate::{displaced_sphere_obj, uv_sphere};
 pub use triangle::{RayShear, TriangleHit};
 
 use glam::Vec3A;

@@ -49,10 +49,9 @@ pub(crate) fn trace_rect(
         .par_chunks_mut(w as usize * tile)
         .enumerate()
         .for_each_init(BandScratch::default, |scratch, (band, rows)| {
-            if options.cancelled() {
+            let Some(band_h) = render_band(&integrator, r, band, rows, scratch, options) else {
                 return;
-            }
-            let band_h = render_band(&integrator, r, band, rows, scratch);
+            };
             let n = done.fetch_add(band_h, Ordering::Relaxed) + band_h;
             if let Some(p) = options.progress {
                 p(n);
@@ -78,21 +77,26 @@ pub(crate) struct BandScratch {
 
 /// Render band `band` of region `r` (its rows `RAY_TILE · band` on, as many as `rows` holds,
 /// `rows` being that many whole rows of the region) tile by tile, writing every pixel of
-/// `rows`; returns the number of rows.
+/// `rows`; returns the number of rows, or `None` if the cancel flag of `options` was set (it
+/// is looked at before each tile, so a cancelled render stops within a tile's time).
 pub(crate) fn render_band(
     integrator: &Integrator,
     r: Region,
     band: usize,
     rows: &mut [Vec3A],
     s: &mut BandScratch,
-) -> u32 {
+    options: &RenderOptions,
+) -> Option<u32> {
     let y0 = r.y0 + band as u32 * RAY_TILE;
     let band_h = (rows.len() / r.width() as usize) as u32;
     for x0 in (r.x0..r.x1).step_by(RAY_TILE as usize) {
+        if options.cancelled() {
+            return None;
+        }
         let tw = (r.x1 - x0).min(RAY_TILE);
         render_tile(integrator, x0, y0, tw, band_h, rows, r, s);
     }
-    band_h
+    Some(band_h)
 }
 
 /// Render the `tw × th` pixels at (`x0`, `y0`) into `rows`, the band of rows of region `r`
@@ -143,8 +147,8 @@ fn render_tile(
                     s.order.push((x, y));
                     if n == 1 {
                         // `sample_positions`' one position, x + (0 + ½)·1, without the
-                        // iterator (a fifth of this loop's instructions; measured in
-                        // BENCHMARKS.md). fast_path holds both to `Integrator::pixel`.
+                        // iterator, which costs this loop more than the ray itself
+                        // (BENCHMARKS.md). fast_path holds both to `Integrator::pixel`.
                         s.rays.push(frame.ray(x as f32 + 0.5, y as f32 + 0.5));
                     } else {
                         for (sx, sy) in integrator.sample_positions(x, y) {

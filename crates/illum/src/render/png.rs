@@ -112,7 +112,9 @@ where
             // Every pixel of the band is written (`render_band` covers it with tiles), so the
             // buffer is only sized, not cleared: clearing it was 33 MB of stores a frame.
             pixels.resize(out.len() / 3, glam::Vec3A::ZERO);
-            let band_h = render_band(&integrator, r, k, pixels, scratch);
+            let Some(band_h) = render_band(&integrator, r, k, pixels, scratch, options) else {
+                return;
+            };
             rgb8_into(pixels, out, encoding);
             let n = done.fetch_add(band_h, Ordering::Relaxed) + band_h;
             if let Some(p) = options.progress {
