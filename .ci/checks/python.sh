@@ -19,7 +19,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 exec </dev/null
 export DEBIAN_FRONTEND=noninteractive PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_NO_INPUT=1 \
-  PIP_PROGRESS_BAR=off PYTHONDONTWRITEBYTECODE=1
+  PIP_PROGRESS_BAR=off
 
 CHECK=python
 # shellcheck source=../lib.sh
@@ -32,6 +32,9 @@ work="$target/python-check"
 rm -rf "$work"
 mkdir -p "$work"
 if [ "${KEEP:-}" != 1 ]; then trap 'rm -rf "$work"' EXIT; fi
+# Bytecode is compiled when a module is first imported, not for every file pip installs (a
+# third of the install's time), and kept under the work folder, out of the repository.
+export PYTHONPYCACHEPREFIX="$work/pycache"
 
 python=${PYTHON:-python3}
 if ! "$python" -m venv "$work/venv" >/dev/null 2>&1; then
@@ -42,14 +45,12 @@ if ! "$python" -m venv "$work/venv" >/dev/null 2>&1; then
 fi
 py="$work/venv/bin/python"
 "$py" --version
-"$py" -m pip install -q -r crates/illum-py/requirements-test.txt
+"$py" -m pip install -q --no-compile -r crates/illum-py/requirements-test.txt
 lap "test tools installed"
 
 export CARGO_TARGET_DIR="$target"
 # The crate is outside the workspace, so .ci/run's fmt and clippy steps do not see it.
 cargo fmt --manifest-path crates/illum-py/Cargo.toml -- --check
-cargo clippy --quiet --manifest-path crates/illum-py/Cargo.toml --release -- -D warnings
-lap "fmt and clippy done"
 "$work/venv/bin/maturin" build --release -m crates/illum-py/Cargo.toml -i "$py" \
   -o "$work/wheels" 2>&1 | grep -v '^ *Compiling ' || true
 wheel=$(find "$work/wheels" -name 'illum-*-cp39-abi3-*.whl' | head -n 1)
@@ -57,6 +58,13 @@ wheel=$(find "$work/wheels" -name 'illum-*-cp39-abi3-*.whl' | head -n 1)
 echo "python: built $(basename "$wheel")"
 "$py" -m pip install -q "$wheel"
 lap "wheel built and installed"
+# Clippy after the build, seeing the interpreter configuration maturin wrote (abi3: the same
+# for every CPython): pyo3's build scripts re-run when PYO3_CONFIG_FILE changes, and a clippy
+# without it would make the next build compile pyo3, numpy and the extension again.
+config=$(ls -t "$target"/maturin/pyo3-config-*.txt | head -n 1)
+PYO3_CONFIG_FILE="$config" cargo clippy --quiet --manifest-path crates/illum-py/Cargo.toml \
+  --release --all-targets -- -D warnings
+lap "clippy done"
 
 cargo build --release --quiet --bin illum
 ILLUM="$target/release/illum" "$py" -m pytest crates/illum-py/tests -q -p no:cacheprovider
@@ -66,4 +74,5 @@ lap "pytest done"
 "$py" -m pip install -q --force-reinstall --no-deps ./crates/illum-py
 "$py" -c 'import illum; i = illum.render(illum.Scene.phong_grid()); assert abs(float(i[270, 480, 0]) - 0.487281) < 1e-6'
 lap "pip install ./crates/illum-py done"
+if [ "${KEEP:-}" != 1 ]; then rm -rf "$work"; fi
 echo "python: ok in $(($(date +%s) - start)) s"

@@ -2,6 +2,7 @@
 
 import os
 import pathlib
+import shutil
 import subprocess
 import sys
 
@@ -20,6 +21,10 @@ def test_the_stubs_match_the_extension(tmp_path):
 
 
 def test_the_package_type_checks(tmp_path):
+    # The installed package's sources and stubs, checked as a folder of their own: mypy given
+    # a folder inside site-packages takes site-packages for a source root, whose modules then
+    # shadow the libraries'.
     package = pathlib.Path(illum.__file__).parent
-    out = run(tmp_path, "mypy", "--ignore-missing-imports", str(package))
+    shutil.copytree(package, tmp_path / "illum", ignore=shutil.ignore_patterns("*.so", "*.pyd"))
+    out = run(tmp_path, "mypy", "--ignore-missing-imports", "illum")
     assert out.returncode == 0, out.stdout + out.stderr
