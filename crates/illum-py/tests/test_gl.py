@@ -50,3 +50,14 @@ def test_the_same_as_illum_shade(cli):
     both = {"cases": [PORT, dict(PORT, name="again")]}
     assert illum.gl.shade(both) == json.loads(cli("shade", input=json.dumps(both)).stdout)
     assert illum.gl.shade(json.dumps(PORT)) == illum.gl.shade(PORT)
+
+
+def test_the_extended_states_are_illum_shades(root, cli):
+    # The whole schema (glColorMaterial, a modelview with GL_NORMALIZE or GL_RESCALE_NORMAL,
+    # separate specular...) goes through the same reader: the committed cases the shader
+    # tests use give, from Python, what `illum shade` prints.
+    text = (root / "tests" / "fixtures" / "shader" / "cases-extended.json").read_text()
+    assert "color_material" in text and "modelview" in text
+    run = cli("shade", input=text)
+    assert run.returncode == 0, run.stderr
+    assert illum.gl.shade(text) == json.loads(run.stdout)
