@@ -51,3 +51,25 @@ def test_explain_in_the_panel():
     lab.controls["x"].value, lab.controls["y"].value = 256, 144
     lab.controls["explain"].click()
     assert "pixel (256, 144)" in lab.explanation.value and "N·L" in lab.explanation.value
+
+
+def test_every_material_then_one_then_every_again():
+    # The overrides apply in the order they were last made: k_s for every material, then one
+    # material's, then every material's again, which replaces that one's too.
+    scene = illum.Scene.phong_grid()
+    lab = illum.widgets.lab(scene, width=96, height=54)
+    c = lab.controls
+    c["ks"].value = 0.3
+    c["material"].value = "ks2_n4"
+    c["ks"].value = 0.9
+    assert list(lab.state) == ["material.*.ks", "material.ks2_n4.ks"]
+    assert "ks = 0.9" in lab.scene().to_toml().split("[material.ks2_n4]")[1].split("[")[0]
+    c["material"].value = "(every material)"
+    c["ks"].value = 0.5
+    assert list(lab.state) == ["material.ks2_n4.ks", "material.*.ks"]
+    text = lab.scene().to_toml()
+    assert text.count("ks = 0.5") == 15 and "ks = 0.9" not in text
+    expected = scene.copy()
+    for key, value in [("image.width", 96), ("image.height", 54), ("material.*.ks", 0.5)]:
+        expected.set(key, value)
+    np.testing.assert_array_equal(pixels(lab.image.value), illum.to_rgb8(illum.render(expected)))
