@@ -630,11 +630,22 @@ mod tests {
 
     #[test]
     fn key_segment_reads_back_as_one_name() {
-        for name in ["white", "spot.obj#skin", "a b", "say \"hi\"", "it's", "", "x-1_2"] {
+        for name in [
+            "white",
+            "spot.obj#skin",
+            "a b",
+            "say \"hi\"",
+            "it's",
+            "",
+            "x-1_2",
+        ] {
             let path = parse_path(&format!("material.{}.n", key_segment(name))).unwrap();
             match &path[..] {
                 [Segment::Name(m), Segment::Name(got), Segment::Name(n)] => {
-                    assert_eq!((m.as_str(), got.as_str(), n.as_str()), ("material", name, "n"));
+                    assert_eq!(
+                        (m.as_str(), got.as_str(), n.as_str()),
+                        ("material", name, "n")
+                    );
                 }
                 other => panic!("{name:?} → {other:?}"),
             }
