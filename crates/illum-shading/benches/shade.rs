@@ -215,6 +215,9 @@ mod floor {
     }
 
     /// `1/√x` to within 3 ulps: `rsqrt` and one Newton step.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and FMA (only `kernel`, behind `shade`'s checks, calls it).
     #[inline(always)]
     unsafe fn rsqrt_nr(x: __m256) -> __m256 {
         let r = _mm256_rsqrt_ps(x);
@@ -226,6 +229,10 @@ mod floor {
         )
     }
 
+    /// `a·b` lane by lane, fused.
+    ///
+    /// # Safety
+    /// As [`rsqrt_nr`].
     #[inline(always)]
     unsafe fn dot(a: [__m256; 3], b: [__m256; 3]) -> __m256 {
         _mm256_fmadd_ps(
@@ -235,6 +242,11 @@ mod floor {
         )
     }
 
+    /// The hand-written floor: the equation for `range`, eight points a step.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and FMA, `range` must lie inside `src` in steps of eight and
+    /// each of `out` must be `range.len()` long: what `shade` asserts before calling it.
     #[target_feature(enable = "avx2,fma")]
     unsafe fn kernel<const POINT: bool, const BLINN: bool>(
         s: &Setup,
