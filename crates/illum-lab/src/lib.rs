@@ -28,9 +28,11 @@
 
 #![deny(missing_docs)]
 
+mod access;
 mod catalog;
 mod frame;
 pub mod request;
+pub mod server;
 #[cfg(test)]
 mod tests;
 
@@ -44,6 +46,7 @@ use catalog::Catalog;
 use frame::{Frame, HitCache};
 use request::{ExplainRequest, LabRequest, Rejection};
 use serde::Deserialize;
+use server::{CancelOnDrop, Turns};
 use std::collections::HashMap;
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::path::PathBuf;
@@ -122,9 +125,10 @@ pub fn serve(options: &LabOptions) -> Result<(), LabError> {
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_io()
+        .enable_time()
         .build()
         .map_err(|e| failed(format!("cannot start the server: {e}")))?;
-    runtime.block_on(async move {
+    let served = runtime.block_on(async move {
         let listener = tokio::net::TcpListener::bind(addr).await.map_err(|e| {
             let hint = if e.kind() == std::io::ErrorKind::AddrInUse {
                 " (another program has the port: choose one with --port, or --port 0 for any free one)"
@@ -136,20 +140,39 @@ pub fn serve(options: &LabOptions) -> Result<(), LabError> {
         let bound = listener
             .local_addr()
             .map_err(|e| failed(format!("cannot listen on {addr}: {e}")))?;
-        println!("illum lab: http://{bound}/");
+        let access = access::Access::new(bound, options.address, options.listen_any);
+        match access.token() {
+            Some(token) => println!("illum lab: http://{bound}/?token={token}"),
+            None => println!("illum lab: http://{bound}/"),
+        }
         if !options.quiet {
             eprintln!(
                 "illum lab: serving {} scenes; Ctrl-C to stop",
                 app.catalog.len()
             );
         }
-        axum::serve(listener, router(app))
-            .with_graceful_shutdown(async {
-                let _ = tokio::signal::ctrl_c().await;
-            })
-            .await
-            .map_err(|e| failed(format!("the server stopped: {e}")))
-    })
+        server::run(listener, app_router(app, access), stop_signal()).await;
+        Ok(())
+    });
+    // Renders still running were cancelled as their requests were dropped; give them a moment.
+    runtime.shutdown_timeout(std::time::Duration::from_secs(1));
+    served
+}
+
+/// Ctrl-C or SIGTERM.
+async fn stop_signal() {
+    #[cfg(unix)]
+    {
+        use tokio::signal::unix::{signal, SignalKind};
+        if let Ok(mut term) = signal(SignalKind::terminate()) {
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => {}
+                _ = term.recv() => {}
+            }
+            return;
+        }
+    }
+    let _ = tokio::signal::ctrl_c().await;
 }
 
 /// Where to listen: loopback unless `listen_any` says otherwise.
@@ -177,6 +200,8 @@ struct Lab {
     hits: HitCache,
     /// The cancel flag of each page's render in flight, by the page's `x-lab-client` id.
     in_flight: Mutex<HashMap<String, Arc<AtomicBool>>>,
+    /// Turns to render: a few at once, a bounded line behind them.
+    turns: Turns,
 }
 
 impl Lab {
@@ -185,6 +210,7 @@ impl Lab {
             catalog,
             hits: HitCache::default(),
             in_flight: Mutex::new(HashMap::new()),
+            turns: Turns::default(),
         })
     }
 
@@ -208,6 +234,15 @@ impl Lab {
             }
         }
     }
+}
+
+/// The router behind its guard: only requests that name the lab (and carry its token, when it
+/// has one) reach it.
+fn app_router(lab: Arc<Lab>, access: access::Access) -> Router {
+    router(lab).layer(axum::middleware::from_fn_with_state(
+        Arc::new(access),
+        access::guard,
+    ))
 }
 
 /// The router: the page and its API.
@@ -276,9 +311,33 @@ async fn read_body(headers: &HeaderMap, body: Body) -> Result<axum::body::Bytes,
     if declared.is_some_and(|n| n > request::MAX_BODY as u64) {
         return Err(too_large());
     }
-    axum::body::to_bytes(body, request::MAX_BODY)
-        .await
-        .map_err(|_| too_large())
+    match tokio::time::timeout(
+        server::BODY_TIMEOUT,
+        axum::body::to_bytes(body, request::MAX_BODY),
+    )
+    .await
+    {
+        Ok(read) => read.map_err(|_| too_large()),
+        Err(_) => Err(Rejection {
+            status: StatusCode::REQUEST_TIMEOUT,
+            message: format!(
+                "the request body did not arrive within {} s",
+                server::BODY_TIMEOUT.as_secs()
+            ),
+        }),
+    }
+}
+
+/// A turn to render, or `503` when too many are waiting already.
+async fn take_turn(lab: &Lab) -> Result<server::Turn, Rejection> {
+    lab.turns.take().await.ok_or_else(|| Rejection {
+        status: StatusCode::SERVICE_UNAVAILABLE,
+        message: format!(
+            "the lab is busy ({} renders running, {} waiting): try again",
+            server::MAX_RENDERS,
+            server::MAX_WAITING
+        ),
+    })
 }
 
 /// The page's id, from `x-lab-client` (ignored unless short and printable).
@@ -322,15 +381,21 @@ async fn render_inner(
     let start = Instant::now();
     let bytes = read_body(headers, body).await?;
     let req = LabRequest::parse(&bytes)?;
+    let turn = take_turn(lab).await?;
     let base = lab.catalog.get(&req.scene).await?;
     let scene = req.apply(&base)?;
     let checked = start.elapsed();
     let client = client_of(headers);
     let cancel = lab.start(client.as_deref());
+    // If this request is dropped (its client went away), the render stops.
+    let _abandoned = CancelOnDrop(cancel.clone());
     let worker = {
         let lab = lab.clone();
         let cancel = cancel.clone();
-        tokio::task::spawn_blocking(move || lab.hits.render(&base.scene, &scene, &cancel, png))
+        tokio::task::spawn_blocking(move || {
+            let _turn = turn;
+            lab.hits.render(&base.scene, &scene, &cancel, png)
+        })
     };
     let result = worker.await;
     lab.finish(client.as_deref(), &cancel);
@@ -404,6 +469,7 @@ async fn explain(
     let result = async {
         let bytes = read_body(&headers, body).await?;
         let req = ExplainRequest::parse(&bytes)?;
+        let turn = take_turn(&lab).await?;
         let base = lab.catalog.get(&req.state.scene).await?;
         let scene = req.state.apply(&base)?;
         let (w, h) = (scene.image.width, scene.image.height);
@@ -414,12 +480,15 @@ async fn explain(
             )));
         }
         let (x, y) = (req.x, req.y);
-        tokio::task::spawn_blocking(move || illum::teach::explain::explain(&scene, x, y))
-            .await
-            .map_err(|e| Rejection {
-                status: StatusCode::INTERNAL_SERVER_ERROR,
-                message: format!("explain failed: {e}"),
-            })
+        tokio::task::spawn_blocking(move || {
+            let _turn = turn;
+            illum::teach::explain::explain(&scene, x, y)
+        })
+        .await
+        .map_err(|e| Rejection {
+            status: StatusCode::INTERNAL_SERVER_ERROR,
+            message: format!("explain failed: {e}"),
+        })
     }
     .await;
     match result {

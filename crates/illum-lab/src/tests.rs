@@ -678,3 +678,106 @@ async fn every_scene_of_the_picker_renders_and_explains() {
         assert_eq!(status, StatusCode::OK, "{id}");
     }
 }
+
+/// A lab served by [`server::run`] on a loopback port of its own, behind its guard.
+async fn real_lab() -> (SocketAddr, tokio::task::JoinHandle<()>, Arc<Lab>) {
+    let lab = lab();
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let addr = listener.local_addr().unwrap();
+    let app = app_router(lab.clone(), access::Access::new(addr, None, false));
+    let server = tokio::spawn(server::run(listener, app, std::future::pending()));
+    (addr, server, lab)
+}
+
+/// Send raw HTTP/1.1 and read the whole answer (the server closes: `connection: close`).
+async fn raw(addr: SocketAddr, request: String) -> String {
+    tokio::task::spawn_blocking(move || {
+        use std::io::{Read, Write};
+        let mut stream = std::net::TcpStream::connect(addr).unwrap();
+        stream.write_all(request.as_bytes()).unwrap();
+        let mut answer = Vec::new();
+        let _ = stream.read_to_end(&mut answer);
+        String::from_utf8_lossy(&answer).into_owned()
+    })
+    .await
+    .unwrap()
+}
+
+fn render_request(host: &str, origin: Option<&str>, body: &str) -> String {
+    let origin = origin.map_or(String::new(), |o| format!("origin: {o}\r\n"));
+    format!(
+        "POST /api/render HTTP/1.1\r\nhost: {host}\r\n{origin}content-length: {}\r\nconnection: close\r\n\r\n{body}",
+        body.len()
+    )
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn issue_24_a_foreign_origin_or_host_gets_403() {
+    let (addr, server, _) = real_lab().await;
+    let body = json!({"scene": PHONG_GRID, "image": {"width": 8, "height": 8}}).to_string();
+    let own = addr.to_string();
+    let local = format!("localhost:{}", addr.port());
+    for (host, origin, status) in [
+        (own.as_str(), None, "200"),
+        (own.as_str(), Some(format!("http://{own}")), "200"),
+        (local.as_str(), Some(format!("http://{local}")), "200"),
+        (own.as_str(), Some("http://evil.example".to_owned()), "403"),
+        ("evil.example", None, "403"),
+        (
+            "evil.example",
+            Some("http://evil.example".to_owned()),
+            "403",
+        ),
+    ] {
+        let answer = raw(addr, render_request(host, origin.as_deref(), &body)).await;
+        assert!(
+            answer.starts_with(&format!("HTTP/1.1 {status}")),
+            "Host {host}, Origin {origin:?}: {}",
+            &answer[..answer.len().min(300)]
+        );
+    }
+    // The page and the API alike.
+    let answer = raw(
+        addr,
+        "GET / HTTP/1.1\r\nhost: evil.example\r\nconnection: close\r\n\r\n".into(),
+    )
+    .await;
+    assert!(answer.starts_with("HTTP/1.1 403"), "{answer}");
+    assert!(answer.contains("does not name this lab"), "{answer}");
+    server.abort();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn issue_24_an_abandoned_render_is_cancelled() {
+    let (addr, server, lab) = real_lab().await;
+    // Heavy requests whose clients go away at once: their renders must stop, which gives the
+    // turns back.
+    let heavy = json!({"scene": "scenes/glass-sphere.toml",
+                       "image": {"width": 1024, "height": 1024},
+                       "shading": {"max_depth": 8}})
+    .to_string();
+    let request = render_request(&addr.to_string(), None, &heavy);
+    for _ in 0..server::MAX_RENDERS {
+        let request = request.clone();
+        tokio::task::spawn_blocking(move || {
+            use std::io::Write;
+            let mut stream = std::net::TcpStream::connect(addr).unwrap();
+            stream.write_all(request.as_bytes()).unwrap();
+            std::thread::sleep(std::time::Duration::from_millis(100));
+        })
+        .await
+        .unwrap();
+    }
+    let start = Instant::now();
+    while lab.turns.available() < server::MAX_RENDERS {
+        assert!(
+            start.elapsed() < std::time::Duration::from_secs(5),
+            "the abandoned renders still run after 5 s"
+        );
+        tokio::time::sleep(std::time::Duration::from_millis(10)).await;
+    }
+    let small = json!({"scene": PHONG_GRID, "image": {"width": 8, "height": 8}}).to_string();
+    let answer = raw(addr, render_request(&addr.to_string(), None, &small)).await;
+    assert!(answer.starts_with("HTTP/1.1 200"), "{answer}");
+    server.abort();
+}
