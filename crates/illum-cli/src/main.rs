@@ -263,15 +263,25 @@ fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
             obj_scene_from_text(path, &text)?
         }
         Some(path) => {
+            // Read once, within the limits (a FIFO or /dev/zero is refused), checked before the
+            // dump is written.
+            let limits = illum::Limits::cli();
+            let text = illum::limits::read_scene_text(path, &limits).map_err(|e| {
+                Failure::bad_input(miette::miette!("{}: cannot read: {e}", path.display()))
+            })?;
+            let base = path
+                .parent()
+                .filter(|d| !d.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            let scene =
+                Scene::from_toml_with_limits(&path.display().to_string(), &text, base, &limits)
+                    .map_err(Failure::bad_input)?;
             if let Some(dump) = &args.dump_scene {
-                let text = std::fs::read(path).map_err(|e| {
-                    Failure::bad_input(miette::miette!("{}: cannot read: {e}", path.display()))
-                })?;
-                write_atomically(dump, &text).map_err(|e| {
+                write_atomically(dump, text.as_bytes()).map_err(|e| {
                     Failure::failed(miette::miette!("{}: cannot write: {e}", dump.display()))
                 })?;
             }
-            Scene::load(path).map_err(Failure::bad_input)?
+            scene
         }
         None => {
             if let Some(dump) = &args.dump_scene {

@@ -3,7 +3,9 @@
 //! parallel) can spread it over machines. See docs/scale-out.md.
 
 use crate::{is_obj, obj_scene_text, with_progress, Failure, ObjArgs, RenderArgs};
-use illum::film::{encode_png, merge_files, sidecar_path, write_atomically, ApngWriter, PartInfo};
+use illum::film::{
+    encode_png, merge_files, sidecar_path, write_atomically, write_output, ApngWriter, PartInfo,
+};
 use illum::render::{render_region, Region};
 use illum::scene::{load_with_overrides, Overridden, Override, Sweep, SweepScale, PHONG_GRID_TOML};
 use illum::{render_with, Scene};
@@ -198,8 +200,14 @@ pub fn render_scaled(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
         .transpose()?;
     let source = scene_source(args.scene.as_deref(), args.obj, quiet)?;
     let compression = crate::compression_of(args.compression);
-    // One unit of work: frame `frame` of the sweep (or the one image), the region or all of it.
-    let job = |frame: Option<u32>| -> Result<Rendered, Failure> {
+    if args.output == Path::new("-") && (sweep.is_some() || region.is_some()) {
+        return Err(bad(
+            "-o -: a sweep or a region writes files named after -o: expected a file name".into(),
+        ));
+    }
+    // A frame's scene: the overrides and the frame's value applied, checked, the options on it
+    // and the region inside it.
+    let prepare = |frame: Option<u32>| -> Result<(Scene, String, Region), Failure> {
         let mut all = overrides.clone();
         if let (Some(sw), Some(i)) = (&sweep, frame) {
             all.push(Override::new(&sw.key, sw.value(i)).map_err(Failure::bad_input)?);
@@ -207,16 +215,28 @@ pub fn render_scaled(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
         let Overridden { mut scene, text } =
             load_with_overrides(&source.label, &source.text, &source.base, &all)
                 .map_err(Failure::bad_input)?;
-        if frame.is_none() {
-            if let Some(dump) = &args.dump_scene {
-                write_file(dump, text.as_bytes())?;
-            }
-        }
         crate::apply_options(args, &mut scene)?;
         let (w, h) = (scene.image.width, scene.image.height);
         let r = region.unwrap_or(Region::full(w, h));
         r.check_inside(w, h)
             .map_err(|m| bad(format!("--region {m}")))?;
+        Ok((scene, text, r))
+    };
+    // Every frame is checked before any is rendered or written: a bad frame 7 leaves no
+    // frames 0 to 6 behind.
+    if frames.len() > 1 {
+        for &frame in &frames {
+            prepare(frame)?;
+        }
+    }
+    // One unit of work: frame `frame` of the sweep (or the one image), the region or all of it.
+    let job = |frame: Option<u32>| -> Result<Rendered, Failure> {
+        let (scene, text, r) = prepare(frame)?;
+        if frame.is_none() {
+            if let Some(dump) = &args.dump_scene {
+                write_file(dump, text.as_bytes())?;
+            }
+        }
         let start = Instant::now();
         let film = with_progress(r.height(), quiet, |options| {
             if region.is_some() {
@@ -331,7 +351,7 @@ struct Rendered {
 }
 
 fn write_file(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
-    write_atomically(path, bytes)
+    write_output(path, bytes)
         .map_err(|e| Failure::failed(miette::miette!("{}: cannot write: {e}", path.display())))
 }
 

@@ -1,7 +1,7 @@
 //! `illum shade`: OpenGL fixed-function lighting for JSON cases, printed as JSON.
 
 use crate::Failure;
-use std::io::{Read, Write};
+use std::io::Write;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -18,10 +18,12 @@ pub(crate) fn shade_command(args: &ShadeArgs) -> Result<(), Failure> {
         None => ("<stdin>".to_owned(), read_stdin()?),
         Some(p) if p.as_os_str() == "-" => ("<stdin>".to_owned(), read_stdin()?),
         Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| {
-                Failure::bad_input(miette::miette!("{}: cannot read: {e}", p.display()))
-            })?;
-            (p.display().to_string(), text)
+            let limits = illum::Limits::cli();
+            let bytes = illum::limits::read_limited(p, limits.max_scene_bytes, "a cases file", &limits)
+                .map_err(|e| {
+                    Failure::bad_input(miette::miette!("{}: cannot read: {e}", p.display()))
+                })?;
+            (p.display().to_string(), utf8(&p.display().to_string(), bytes)?)
         }
     };
     let out = illum::gl::shade_json(&text)
@@ -33,10 +35,25 @@ pub(crate) fn shade_command(args: &ShadeArgs) -> Result<(), Failure> {
         .map_err(|e| Failure::failed(miette::miette!("cannot write the output: {e}")))
 }
 
+/// Standard input, within the size a cases file may have (`< /dev/zero` is an error once it
+/// passes it, not a read until memory runs out).
 fn read_stdin() -> Result<String, Failure> {
-    let mut text = String::new();
-    std::io::stdin()
-        .read_to_string(&mut text)
-        .map_err(|e| Failure::bad_input(miette::miette!("<stdin>: cannot read: {e}")))?;
-    Ok(text)
+    let limits = illum::Limits::cli();
+    let bytes = illum::limits::read_limited_from(
+        std::io::stdin().lock(),
+        limits.max_scene_bytes,
+        "the cases",
+        &limits,
+    )
+    .map_err(|e| Failure::bad_input(miette::miette!("<stdin>: cannot read: {e}")))?;
+    utf8("<stdin>", bytes)
+}
+
+fn utf8(source: &str, bytes: Vec<u8>) -> Result<String, Failure> {
+    String::from_utf8(bytes).map_err(|e| {
+        Failure::bad_input(miette::miette!(
+            "{source}: not UTF-8 text (byte {} is not valid UTF-8): expected JSON",
+            e.utf8_error().valid_up_to() + 1
+        ))
+    })
 }

@@ -96,7 +96,8 @@ pub(crate) fn shader_command(args: &ShaderArgs) -> Result<(), Failure> {
                 "--geometry: a GL state has no geometry; it is for scene files (.toml)"
             )));
         }
-        let text = std::fs::read_to_string(&args.input)
+        let limits = illum::Limits::cli();
+        let text = illum::limits::read_scene_text(&args.input, &limits)
             .map_err(|e| Failure::bad_input(miette::miette!("{source}: cannot read: {e}")))?;
         state_files(&source, &text, &options)?
     };

@@ -73,8 +73,9 @@ pub fn exit_code() -> u8 {
     }
 }
 
-/// [`illum::film::write_atomically`], unless a signal has already asked to stop: a render
-/// that finished just as Ctrl-C came in is not written.
+/// [`illum::film::write_output`] (atomic for a file, straight through for `-` and devices),
+/// unless a signal has already asked to stop: a render that finished just as Ctrl-C came in is
+/// not written.
 ///
 /// # Errors
 /// [`std::io::ErrorKind::Interrupted`] after a signal, or the write's own error.
@@ -85,5 +86,5 @@ pub fn write_unless_interrupted(path: &std::path::Path, bytes: &[u8]) -> std::io
             "interrupted before writing",
         ));
     }
-    illum::film::write_atomically(path, bytes)
+    illum::film::write_output(path, bytes)
 }

@@ -1,7 +1,7 @@
 //! The teaching commands: `illum figure`, `illum explain`, and `illum render --passes`.
 
 use crate::{Failure, ModelArg};
-use illum::film::{encode_exr, encode_png, write_atomically, Compression, Film};
+use illum::film::{encode_exr, encode_png, write_output, Compression, Film};
 use illum::teach::passes::{render_passes, Pass};
 use illum::{RenderOptions, Scene};
 use std::path::{Path, PathBuf};
@@ -126,20 +126,27 @@ pub fn explain_command(args: &ExplainArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Parse `--passes` names.
+/// Parse `--passes` names; a pass named twice is an error (its file and its EXR layer would
+/// be written twice).
 pub fn parse_passes(names: &[String]) -> Result<Vec<Pass>, Failure> {
-    names
-        .iter()
-        .map(|n| {
-            Pass::from_name(n.trim()).ok_or_else(|| {
-                let all: Vec<&str> = Pass::ALL.iter().map(|p| p.name()).collect();
-                Failure::bad_input(miette::miette!(
-                    "--passes: no pass is called `{n}`: expected some of {}",
-                    all.join(", ")
-                ))
-            })
-        })
-        .collect()
+    let mut passes: Vec<Pass> = Vec::new();
+    for n in names {
+        let pass = Pass::from_name(n.trim()).ok_or_else(|| {
+            let all: Vec<&str> = Pass::ALL.iter().map(|p| p.name()).collect();
+            Failure::bad_input(miette::miette!(
+                "--passes: no pass is called `{n}`: expected some of {}",
+                all.join(", ")
+            ))
+        })?;
+        if passes.contains(&pass) {
+            return Err(Failure::bad_input(miette::miette!(
+                "--passes: `{}` is named twice: expected each pass once",
+                pass.name()
+            )));
+        }
+        passes.push(pass);
+    }
+    Ok(passes)
 }
 
 /// Render `scene` with `passes`: the beauty image at `out`, each pass as `OUT-NAME.png`, and
@@ -151,12 +158,17 @@ pub fn render_with_passes(
     compression: Compression,
     options: &RenderOptions,
 ) -> Result<Vec<PathBuf>, Failure> {
+    if out == Path::new("-") {
+        return Err(Failure::bad_input(miette::miette!(
+            "-o -: --passes writes several files named after -o: expected a file name"
+        )));
+    }
     let result = render_passes(scene, passes, options).map_err(Failure::failed)?;
-    let mut written = Vec::new();
+    // Everything is encoded before anything is written, so a failure leaves no part behind.
+    let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
     let png =
         encode_png(&result.beauty, scene.image.encoding, compression).map_err(Failure::failed)?;
-    write(out, &png)?;
-    written.push(out.to_owned());
+    files.push((out.to_owned(), png));
     let stem = out
         .file_stem()
         .map_or("illum".into(), |s| s.to_string_lossy().into_owned());
@@ -164,16 +176,19 @@ pub fn render_with_passes(
         let path = out.with_file_name(format!("{stem}-{}.png", pass.name()));
         let shown = displayable(*pass, film);
         let png = encode_png(&shown, scene.image.encoding, compression).map_err(Failure::failed)?;
-        write(&path, &png)?;
-        written.push(path);
+        files.push((path, png));
     }
     let mut layers: Vec<(&str, &Film)> = vec![("beauty", &result.beauty)];
     layers.extend(result.passes.iter().map(|(p, f)| (p.name(), f)));
     let exr = encode_exr(&layers).map_err(|e| Failure::failed(miette::miette!("{e}")))?;
-    let exr_path = out.with_extension("exr");
-    write(&exr_path, &exr)?;
-    written.push(exr_path);
-    Ok(written)
+    files.push((out.with_extension("exr"), exr));
+    for (path, bytes) in &files {
+        if crate::signals::interrupted() {
+            return Err(Failure::failed(miette::miette!("interrupted before writing")));
+        }
+        write(path, bytes)?;
+    }
+    Ok(files.into_iter().map(|(p, _)| p).collect())
 }
 
 /// A pass as a picture: colours as they are, normals mapped from [−1, 1] to [0, 1], depth
@@ -202,6 +217,6 @@ fn displayable(pass: Pass, film: &Film) -> Film {
 }
 
 fn write(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
-    write_atomically(path, bytes)
+    write_output(path, bytes)
         .map_err(|e| Failure::failed(miette::miette!("{}: cannot write: {e}", path.display())))
 }

@@ -215,7 +215,7 @@ impl Catalog {
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default();
-            let caption = std::fs::read_to_string(&path)
+            let caption = illum::limits::read_scene_text(&path, &illum::Limits::cli())
                 .map(|t| leading_comment(&t))
                 .unwrap_or_default();
             entries.push((

@@ -321,7 +321,7 @@ impl LabRequest {
                     // The validator names the key in its messages, but for TOML's own (a wrong
                     // type), which point at it: name it from the place pointed at.
                     SceneError::Invalid(inv) if inv.message.starts_with('`') => inv.message,
-                    SceneError::Invalid(inv) => match key_at(&text, inv.at.offset()) {
+                    SceneError::Invalid(inv) => match key_at(&text, inv.location.span.start) {
                         Some(key) => format!("`{key}`: {}", inv.message),
                         None => inv.message,
                     },

@@ -20,9 +20,9 @@
 //! );
 //! ```
 //!
-//! A file is read through [`read_limited`], which stops at the limit even when the file grows
-//! while it is read or is not a regular file (`/dev/zero`), so memory stays bounded by the
-//! limit.
+//! A file is read through [`read_limited`], which reads regular files only (a FIFO would block
+//! and ignore signals, `/dev/zero` never end) and stops at the limit even when the file grows
+//! while it is read, so memory stays bounded by the limit.
 
 use std::io::Read;
 use std::path::Path;
@@ -152,44 +152,110 @@ pub fn human_bytes(n: u64) -> String {
     }
 }
 
-/// Read at most `max` bytes of `path`: the whole file, or an error of kind
-/// [`std::io::ErrorKind::FileTooLarge`] whose text says how large the file is (when the file
-/// system knows) and what the limit is. `what` names the kind of file in that text ("a scene
-/// file", "an OBJ file"). Never reads more than `max + 1` bytes.
+/// Open `path` for reading if it is a regular file (after symbolic links): a FIFO, socket or
+/// device is refused before it is opened, since opening a FIFO blocks until a writer comes
+/// (and a blocked `open` does not see Ctrl-C's flag) and a device such as `/dev/zero` never
+/// ends. The error, of kind [`std::io::ErrorKind::InvalidInput`], says what the path is.
 ///
 /// # Errors
-/// The file cannot be opened or read, or it is larger than `max`.
+/// The path cannot be examined or opened, or it is not a regular file.
+pub fn open_regular(path: &Path) -> std::io::Result<std::fs::File> {
+    let not_regular = |m: &std::fs::Metadata| {
+        let kind = file_kind(m);
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("it is {kind}, not a regular file: expected a file on disk"),
+        )
+    };
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(not_regular(&meta));
+    }
+    let file = std::fs::File::open(path)?;
+    // The path may have been replaced between the two looks: check what was opened.
+    let meta = file.metadata()?;
+    if !meta.is_file() {
+        return Err(not_regular(&meta));
+    }
+    Ok(file)
+}
+
+/// What a file that is not a regular file is, for a message.
+fn file_kind(m: &std::fs::Metadata) -> &'static str {
+    let t = m.file_type();
+    if t.is_dir() {
+        return "a directory";
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a FIFO (named pipe)";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+        if t.is_char_device() || t.is_block_device() {
+            return "a device";
+        }
+    }
+    "not a file"
+}
+
+/// Read at most `max` bytes of `path`, a regular file ([`open_regular`]): the whole file, or
+/// an error of kind [`std::io::ErrorKind::FileTooLarge`] whose text says how large the file is
+/// and what the limit is. `what` names the kind of file in that text ("a scene file", "an OBJ
+/// file"). Never reads more than `max + 1` bytes, even from a file that grows meanwhile.
+///
+/// # Errors
+/// The file cannot be opened or read, is not a regular file, or is larger than `max`.
 pub fn read_limited(
     path: &Path,
     max: u64,
     what: &str,
     limits: &Limits,
 ) -> std::io::Result<Vec<u8>> {
-    let file = std::fs::File::open(path)?;
-    let too_large = |size: Option<u64>| {
-        let size = size.map_or_else(
-            || "larger than".to_owned(),
-            |s| format!("{}, more than", human_bytes(s)),
-        );
-        std::io::Error::new(
-            std::io::ErrorKind::FileTooLarge,
-            format!(
-                "the file is {size} the {} allowed for {what} {}",
-                human_bytes(max),
-                limits.which()
-            ),
-        )
-    };
-    let meta = file.metadata()?;
-    if meta.is_file() && meta.len() > max {
-        return Err(too_large(Some(meta.len())));
+    let file = open_regular(path)?;
+    let size = file.metadata()?.len();
+    if size > max {
+        return Err(too_large_error(Some(size), max, what, limits));
     }
+    read_limited_from(file, max, what, limits)
+}
+
+/// [`read_limited`] for a stream already open (standard input, say): at most `max + 1` bytes
+/// are read, so an endless one (`< /dev/zero`) is an error once it passes `max`.
+///
+/// # Errors
+/// The stream cannot be read, or holds more than `max` bytes.
+pub fn read_limited_from(
+    file: impl Read,
+    max: u64,
+    what: &str,
+    limits: &Limits,
+) -> std::io::Result<Vec<u8>> {
     let mut bytes = Vec::new();
     file.take(max.saturating_add(1)).read_to_end(&mut bytes)?;
     if bytes.len() as u64 > max {
-        return Err(too_large(None));
+        return Err(too_large_error(None, max, what, limits));
     }
     Ok(bytes)
+}
+
+/// The error of a file over its limit: its size if known, the limit and which.
+fn too_large_error(size: Option<u64>, max: u64, what: &str, limits: &Limits) -> std::io::Error {
+    let size = size.map_or_else(
+        || "larger than".to_owned(),
+        |s| format!("{}, more than", human_bytes(s)),
+    );
+    std::io::Error::new(
+        std::io::ErrorKind::FileTooLarge,
+        format!(
+            "the file is {size} the {} allowed for {what} {}",
+            human_bytes(max),
+            limits.which()
+        ),
+    )
 }
 
 /// A scene file's text, read within `limits.max_scene_bytes`; text that is not UTF-8 is an
@@ -254,16 +320,47 @@ mod tests {
     }
 
     #[test]
-    fn read_limited_stops_at_the_limit_on_an_endless_file() {
+    fn read_limited_stops_at_the_limit_on_an_endless_stream() {
         let path = Path::new("/dev/zero");
         if !path.exists() {
             return;
         }
-        let e = read_limited(path, 1000, "a scene file", &Limits::lab()).unwrap_err();
+        let zero = std::fs::File::open(path).unwrap();
+        let e = read_limited_from(zero, 1000, "a scene file", &Limits::lab()).unwrap_err();
         assert_eq!(e.kind(), std::io::ErrorKind::FileTooLarge);
         assert_eq!(
             e.to_string(),
             "the file is larger than the 1000 bytes allowed for a scene file (the lab limit)"
         );
+    }
+
+    #[test]
+    fn issue_24_dev_zero_and_fifos_are_refused_not_read() {
+        let zero = Path::new("/dev/zero");
+        if zero.exists() {
+            let e = read_limited(zero, 1 << 40, "a scene file", &Limits::cli()).unwrap_err();
+            assert_eq!(e.kind(), std::io::ErrorKind::InvalidInput);
+            assert_eq!(
+                e.to_string(),
+                "it is a device, not a regular file: expected a file on disk"
+            );
+        }
+        #[cfg(unix)]
+        {
+            // A FIFO with no writer: opening it would block for ever.
+            let fifo = std::env::temp_dir().join(format!("illum-fifo-{}", std::process::id()));
+            let _ = std::fs::remove_file(&fifo);
+            if std::process::Command::new("mkfifo").arg(&fifo).status().is_ok_and(|s| s.success()) {
+                let e = read_limited(&fifo, 1000, "a scene file", &Limits::cli()).unwrap_err();
+                assert_eq!(
+                    e.to_string(),
+                    "it is a FIFO (named pipe), not a regular file: expected a file on disk"
+                );
+                std::fs::remove_file(&fifo).unwrap();
+            }
+        }
+        let dir = std::env::temp_dir();
+        let e = read_limited(&dir, 1000, "a scene file", &Limits::cli()).unwrap_err();
+        assert!(e.to_string().starts_with("it is a directory"), "{e}");
     }
 }

@@ -144,6 +144,25 @@ impl PartInfo {
         }
         let [x0, y0, x1, y1] = j.region;
         let region = Region { x0, y0, x1, y1 };
+        let max = crate::Limits::cli().max_image_side;
+        if j.width == 0 || j.height == 0 || j.width > max || j.height > max {
+            return Err(format!(
+                "the image is {}×{}: expected 1 to {max} pixels a side",
+                j.width, j.height
+            ));
+        }
+        if x0 >= x1 || y0 >= y1 {
+            return Err(format!(
+                "`region` is [{x0}, {y0}, {x1}, {y1}]: expected X0 < X1 and Y0 < Y1 \
+                 (columns X0..X1−1, rows Y0..Y1−1)"
+            ));
+        }
+        if x1 > j.width || y1 > j.height {
+            return Err(format!(
+                "`region` is [{x0}, {y0}, {x1}, {y1}]: expected it inside the {}×{} image",
+                j.width, j.height
+            ));
+        }
         let scene_hash = u64::from_str_radix(&j.scene_hash, 16)
             .ok()
             .filter(|_| j.scene_hash.len() == 16)
@@ -361,59 +380,121 @@ pub struct Part {
     pub rgb: Vec<u8>,
 }
 
+/// The largest sidecar read, in bytes (ours are about 200).
+const MAX_SIDECAR_BYTES: u64 = 64 * 1024;
+
 /// Read a part: the PNG at `path` (a `.png.json` path means the PNG beside it) and its sidecar.
 ///
 /// # Errors
 /// [`MergeError`] naming the part if either cannot be read, the sidecar is not one of ours, or
 /// the PNG is not an 8-bit RGB image of the region's size.
 pub fn read_part(path: &Path) -> Result<Part, MergeError> {
+    let (mut part, png_path) = read_head(path)?;
+    let r = part.info.region;
+    let mut rgb = vec![0; r.width() as usize * 3 * r.height() as usize];
+    let row = r.width() as usize * 3;
+    decode_rows(&part.name, &png_path, |j, src| {
+        rgb[j * row..(j + 1) * row].copy_from_slice(src);
+    })?;
+    part.rgb = rgb;
+    Ok(part)
+}
+
+/// A part's sidecar, checked against its PNG's header (no pixels read: `rgb` is empty), and
+/// where the PNG is. The header's size must be the region's before any pixel is allocated, so
+/// a PNG that claims more than its sidecar's region (a decompression bomb, a forged header) is
+/// refused at once.
+fn read_head(path: &Path) -> Result<(Part, PathBuf), MergeError> {
     let png_path = match path.to_str().and_then(|s| s.strip_suffix(".json")) {
         Some(p) if p.ends_with(".png") => PathBuf::from(p),
         _ => path.to_owned(),
     };
     let name = png_path.display().to_string();
     let side = sidecar_path(&png_path);
-    let text = std::fs::read_to_string(&side).map_err(|cause| MergeError::NoSidecar {
+    let no_sidecar = |cause| MergeError::NoSidecar {
         part: name.clone(),
         sidecar: side.clone(),
         cause,
+    };
+    let bytes = crate::limits::read_limited(
+        &side,
+        MAX_SIDECAR_BYTES,
+        "a sidecar",
+        &crate::Limits::cli(),
+    )
+    .map_err(no_sidecar)?;
+    let text = String::from_utf8(bytes).map_err(|_| MergeError::BadSidecar {
+        sidecar: side.clone(),
+        message: "it is not UTF-8 text: expected JSON".into(),
     })?;
     let info = PartInfo::from_json(&text).map_err(|message| MergeError::BadSidecar {
         sidecar: side.clone(),
         message,
     })?;
-    let file = std::fs::File::open(&png_path).map_err(|cause| MergeError::Unreadable {
-        part: name.clone(),
+    let reader = open_png(&name, &png_path)?;
+    let png = reader.info();
+    let (color, depth) = reader.output_color_type();
+    if color != ::png::ColorType::Rgb || depth != ::png::BitDepth::Eight || png.interlaced {
+        return Err(MergeError::NotRgb8 {
+            part: name,
+            color: format!("{color:?}{}", if png.interlaced { ", interlaced" } else { "" }),
+            depth: format!("{depth:?}"),
+        });
+    }
+    let r = info.region;
+    if (png.width, png.height) != (r.width(), r.height()) {
+        return Err(MergeError::WrongSize {
+            part: name,
+            width: png.width,
+            height: png.height,
+            region: r,
+        });
+    }
+    Ok((
+        Part {
+            name,
+            info,
+            rgb: Vec::new(),
+        },
+        png_path,
+    ))
+}
+
+/// A PNG's decoder, its header read.
+fn open_png(
+    name: &str,
+    png_path: &Path,
+) -> Result<::png::Reader<std::io::BufReader<std::fs::File>>, MergeError> {
+    let file = crate::limits::open_regular(png_path).map_err(|cause| MergeError::Unreadable {
+        part: name.to_owned(),
         cause,
     })?;
     let mut decoder = ::png::Decoder::new(std::io::BufReader::new(file));
     decoder.set_transformations(::png::Transformations::IDENTITY);
-    let not_png = |cause: ::png::DecodingError| MergeError::NotPng {
-        part: name.clone(),
+    decoder.read_info().map_err(|cause| MergeError::NotPng {
+        part: name.to_owned(),
+        cause,
+    })
+}
+
+/// Decode a part's rows (checked by [`read_head`]) one at a time, handing each to `row` with
+/// its index: no buffer of the part's size.
+fn decode_rows(
+    name: &str,
+    png_path: &Path,
+    mut row: impl FnMut(usize, &[u8]),
+) -> Result<(), MergeError> {
+    let mut reader = open_png(name, png_path)?;
+    let not_png = |cause| MergeError::NotPng {
+        part: name.to_owned(),
         cause,
     };
-    let mut reader = decoder.read_info().map_err(not_png)?;
-    let (color, depth) = reader.output_color_type();
-    if color != ::png::ColorType::Rgb || depth != ::png::BitDepth::Eight {
-        return Err(MergeError::NotRgb8 {
-            part: name,
-            color: format!("{color:?}"),
-            depth: format!("{depth:?}"),
-        });
+    let mut j = 0;
+    while let Some(r) = reader.next_row().map_err(not_png)? {
+        row(j, r.data());
+        j += 1;
     }
-    let mut rgb = vec![0; reader.output_buffer_size()];
-    let frame = reader.next_frame(&mut rgb).map_err(not_png)?;
-    rgb.truncate(frame.buffer_size());
-    let r = info.region;
-    if (frame.width, frame.height) != (r.width(), r.height()) {
-        return Err(MergeError::WrongSize {
-            part: name,
-            width: frame.width,
-            height: frame.height,
-            region: r,
-        });
-    }
-    Ok(Part { name, info, rgb })
+    Ok(())
 }
 
 /// Check that `parts` belong to one image and tile it exactly, and assemble it: the PNG bytes,
@@ -424,6 +505,23 @@ pub fn read_part(path: &Path) -> Result<Part, MergeError> {
 /// the scene hash, the encoding or the compression; a region outside the image; two parts that
 /// overlap; pixels that no part covers.
 pub fn merge_parts(parts: &[Part]) -> Result<Vec<u8>, MergeError> {
+    let (w, h) = check_parts(parts)?;
+    let f = &parts[0].info;
+    let row = w as usize * 3;
+    let mut data = vec![0u8; row * h as usize];
+    for p in parts {
+        let r = p.info.region;
+        let pw = r.width() as usize * 3;
+        for (j, src) in p.rgb.chunks_exact(pw).enumerate() {
+            let start = (r.y0 as usize + j) * row + r.x0 as usize * 3;
+            data[start..start + pw].copy_from_slice(src);
+        }
+    }
+    Ok(encode_rgb8(w, h, &data, f.encoding, f.compression)?)
+}
+
+/// That `parts` (their sidecars) belong to one image and tile it exactly; its size.
+fn check_parts(parts: &[Part]) -> Result<(u32, u32), MergeError> {
     let first = parts.first().ok_or(MergeError::NoParts)?;
     let f = &first.info;
     for p in &parts[1..] {
@@ -474,17 +572,7 @@ pub fn merge_parts(parts: &[Part]) -> Result<Vec<u8>, MergeError> {
             })?;
     }
     check_tiling(parts, w, h)?;
-    let row = w as usize * 3;
-    let mut data = vec![0u8; row * h as usize];
-    for p in parts {
-        let r = p.info.region;
-        let pw = r.width() as usize * 3;
-        for (j, src) in p.rgb.chunks_exact(pw).enumerate() {
-            let start = (r.y0 as usize + j) * row + r.x0 as usize * 3;
-            data[start..start + pw].copy_from_slice(src);
-        }
-    }
-    Ok(encode_rgb8(w, h, &data, f.encoding, f.compression)?)
+    Ok((w, h))
 }
 
 /// Read the parts at `paths` and [`merge_parts`] them.
@@ -492,11 +580,26 @@ pub fn merge_parts(parts: &[Part]) -> Result<Vec<u8>, MergeError> {
 /// # Errors
 /// As [`read_part`] and [`merge_parts`].
 pub fn merge_files(paths: &[PathBuf]) -> Result<Vec<u8>, MergeError> {
-    let parts = paths
+    // The sidecars and headers first, all checked before any pixel is read; then each part's
+    // rows decoded straight into the image, so memory is the image's and no more.
+    let heads = paths
         .iter()
-        .map(|p| read_part(p))
+        .map(|p| read_head(p))
         .collect::<Result<Vec<_>, _>>()?;
-    merge_parts(&parts)
+    let parts: Vec<Part> = heads.iter().map(|(p, _)| p.clone()).collect();
+    let (w, h) = check_parts(&parts)?;
+    let f = &parts[0].info;
+    let row = w as usize * 3;
+    let mut data = vec![0u8; row * h as usize];
+    for (p, png_path) in &heads {
+        let r = p.info.region;
+        let pw = r.width() as usize * 3;
+        decode_rows(&p.name, png_path, |j, src| {
+            let start = (r.y0 as usize + j) * row + r.x0 as usize * 3;
+            data[start..start + pw].copy_from_slice(&src[..pw]);
+        })?;
+    }
+    Ok(encode_rgb8(w, h, &data, f.encoding, f.compression)?)
 }
 
 /// No overlap, no gap: on the grid of every distinct region edge, each cell must be covered

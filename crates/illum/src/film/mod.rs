@@ -8,7 +8,7 @@ mod png;
 mod stale;
 
 pub use apng::ApngWriter;
-pub use atomic::write_atomically;
+pub use atomic::{write_atomically, write_output};
 pub use exr::encode_exr;
 pub use merge::{
     fnv1a64, merge_files, merge_parts, read_part, scene_hash, sidecar_path, MergeError, Part,

@@ -14,7 +14,7 @@ pub(super) fn remove_stale_temps(path: &Path) {
     if !Path::new("/proc/self").exists() {
         return;
     }
-    let Some(name) = path.file_name().map(|n| n.to_string_lossy().into_owned()) else {
+    let Some(prefix) = super::atomic::temp_prefix(path) else {
         return;
     };
     let dir = match path.parent() {
@@ -24,7 +24,6 @@ pub(super) fn remove_stale_temps(path: &Path) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
-    let prefix = format!(".{name}.");
     let me = std::process::id();
     for entry in entries.flatten() {
         let file = entry.file_name();

@@ -560,13 +560,13 @@ impl Parser<'_> {
             return Ok(());
         }
         let several = rest.s.contains(|c: char| c.is_ascii_whitespace());
-        if several && self.library(rest.s)?.is_some_and(|found| found) {
+        if several && self.library(line, rest)?.is_some_and(|found| found) {
             return Ok(());
         }
         let mut words = line.tokens();
         words.next(); // the keyword
         for word in words {
-            if self.library(word.s)? == Some(false) {
+            if self.library(line, word)? == Some(false) {
                 self.warnings.push(|| {
                     line.warning(&format!(
                         "material library `{}` not found (or unreadable); its materials are \
@@ -579,14 +579,30 @@ impl Parser<'_> {
         Ok(())
     }
 
-    /// Reads library `name` the first time it is named: `Some(found)` then, `None` when it was
-    /// named before (and so was read, or warned about, already).
-    fn library(&mut self, name: &str) -> Result<Option<bool>, MeshError> {
+    /// Reads library `word` of `mtllib` line `line` the first time it is named: `Some(found)`
+    /// then, `None` when it was named before (and so was read, or warned about, already).
+    ///
+    /// A file whose first statement is not `newmtl`, or that holds a NUL byte, is not a
+    /// material library: that is an error at the `mtllib` statement, which quotes the
+    /// statement and never the file's text (`mtllib /etc/shadow` must not print a line of it).
+    fn library(&mut self, line: &Line<'_>, word: Token<'_>) -> Result<Option<bool>, MeshError> {
+        let name = word.s;
         if let Some(&found) = self.libraries.get(name) {
             return Ok(if found { Some(true) } else { None });
         }
         let found = match (self.loader)(name) {
             Some((display, text)) => {
+                if !looks_like_mtl(&text) {
+                    return Err(line.error(
+                        word.off,
+                        format!(
+                            "`mtllib {}`: {} is not a material library (its first statement \
+                             is not `newmtl`, or it is not text): expected an MTL file",
+                            shown(name),
+                            shown(&display)
+                        ),
+                    ));
+                }
                 let (materials, warnings) = parse_mtl_with_warnings(&display, &text)?;
                 self.materials.extend(materials);
                 self.warnings.extend(warnings);
@@ -767,6 +783,23 @@ fn resolve(
             ),
         )
     })
+}
+
+/// Whether `text` can be an MTL file: no NUL byte, no character U+FFFD (the mark of bytes that
+/// were not UTF-8), and its first statement (past blank lines and comments) is `newmtl`.
+fn looks_like_mtl(text: &str) -> bool {
+    if text.contains(['\0', '\u{fffd}']) {
+        return false;
+    }
+    let first = text
+        .trim_start_matches('\u{feff}')
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'));
+    match first {
+        None => true, // an empty library defines nothing
+        Some(l) => l.split_ascii_whitespace().next() == Some("newmtl"),
+    }
 }
 
 #[cfg(test)]
@@ -1004,6 +1037,33 @@ mod tests {
         assert_eq!(m.materials[0].name, "my gold");
         assert_eq!(m.triangles[0].material, Some(0));
         assert!(m.warnings.is_empty(), "{:?}", m.warnings);
+    }
+
+    #[test]
+    fn issue_24_a_foreign_file_named_by_mtllib_is_not_quoted() {
+        for secret in [
+            "root:$6$hunter2:19000:0:99999:7:::\n",
+            "SHELL=/bin/bash\0HOME=/root\0TOKEN=hunter2\0",
+            "newmtl\0hunter2\n",
+            "\u{fffd}hunter2\n",
+        ] {
+            let e = parse_obj("t.obj", "v 0 0 0\nmtllib  /etc/shadow\n", &mut |_| {
+                Some(("/etc/shadow".to_owned(), secret.to_owned()))
+            })
+            .unwrap_err()
+            .to_string();
+            assert_eq!(
+                e,
+                "t.obj:2:9: `mtllib /etc/shadow`: /etc/shadow is not a material library (its \
+                 first statement is not `newmtl`, or it is not text): expected an MTL file"
+            );
+            assert!(!e.contains("hunter2"));
+        }
+        // Comments and blank lines before the first `newmtl` are an MTL file's own.
+        let ok = parse_obj("t.obj", "mtllib a.mtl\n", &mut |_| {
+            Some(("a.mtl".to_owned(), "# made by hand\n\nnewmtl m\nKd 1 0 0\n".to_owned()))
+        });
+        assert!(ok.is_ok());
     }
 
     #[test]

@@ -535,7 +535,7 @@ pub fn obj_scene_toml(model_path: &str, bounds: &Aabb, clay: bool, framing: Fram
     // `+ 0.0` makes a −0 (from negating a frame's zeros) print as 0.
     let v = |p: Vec3A| {
         let p = p + Vec3A::ZERO;
-        format!("[{}, {}, {}]", p.x, p.y, p.z)
+        format!("[{}, {}, {}]", toml_float(p.x), toml_float(p.y), toml_float(p.z))
     };
     let quoted = toml_string(model_path);
     let material = if clay {
@@ -696,6 +696,32 @@ pub enum ObjFrameError {
         /// The file.
         path: String,
     },
+    /// Its coordinates are too large to place a camera and lights around it in `f32`.
+    #[error(
+        "{path}: the model reaches {extent:e} units from the origin: too large to frame \
+         automatically (the camera would be placed at infinity); expected coordinates of \
+         magnitude at most {MAX_FRAMED_EXTENT:e}, or a scene file with its own camera"
+    )]
+    TooLarge {
+        /// The file.
+        path: String,
+        /// The largest coordinate magnitude of its bounds.
+        extent: f32,
+    },
+}
+
+/// The largest coordinate magnitude a model framed automatically may have: its camera stands
+/// a few model sizes away, which must stay finite in `f32` (whose largest value is 3.4e38).
+pub const MAX_FRAMED_EXTENT: f32 = 1e30;
+
+/// `x` as a TOML float: as Rust writes it, but an integral value of 10¹⁵ or more in
+/// exponent form (`1.7e38`), which TOML would otherwise read as an integer out of range.
+fn toml_float(x: f32) -> String {
+    if x.is_finite() && x.fract() == 0.0 && x.abs() >= 1e15 {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
 }
 
 impl ObjModelFrame {
@@ -716,6 +742,13 @@ impl ObjModelFrame {
             });
         }
         let bounds = model.positions.iter().fold(Aabb::EMPTY, |b, &p| b.grow(p));
+        let extent = bounds.min.abs().max(bounds.max.abs()).max_element();
+        if !(extent <= MAX_FRAMED_EXTENT) {
+            return Err(ObjFrameError::TooLarge {
+                path: path.display().to_string(),
+                extent,
+            });
+        }
         let clay = model.triangles.iter().all(|t| t.material.is_none());
         let up = up.map_or_else(
             || {

@@ -1,6 +1,6 @@
 //! Errors in scene input, each pointing at the file, line and column it is about.
 
-use miette::{Diagnostic, NamedSource, SourceSpan};
+use miette::{Diagnostic, MietteError, MietteSpanContents, SourceCode, SourceSpan, SpanContents};
 use std::ops::Range;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -80,10 +80,10 @@ pub struct Invalid {
     pub location: Location,
     /// What is wrong and what was expected.
     pub message: String,
-    /// The text, for the pointer into it.
+    /// The text, for the pointer into it (a window of it when the line is very long).
     #[source_code]
-    pub source_code: NamedSource<Arc<str>>,
-    /// The byte range pointed at.
+    pub source_code: Snippet,
+    /// The byte range pointed at, in `source_code` (in the text itself: `location.span`).
     #[label("{label}")]
     pub at: SourceSpan,
     /// A short text under the pointer.
@@ -102,11 +102,12 @@ impl SceneError {
         let message = message.into();
         let span = clamp_span(span, text.len());
         let label = short_label(&message);
+        let (source_code, at) = Snippet::around(file, text, span.clone());
         SceneError::Invalid(Box::new(Invalid {
-            location: Location::in_text(file, text, span.clone()),
+            location: Location::in_text(file, text, span),
             message,
-            source_code: NamedSource::new(file, Arc::clone(text)),
-            at: (span.start, span.end - span.start).into(),
+            source_code,
+            at,
             label,
         }))
     }
@@ -119,6 +120,79 @@ impl SceneError {
             SceneError::Io { .. } | SceneError::Set(_) => None,
         }
     }
+}
+
+/// The longest line drawn whole under a message, in bytes; of a longer one, a window of about
+/// this size around the place pointed at. (miette cannot draw a pointer past column 65,535: it
+/// panicked on a long line.)
+pub const MAX_SHOWN_LINE: usize = 1024;
+
+/// The text a pointer is drawn into: the whole text, or a window of the line pointed at when
+/// that line is longer than [`MAX_SHOWN_LINE`], drawn under its own line number.
+#[derive(Clone, Debug)]
+pub struct Snippet {
+    name: String,
+    text: Arc<str>,
+    /// The line number of `text`'s first line, less one.
+    lines_before: usize,
+}
+
+impl Snippet {
+    /// The snippet of `text` (named `name`) for pointing at `span`, and the span in it.
+    #[must_use]
+    pub fn around(name: &str, text: &Arc<str>, span: Range<usize>) -> (Snippet, SourceSpan) {
+        let span = clamp_span(span, text.len());
+        let line_start = text[..floor_char_boundary(text, span.start)]
+            .rfind('\n')
+            .map_or(0, |i| i + 1);
+        let line_end = text[span.start..]
+            .find('\n')
+            .map_or(text.len(), |i| span.start + i);
+        if line_end - line_start <= MAX_SHOWN_LINE {
+            let snippet = Snippet {
+                name: name.to_owned(),
+                text: Arc::clone(text),
+                lines_before: 0,
+            };
+            return (snippet, (span.start, span.end - span.start).into());
+        }
+        let from = floor_char_boundary(text, span.start.saturating_sub(MAX_SHOWN_LINE / 4).max(line_start));
+        let to = ceil_char_boundary(text, (from + MAX_SHOWN_LINE).min(line_end));
+        let start = span.start - from;
+        let end = span.end.min(to).max(span.start) - from;
+        let snippet = Snippet {
+            name: name.to_owned(),
+            text: Arc::from(&text[from..to]),
+            lines_before: text[..line_start].matches('\n').count(),
+        };
+        (snippet, (start, end - start).into())
+    }
+}
+
+impl SourceCode for Snippet {
+    fn read_span<'a>(
+        &'a self,
+        span: &SourceSpan,
+        before: usize,
+        after: usize,
+    ) -> Result<Box<dyn SpanContents<'a> + 'a>, MietteError> {
+        let inner = self.text.read_span(span, before, after)?;
+        Ok(Box::new(MietteSpanContents::new_named(
+            self.name.clone(),
+            inner.data(),
+            *inner.span(),
+            inner.line() + self.lines_before,
+            inner.column(),
+            inner.line_count(),
+        )))
+    }
+}
+
+fn ceil_char_boundary(text: &str, mut i: usize) -> usize {
+    while i < text.len() && !text.is_char_boundary(i) {
+        i += 1;
+    }
+    i
 }
 
 fn clamp_span(span: Range<usize>, len: usize) -> Range<usize> {

@@ -17,9 +17,10 @@ pub use auto::{
     frame_model, guess_up, obj_scene_toml, AutoCamera, Axis, Framing, ModelFrame, ObjFrameError,
     ObjModelFrame, UpGuess, UpReason, View,
 };
-pub use error::{Invalid, Location, SceneError};
+pub use error::{Invalid, Location, SceneError, Snippet, MAX_SHOWN_LINE};
 pub use overrides::{
-    apply_overrides, load_with_overrides, Overridden, Override, SetError, PHONG_GRID_TOML,
+    apply_overrides, load_with_overrides, Overridden, Override, SetError, MAX_KEY_DEPTH,
+    PHONG_GRID_TOML,
 };
 pub use sweep::{Sweep, SweepScale};
 

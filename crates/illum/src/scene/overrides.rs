@@ -30,7 +30,8 @@
 //! ```
 
 use super::{Scene, SceneError};
-use miette::{Diagnostic, NamedSource, SourceSpan};
+use miette::{Diagnostic, SourceSpan};
+use std::sync::Arc;
 use serde::Deserialize;
 use std::ops::Range;
 use std::path::Path;
@@ -51,7 +52,7 @@ pub struct SetError {
     pub message: String,
     /// The argument, for the pointer into it.
     #[source_code]
-    pub source_code: NamedSource<String>,
+    pub source_code: super::error::Snippet,
     /// The part of the argument pointed at.
     #[label("{label}")]
     pub at: SourceSpan,
@@ -66,13 +67,12 @@ impl SetError {
             Some(i) if message.len() - i <= 70 => message[i..].to_owned(),
             _ => "here".to_owned(),
         };
-        let start = span.start.min(arg.len());
-        let end = span.end.clamp(start, arg.len());
+        let (source_code, at) = super::error::Snippet::around("--set", &Arc::from(arg), span);
         SceneError::Set(Box::new(SetError {
             arg: arg.to_owned(),
             message,
-            source_code: NamedSource::new("--set", arg.to_owned()),
-            at: (start, end - start).into(),
+            source_code,
+            at,
             label,
         }))
     }
@@ -383,6 +383,10 @@ fn describe(v: &Value) -> String {
 }
 
 /// `a.b[2]."quoted.key".0` → segments.
+/// The most segments a `--set` key path may have (the scene format's deepest keys have four:
+/// `light[0].attenuation.kc`, `material."name".color`).
+pub const MAX_KEY_DEPTH: usize = 16;
+
 fn parse_path(key: &str) -> Result<Vec<Segment>, String> {
     let bad = |why: &str| {
         format!("`{key}` is not a key path ({why}): expected dotted keys like material.white.n or light.0.position")
@@ -390,6 +394,11 @@ fn parse_path(key: &str) -> Result<Vec<Segment>, String> {
     let mut out = Vec::new();
     let mut chars = key.chars().peekable();
     loop {
+        // Refused before the path is built: applying a path nests a table per segment, and
+        // 5,000 of them overflowed the stack.
+        if out.len() >= MAX_KEY_DEPTH {
+            return Err(too_deep(key));
+        }
         // One name, bare or quoted.
         let name = match chars.peek() {
             Some(&q @ ('"' | '\'')) => {
@@ -432,6 +441,9 @@ fn parse_path(key: &str) -> Result<Vec<Segment>, String> {
         out.push(Segment::Name(name));
         // Any `[N]` after it.
         while chars.peek() == Some(&'[') {
+            if out.len() >= MAX_KEY_DEPTH {
+                return Err(too_deep(key));
+            }
             chars.next();
             let mut digits = String::new();
             while let Some(&c) = chars.peek() {
@@ -455,6 +467,15 @@ fn parse_path(key: &str) -> Result<Vec<Segment>, String> {
             Some(c) => return Err(bad(&format!("unexpected `{c}`"))),
         }
     }
+}
+
+/// The message for a key path past [`MAX_KEY_DEPTH`].
+fn too_deep(key: &str) -> String {
+    format!(
+        "`{}…` is more than {MAX_KEY_DEPTH} keys deep: expected a scene key such as \
+         material.white.n (the deepest have 4)",
+        key.chars().take(40).collect::<String>()
+    )
 }
 
 /// A TOML value, or a bare word as a string.

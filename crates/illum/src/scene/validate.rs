@@ -391,6 +391,18 @@ fn camera(cx: &Cx, raw: &RawScene) -> Result<Camera> {
         cam.up = cx.direction(u, "camera.up")?;
     }
     let forward = cam.look_at - cam.eye;
+    if cam.look_at != cam.eye && forward.is_finite() && forward.length_squared() < f32::MIN_POSITIVE {
+        // Apart, but so little that |look_at − eye|² underflows: no direction in f32.
+        let s = t.look_at.as_ref().map_or(span.clone(), |l| l.span());
+        return Err(cx.err(
+            s,
+            format!(
+                "`camera.look_at` is {:e} from `camera.eye`: too close to give the camera a \
+                 direction; expected them at least 1e-18 apart",
+                forward.abs().max_element()
+            ),
+        ));
+    }
     if forward.length_squared() == 0.0 || !forward.is_finite() {
         let s = t.look_at.as_ref().map_or(span.clone(), |l| l.span());
         return Err(cx.err(
