@@ -215,6 +215,15 @@ fn main() -> ExitCode {
         }
     };
     if let Some(n) = cli.threads {
+        let most = max_threads();
+        if n == 0 || n > most {
+            let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+            eprintln!(
+                "illum: --threads {n}: expected 1 to {most} (this machine runs {cores} at \
+                 once; more only add waiting)"
+            );
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
         if let Err(e) = rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global()
@@ -248,6 +257,13 @@ fn main() -> ExitCode {
             ExitCode::from(f.code)
         }
     }
+}
+
+/// The most worker threads `--threads` may ask for: four per core the machine runs at once, and
+/// at least 64 (starting 100,000 threads took the machine down).
+fn max_threads() -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    (4 * cores).max(64)
 }
 
 fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
@@ -487,7 +503,8 @@ fn with_progress<T>(rows: u32, quiet: bool, run: impl FnOnce(&RenderOptions) -> 
         progress: Some(&progress),
         cancel: Some(signals::stop_flag()),
     };
-    let out = run(&options);
+    // While the render runs it looks at the flag; outside it a signal exits at once.
+    let out = signals::polling(|| run(&options));
     bar.finish_and_clear();
     out
 }

@@ -19,11 +19,15 @@ pub(crate) fn shade_command(args: &ShadeArgs) -> Result<(), Failure> {
         Some(p) if p.as_os_str() == "-" => ("<stdin>".to_owned(), read_stdin()?),
         Some(p) => {
             let limits = illum::Limits::cli();
-            let bytes = illum::limits::read_limited(p, limits.max_scene_bytes, "a cases file", &limits)
-                .map_err(|e| {
-                    Failure::bad_input(miette::miette!("{}: cannot read: {e}", p.display()))
-                })?;
-            (p.display().to_string(), utf8(&p.display().to_string(), bytes)?)
+            let bytes =
+                illum::limits::read_limited(p, limits.max_scene_bytes, "a cases file", &limits)
+                    .map_err(|e| {
+                        Failure::bad_input(miette::miette!("{}: cannot read: {e}", p.display()))
+                    })?;
+            (
+                p.display().to_string(),
+                utf8(&p.display().to_string(), bytes)?,
+            )
         }
     };
     let out = illum::gl::shade_json(&text)

@@ -9,9 +9,13 @@
 //! it), and a signal that arrives during that write does not interrupt it: the destination
 //! holds the previous file or the whole new one, never a part.
 //!
-//! A second SIGINT while the first is being handled (a load or BVH build that does not look at
-//! the flag, say) exits at once with 130, as users expect of a second Ctrl-C; a temporary file
-//! may then remain, and the next write to the same destination removes it.
+//! Only the render looks at the flag ([`polling`] marks it). Outside it — loading a scene,
+//! building a model's BVH, any read that blocks — SIGINT and SIGTERM exit at once with 130 or
+//! 143 (`_exit`, from the handler), since nothing would see the flag there: a stop within a
+//! moment whatever the phase. Nothing is written before the render ends, so nothing is half
+//! written. A second SIGINT while the first is being handled exits at once too, as users
+//! expect of a second Ctrl-C; a temporary file may then remain, and the next write to the same
+//! destination removes it.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
@@ -26,6 +30,8 @@ struct Flags {
     stop: Arc<AtomicBool>,
     /// Set by SIGTERM only, to choose the exit code.
     term: Arc<AtomicBool>,
+    /// Set while nothing polls `stop`: a signal then exits at once.
+    deaf: Arc<AtomicBool>,
 }
 
 static FLAGS: OnceLock<Flags> = OnceLock::new();
@@ -34,6 +40,7 @@ fn flags() -> &'static Flags {
     FLAGS.get_or_init(|| Flags {
         stop: Arc::new(AtomicBool::new(false)),
         term: Arc::new(AtomicBool::new(false)),
+        deaf: Arc::new(AtomicBool::new(true)),
     })
 }
 
@@ -49,9 +56,30 @@ pub fn install() {
         i32::from(EXIT_SIGINT),
         Arc::clone(&f.stop),
     );
+    let _ = signal_hook::flag::register_conditional_shutdown(
+        SIGINT,
+        i32::from(EXIT_SIGINT),
+        Arc::clone(&f.deaf),
+    );
+    let _ = signal_hook::flag::register_conditional_shutdown(
+        SIGTERM,
+        i32::from(EXIT_SIGTERM),
+        Arc::clone(&f.deaf),
+    );
     let _ = signal_hook::flag::register(SIGINT, Arc::clone(&f.stop));
     let _ = signal_hook::flag::register(SIGTERM, Arc::clone(&f.term));
     let _ = signal_hook::flag::register(SIGTERM, Arc::clone(&f.stop));
+}
+
+/// Run `f`, a render that polls [`stop_flag`]: meanwhile a signal sets the flag instead of
+/// exiting at once.
+pub fn polling<T>(f: impl FnOnce() -> T) -> T {
+    let deaf = &flags().deaf;
+    deaf.store(false, Ordering::SeqCst);
+    // A signal that came before the render began is seen by its first look at the flag.
+    let out = f();
+    deaf.store(true, Ordering::SeqCst);
+    out
 }
 
 /// The flag to hand to [`illum::RenderOptions::cancel`].

@@ -184,7 +184,9 @@ pub fn render_with_passes(
     files.push((out.with_extension("exr"), exr));
     for (path, bytes) in &files {
         if crate::signals::interrupted() {
-            return Err(Failure::failed(miette::miette!("interrupted before writing")));
+            return Err(Failure::failed(miette::miette!(
+                "interrupted before writing"
+            )));
         }
         write(path, bytes)?;
     }

@@ -350,7 +350,11 @@ mod tests {
             // A FIFO with no writer: opening it would block for ever.
             let fifo = std::env::temp_dir().join(format!("illum-fifo-{}", std::process::id()));
             let _ = std::fs::remove_file(&fifo);
-            if std::process::Command::new("mkfifo").arg(&fifo).status().is_ok_and(|s| s.success()) {
+            if std::process::Command::new("mkfifo")
+                .arg(&fifo)
+                .status()
+                .is_ok_and(|s| s.success())
+            {
                 let e = read_limited(&fifo, 1000, "a scene file", &Limits::cli()).unwrap_err();
                 assert_eq!(
                     e.to_string(),

@@ -248,7 +248,10 @@ mod tests {
             .file_type()
             .is_symlink());
         use std::os::unix::fs::FileTypeExt;
-        assert!(std::fs::metadata(null).unwrap().file_type().is_char_device());
+        assert!(std::fs::metadata(null)
+            .unwrap()
+            .file_type()
+            .is_char_device());
         assert!(std::fs::read_dir(&d).unwrap().count() == 1, "no temporary");
         std::fs::remove_dir_all(&d).unwrap();
     }
@@ -267,7 +270,11 @@ mod tests {
         // Multi-byte names are cut at a character boundary.
         let name = format!("{}.png", "é".repeat(125));
         write_atomically(&d.join(name), b"z").unwrap();
-        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 5, "no temporaries left");
+        assert_eq!(
+            std::fs::read_dir(&d).unwrap().count(),
+            5,
+            "no temporaries left"
+        );
         std::fs::remove_dir_all(&d).unwrap();
     }
 

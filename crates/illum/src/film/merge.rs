@@ -416,13 +416,9 @@ fn read_head(path: &Path) -> Result<(Part, PathBuf), MergeError> {
         sidecar: side.clone(),
         cause,
     };
-    let bytes = crate::limits::read_limited(
-        &side,
-        MAX_SIDECAR_BYTES,
-        "a sidecar",
-        &crate::Limits::cli(),
-    )
-    .map_err(no_sidecar)?;
+    let bytes =
+        crate::limits::read_limited(&side, MAX_SIDECAR_BYTES, "a sidecar", &crate::Limits::cli())
+            .map_err(no_sidecar)?;
     let text = String::from_utf8(bytes).map_err(|_| MergeError::BadSidecar {
         sidecar: side.clone(),
         message: "it is not UTF-8 text: expected JSON".into(),
@@ -437,7 +433,10 @@ fn read_head(path: &Path) -> Result<(Part, PathBuf), MergeError> {
     if color != ::png::ColorType::Rgb || depth != ::png::BitDepth::Eight || png.interlaced {
         return Err(MergeError::NotRgb8 {
             part: name,
-            color: format!("{color:?}{}", if png.interlaced { ", interlaced" } else { "" }),
+            color: format!(
+                "{color:?}{}",
+                if png.interlaced { ", interlaced" } else { "" }
+            ),
             depth: format!("{depth:?}"),
         });
     }

@@ -3,6 +3,7 @@
 use super::{Aabb, Ray};
 use glam::{Vec3A, Vec4};
 use std::mem::MaybeUninit;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Bins per axis in the SAH sweep.
 const BINS: usize = 16;
@@ -73,7 +74,13 @@ impl Packed {
 struct Build<'a> {
     bounds: &'a [Aabb],
     centroids: Vec<Vec3A>,
+    /// Set to stop: the rest of the tree is then leaves of [`MAX_LEAF`] (a valid tree that
+    /// misses primitives, for a render that is being abandoned anyway).
+    cancel: Option<&'a AtomicBool>,
 }
+
+/// Subtrees over at least this many primitives look at the cancel flag first.
+const CANCEL_CHECK: usize = 1024;
 
 /// Subtrees over at least this many primitives build their two children in parallel (each
 /// into a node list of its own, appended in depth-first order: the same tree as one thread's).
@@ -83,6 +90,14 @@ impl Bvh {
     /// Build over primitives with these bounds (SAH, binned). Empty input gives an empty tree.
     #[must_use]
     pub fn build(bounds: &[Aabb]) -> Bvh {
+        Bvh::build_cancellable(bounds, None)
+    }
+
+    /// [`Bvh::build`], stopping soon after `cancel` is set (it is looked at before each
+    /// subtree of 1024 primitives or more). A stopped build still gives a valid tree, but one
+    /// that misses primitives: only for work that is being abandoned.
+    #[must_use]
+    pub fn build_cancellable(bounds: &[Aabb], cancel: Option<&AtomicBool>) -> Bvh {
         let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
         if bounds.is_empty() {
             return Bvh::default();
@@ -90,6 +105,7 @@ impl Bvh {
         let b = Build {
             bounds,
             centroids: bounds.iter().map(Aabb::center).collect(),
+            cancel,
         };
         let mut nodes = Vec::with_capacity(2 * bounds.len() / MAX_LEAF + 1);
         b.node(&mut order, 0, 0, &mut nodes);
@@ -269,6 +285,21 @@ impl Build<'_> {
     /// `nodes`; returns its index.
     fn node(&self, prims: &mut [u32], first: usize, depth: usize, nodes: &mut Vec<Node>) -> u32 {
         let index = nodes.len() as u32;
+        if prims.len() >= CANCEL_CHECK && self.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            // Abandoned: a leaf of the first few, so the tree stays valid.
+            let prims = &prims[..MAX_LEAF];
+            let bounds = prims
+                .iter()
+                .fold(Aabb::EMPTY, |b, &p| b.union(self.bounds[p as usize]));
+            nodes.push(Node {
+                min: bounds.min.to_array(),
+                offset: first as u32,
+                max: bounds.max.to_array(),
+                count: MAX_LEAF as u16,
+                axis: 0,
+            });
+            return index;
+        }
         let bounds = prims
             .iter()
             .fold(Aabb::EMPTY, |b, &p| b.union(self.bounds[p as usize]));

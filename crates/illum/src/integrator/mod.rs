@@ -33,6 +33,7 @@ use illum_shading::{
     Material, Model, NoRecord, PointBatch, Record, Settings, Shade, SurfacePoint, Unshadowed,
     Vec3A, Visibility,
 };
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// How the local model is evaluated at a batch of points: the parameter of the one pixel path.
 ///
@@ -178,6 +179,10 @@ pub struct Integrator<'a, S: Shading = Lecture> {
     any_secondary: bool,
     /// Whether some hit is shaded at a triangle's three corners (Gouraud on a mesh).
     any_gouraud: bool,
+    /// Set to stop: the ray tree's levels look at it before each chunk of secondary rays, so
+    /// even an exponential tree (glass between mirrors at depth 64) stops at once. The
+    /// colours of a stopped call are not meaningful; the driver reports the cancellation.
+    cancel: Option<&'a AtomicBool>,
 }
 
 /// A thread's buffers for [`Integrator::shade_samples`], one set per level of the ray tree,
@@ -270,13 +275,26 @@ impl<'a> Integrator<'a> {
     pub fn new(scene: &'a Scene) -> Integrator<'a> {
         Integrator::with_shading(scene, Lecture)
     }
+
+    /// An integrator for a render that `cancel` may stop: its BVH build and its ray trees
+    /// look at the flag ([`Integrator::cancelled`]).
+    #[must_use]
+    pub fn cancellable(scene: &'a Scene, cancel: Option<&'a AtomicBool>) -> Integrator<'a> {
+        let mut i = Integrator::build(scene, Lecture, cancel);
+        i.cancel = cancel;
+        i
+    }
 }
 
 impl<'a, S: Shading> Integrator<'a, S> {
     /// An integrator for `scene` with `shading` in place of the lecture's.
     #[must_use]
     pub fn with_shading(scene: &'a Scene, shading: S) -> Integrator<'a, S> {
-        let tracer = Tracer::new(scene);
+        Integrator::build(scene, shading, None)
+    }
+
+    fn build(scene: &'a Scene, shading: S, cancel: Option<&AtomicBool>) -> Integrator<'a, S> {
+        let tracer = Tracer::cancellable(scene, cancel);
         let v_infinite = -tracer.frame.forward;
         Integrator {
             tracer,
@@ -293,7 +311,15 @@ impl<'a, S: Shading> Integrator<'a, S> {
                     .objects
                     .iter()
                     .any(|o| matches!(o.shape, Shape::Mesh(_))),
+            cancel: None,
         }
+    }
+
+    /// Whether the render this integrator serves has been asked to stop.
+    #[must_use]
+    #[inline]
+    pub fn cancelled(&self) -> bool {
+        self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
     }
 
     /// The scene.
@@ -611,6 +637,9 @@ impl<'a, S: Shading> Integrator<'a, S> {
         // 3. The secondary rays, a level at a time (in chunks for a deep tree).
         if !lv.next.is_empty() {
             for chunk in lv.next.chunks(CHUNK) {
+                if self.cancelled() {
+                    break;
+                }
                 lv.next_rays.clear();
                 lv.next_rays.extend(chunk.iter().map(|n| n.0));
                 lv.next_hits.clear();

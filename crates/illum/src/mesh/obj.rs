@@ -1061,7 +1061,10 @@ mod tests {
         }
         // Comments and blank lines before the first `newmtl` are an MTL file's own.
         let ok = parse_obj("t.obj", "mtllib a.mtl\n", &mut |_| {
-            Some(("a.mtl".to_owned(), "# made by hand\n\nnewmtl m\nKd 1 0 0\n".to_owned()))
+            Some((
+                "a.mtl".to_owned(),
+                "# made by hand\n\nnewmtl m\nKd 1 0 0\n".to_owned(),
+            ))
         });
         assert!(ok.is_ok());
     }

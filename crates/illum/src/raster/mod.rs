@@ -42,7 +42,7 @@ use crate::visibility::Hit;
 use clip::{ClipVertex, Clipper, Polygon};
 use glam::{DVec3, Vec3A};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 /// Tile side in pixels: the unit of parallel work.
 pub const TILE: u32 = 64;
@@ -60,6 +60,9 @@ const NEAR: f64 = 1e-6;
 
 /// "No triangle" in the id buffer.
 const NONE: u32 = u32::MAX;
+
+/// A tile's triangle loop looks at the cancel flag every this many triangles.
+const CANCEL_TRIANGLES: usize = 4096;
 
 /// One triangle ready to draw.
 #[derive(Clone, Copy, Debug)]
@@ -479,12 +482,27 @@ impl<'a> Rasterizer<'a> {
 
     /// Depth-test every triangle of tile `t`: `ids` gets the nearest triangle of each sample.
     fn visibility(&self, t: usize, depth: &mut Vec<f32>, ids: &mut Vec<u32>) -> TileRect {
+        self.visibility_until(t, depth, ids, None)
+    }
+
+    /// [`Rasterizer::visibility`], stopping when `cancel` is set (looked at every
+    /// [`CANCEL_TRIANGLES`] triangles: a tile may hold millions).
+    fn visibility_until(
+        &self,
+        t: usize,
+        depth: &mut Vec<f32>,
+        ids: &mut Vec<u32>,
+        cancel: Option<&AtomicBool>,
+    ) -> TileRect {
         let tile = self.tile_rect(t);
         depth.clear();
         depth.resize(tile.len(), f32::NEG_INFINITY);
         ids.clear();
         ids.resize(tile.len(), NONE);
-        for &id in &self.bins[t] {
+        for (k, &id) in self.bins[t].iter().enumerate() {
+            if k % CANCEL_TRIANGLES == 0 && cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                break;
+            }
             let s = &self.triangles[id as usize];
             self.scan(s, &tile, |i, e| {
                 let key = e[0] as f32 * s.k[0] + e[1] as f32 * s.k[1] + e[2] as f32 * s.k[2];
@@ -615,7 +633,7 @@ impl<'a> Rasterizer<'a> {
     /// # Errors
     /// [`Cancelled`] if the cancel flag was set before the last tile finished.
     pub fn render(&self, options: &RenderOptions) -> Result<Film, Cancelled> {
-        let integrator = Integrator::new(self.scene);
+        let integrator = Integrator::cancellable(self.scene, options.cancel);
         let (w, h) = (self.scene.image.width, self.scene.image.height);
         let cancelled = || options.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
         let done = AtomicU64::new(0);
@@ -635,7 +653,7 @@ impl<'a> Rasterizer<'a> {
                 if cancelled() {
                     return;
                 }
-                let tile = self.visibility(t, depth, ids);
+                let tile = self.visibility_until(t, depth, ids, options.cancel);
                 let stride = tile.width();
                 let (px0, py0) = (tile.x0 / n, tile.y0 / n);
                 let (px1, py1) = (tile.x1 / n, tile.y1 / n);

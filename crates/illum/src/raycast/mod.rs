@@ -40,7 +40,7 @@ pub(crate) fn trace_rect(
     r: Region,
     options: &RenderOptions,
 ) -> Result<Film, Cancelled> {
-    let integrator = Integrator::new(scene);
+    let integrator = Integrator::cancellable(scene, options.cancel);
     let w = r.width();
     let mut film = Film::new(w, r.height());
     let done = AtomicU32::new(0);
@@ -78,7 +78,9 @@ pub(crate) struct BandScratch {
 /// Render band `band` of region `r` (its rows `RAY_TILE · band` on, as many as `rows` holds,
 /// `rows` being that many whole rows of the region) tile by tile, writing every pixel of
 /// `rows`; returns the number of rows, or `None` if the cancel flag of `options` was set (it
-/// is looked at before each tile, so a cancelled render stops within a tile's time).
+/// is looked at before each tile, each block of 4 × 4 pixels' camera rays, each camera ray
+/// traced alone and each chunk of secondary rays, so a cancelled render stops within one of
+/// those, however deep its ray tree or dense its geometry).
 pub(crate) fn render_band(
     integrator: &Integrator,
     r: Region,
@@ -96,7 +98,8 @@ pub(crate) fn render_band(
         let tw = (r.x1 - x0).min(RAY_TILE);
         render_tile(integrator, x0, y0, tw, band_h, rows, r, s);
     }
-    Some(band_h)
+    // A tile stopped part-way has meaningless pixels: never report it done.
+    (!options.cancelled()).then_some(band_h)
 }
 
 /// Render the `tw × th` pixels at (`x0`, `y0`) into `rows`, the band of rows of region `r`
@@ -141,6 +144,10 @@ fn render_tile(
     }
     for by in (0..th).step_by(BLOCK) {
         for bx in (0..tw).step_by(BLOCK) {
+            if integrator.cancelled() {
+                // The caller sees the flag and drops the tile.
+                return;
+            }
             let first = s.rays.len();
             for y in y0 + by..y0 + (by + BLOCK as u32).min(th) {
                 for x in x0 + bx..x0 + (bx + BLOCK as u32).min(tw) {
@@ -165,10 +172,19 @@ fn render_tile(
                 tracer.camera_candidates(rays, CAMERA_LIMIT, &mut s.candidates)
             };
             if listed {
-                tracer.closest_among_each(rays, &s.candidates, &mut s.hits);
+                tracer.closest_among_each(rays, &s.candidates, &mut s.hits, || {
+                    integrator.cancelled()
+                });
             } else {
                 for ray in rays {
-                    s.hits.push(tracer.closest_hit(ray, 0.0, f32::INFINITY));
+                    // One ray through dense geometry (a million coincident triangles) can
+                    // take milliseconds: look at the flag between rays.
+                    let hit = if integrator.cancelled() {
+                        None
+                    } else {
+                        tracer.closest_hit(ray, 0.0, f32::INFINITY)
+                    };
+                    s.hits.push(hit);
                 }
             }
         }

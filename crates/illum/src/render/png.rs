@@ -86,7 +86,7 @@ where
     let r = Region::full(scene.image.width, scene.image.height);
     let w = r.width() as usize;
     let band_bytes = 3 * w * RAY_TILE as usize;
-    let integrator = Integrator::new(scene);
+    let integrator = Integrator::cancellable(scene, options.cancel);
     let mut rgb = vec![0u8; 3 * w * r.height() as usize];
     let count = rgb.len().div_ceil(band_bytes);
     let done = AtomicU32::new(0);

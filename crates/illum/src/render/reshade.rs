@@ -46,7 +46,7 @@ impl KeptHits {
     /// # Errors
     /// [`Cancelled`] if the cancel flag was set.
     pub fn find(scene: &Scene, options: &RenderOptions) -> Result<KeptHits, Cancelled> {
-        let integrator = Integrator::new(scene);
+        let integrator = Integrator::cancellable(scene, options.cancel);
         let (w, h, n) = (scene.image.width, scene.image.height, scene.image.samples);
         let per_row = w as usize * (n * n) as usize;
         let mut hits = vec![None; per_row * h as usize];
@@ -58,6 +58,9 @@ impl KeptHits {
                 }
                 let positions = (0..w).flat_map(|x| integrator.sample_positions(x, y as u32));
                 for (hit, (sx, sy)) in row.iter_mut().zip(positions) {
+                    if integrator.cancelled() {
+                        return;
+                    }
                     *hit = integrator.camera_hit(&integrator.frame().ray(sx, sy));
                 }
             });
@@ -150,7 +153,7 @@ impl KeptHits {
             self.fits(scene),
             "the kept hits are of another scene or image size"
         );
-        let integrator = Integrator::new(scene);
+        let integrator = Integrator::cancellable(scene, options.cancel);
         let n = self.samples;
         let per_pixel = (n * n) as usize;
         let per_row = self.width as usize * per_pixel;

@@ -535,7 +535,12 @@ pub fn obj_scene_toml(model_path: &str, bounds: &Aabb, clay: bool, framing: Fram
     // `+ 0.0` makes a −0 (from negating a frame's zeros) print as 0.
     let v = |p: Vec3A| {
         let p = p + Vec3A::ZERO;
-        format!("[{}, {}, {}]", toml_float(p.x), toml_float(p.y), toml_float(p.z))
+        format!(
+            "[{}, {}, {}]",
+            toml_float(p.x),
+            toml_float(p.y),
+            toml_float(p.z)
+        )
     };
     let quoted = toml_string(model_path);
     let material = if clay {

@@ -156,7 +156,12 @@ impl Snippet {
             };
             return (snippet, (span.start, span.end - span.start).into());
         }
-        let from = floor_char_boundary(text, span.start.saturating_sub(MAX_SHOWN_LINE / 4).max(line_start));
+        let from = floor_char_boundary(
+            text,
+            span.start
+                .saturating_sub(MAX_SHOWN_LINE / 4)
+                .max(line_start),
+        );
         let to = ceil_char_boundary(text, (from + MAX_SHOWN_LINE).min(line_end));
         let start = span.start - from;
         let end = span.end.min(to).max(span.start) - from;

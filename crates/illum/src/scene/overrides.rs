@@ -31,10 +31,10 @@
 
 use super::{Scene, SceneError};
 use miette::{Diagnostic, SourceSpan};
-use std::sync::Arc;
 use serde::Deserialize;
 use std::ops::Range;
 use std::path::Path;
+use std::sync::Arc;
 use toml::{Table, Value};
 
 /// The text of `scenes/phong-grid.toml`: the built-in scene as a file, for overriding it. (The

@@ -391,7 +391,8 @@ fn camera(cx: &Cx, raw: &RawScene) -> Result<Camera> {
         cam.up = cx.direction(u, "camera.up")?;
     }
     let forward = cam.look_at - cam.eye;
-    if cam.look_at != cam.eye && forward.is_finite() && forward.length_squared() < f32::MIN_POSITIVE {
+    if cam.look_at != cam.eye && forward.is_finite() && forward.length_squared() < f32::MIN_POSITIVE
+    {
         // Apart, but so little that |look_at − eye|² underflows: no direction in f32.
         let s = t.look_at.as_ref().map_or(span.clone(), |l| l.span());
         return Err(cx.err(

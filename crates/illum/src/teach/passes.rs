@@ -121,7 +121,7 @@ pub fn render_passes(
     passes: &[Pass],
     options: &RenderOptions,
 ) -> Result<Passes, Cancelled> {
-    let integrator = Integrator::new(scene);
+    let integrator = Integrator::cancellable(scene, options.cancel);
     let (w, h) = (scene.image.width as usize, scene.image.height as usize);
     let k = passes.len();
     let n = scene.image.samples as usize;

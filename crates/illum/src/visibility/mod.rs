@@ -190,6 +190,16 @@ impl<'a> Tracer<'a> {
     /// A tracer for `scene` at its image size.
     #[must_use]
     pub fn new(scene: &'a Scene) -> Tracer<'a> {
+        Tracer::cancellable(scene, None)
+    }
+
+    /// [`Tracer::new`], whose BVH build stops soon after `cancel` is set (the tracer then
+    /// misses objects: only for a render being cancelled).
+    #[must_use]
+    pub fn cancellable(
+        scene: &'a Scene,
+        cancel: Option<&std::sync::atomic::AtomicBool>,
+    ) -> Tracer<'a> {
         let frame = scene.camera.frame(scene.image.width, scene.image.height);
         let extent = scene
             .objects
@@ -206,7 +216,7 @@ impl<'a> Tracer<'a> {
                 None => unbounded.push(i),
             }
         }
-        let objects = Bvh::build(&bounds);
+        let objects = Bvh::build_cancellable(&bounds, cancel);
         let bounded = objects
             .order()
             .iter()
@@ -486,6 +496,7 @@ impl<'a> Tracer<'a> {
         rays: &[Ray],
         candidates: &[Candidate],
         out: &mut Vec<Option<Hit>>,
+        cancelled: impl Fn() -> bool,
     ) {
         if candidates.is_empty() && self.unbounded.is_empty() {
             out.extend(rays.iter().map(|_| None));
@@ -493,6 +504,12 @@ impl<'a> Tracer<'a> {
         }
         let objects = &self.scene.objects;
         for chunk in rays.chunks(PACKET) {
+            // A packet through a dense mesh can take long: stop between packets when asked
+            // (the hits are then meaningless, and the caller drops them).
+            if cancelled() {
+                out.extend(chunk.iter().map(|_| None));
+                continue;
+            }
             let mut packet = ClosestPacket::new(chunk);
             for &o in &self.unbounded {
                 packet.shape(&objects[o].shape, o as u32);
@@ -663,7 +680,7 @@ mod tests {
                         continue;
                     }
                     packed.clear();
-                    tracer.closest_among_each(&rays, &candidates, &mut packed);
+                    tracer.closest_among_each(&rays, &candidates, &mut packed, || false);
                     assert_eq!(packed.len(), rays.len());
                     for (ray, &hit) in rays.iter().zip(&packed) {
                         let walked = tracer.closest_among(ray, &candidates);
