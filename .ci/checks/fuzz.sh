@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Bounded fuzzing: each cargo-fuzz target of fuzz/ (scene, mtl, obj, shade) for FUZZ_SECONDS
+# Bounded fuzzing: each cargo-fuzz target of fuzz/ (scene, mtl, obj, shade, lab_request) for FUZZ_SECONDS
 # (default 30) from a corpus seeded by fuzz/seed-corpus.sh. Needs a nightly toolchain and
 # cargo-fuzz: without nightly it prints a notice and exits 0; with nightly but no cargo-fuzz it
 # installs it (`cargo install cargo-fuzz --locked`, about 2 minutes on 2 cores) unless
@@ -8,14 +8,14 @@
 # A crash fails the check; libFuzzer's reproducer is left in fuzz/artifacts/<target>/. Turn it
 # into a regression file under crates/illum/tests/regressions/ (see docs/reliability.md).
 #
-# Environment: FUZZ_SECONDS (per target), FUZZ_TARGETS (default: all four), FUZZ_LOG (a folder
+# Environment: FUZZ_SECONDS (per target), FUZZ_TARGETS (default: all five), FUZZ_LOG (a folder
 # to keep each target's libFuzzer output in).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 exec </dev/null
 
 seconds=${FUZZ_SECONDS:-30}
-targets=${FUZZ_TARGETS:-scene mtl obj shade}
+targets=${FUZZ_TARGETS:-scene mtl obj shade lab_request}
 
 if ! rustup toolchain list 2>/dev/null | grep -q '^nightly'; then
   echo "fuzz: no nightly toolchain installed; skipping the fuzz targets (rustup toolchain install nightly to run them)"
@@ -43,6 +43,7 @@ for t in $targets; do
   case $t in
     scene) dict=(-dict=dicts/scene.dict) ;;
     obj | mtl) dict=(-dict=dicts/obj.dict) ;;
+    lab_request) dict=(-dict=dicts/lab_request.dict) ;;
     *) dict=() ;;
   esac
   if (cd fuzz && cargo +nightly fuzz run "$t" "corpus/$t" -- \

@@ -253,7 +253,9 @@ fn main() -> ExitCode {
             ExitCode::from(signals::exit_code())
         }
         Err(f) => {
-            eprintln!("{:?}", f.report);
+            // Not eprintln!, which panics when stderr is a closed pipe (`… 2>&1 | head`).
+            use std::io::Write;
+            let _ = writeln!(std::io::stderr(), "{:?}", f.report);
             ExitCode::from(f.code)
         }
     }

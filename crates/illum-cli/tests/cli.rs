@@ -4,7 +4,7 @@ mod common;
 
 use common::{illum, temp_dir};
 use std::path::Path;
-use std::process::Output;
+use std::process::{Command, Output};
 
 fn png_size(path: &Path) -> (u32, u32) {
     let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
@@ -695,4 +695,331 @@ fn explain_takes_the_same_framing_as_render() {
     }
     let normal = find(&e, "geometric_normal").unwrap_or_else(|| panic!("no normal in {e}"));
     assert_eq!(normal, &serde_json::json!([1.0, 0.0, 0.0]), "{e}");
+}
+
+/// Issue 24: a clean error (exit 1 or 2, never a panic's 101 or an abort's 134) with `needle`
+/// in its message.
+fn refused_with(o: &Output, needle: &str) {
+    // miette wraps the headline: join its lines (`  │ …`) and collapse the spaces.
+    let e: String = stderr(o)
+        .lines()
+        .map(|l| l.trim_start().trim_start_matches(['│', '×']).trim())
+        .collect::<Vec<_>>()
+        .join(" ")
+        .split(' ')
+        .filter(|w| !w.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ");
+    assert!(
+        matches!(o.status.code(), Some(1 | 2)),
+        "{:?}: {e}",
+        o.status
+    );
+    assert!(e.contains(needle), "expected {needle:?} in: {e}");
+}
+
+#[cfg(unix)]
+#[test]
+fn issue_24_output_keeps_modes_follows_links_and_writes_devices_through() {
+    use std::os::unix::fs::PermissionsExt;
+    let d = temp_dir("issue24-output");
+    let small = ["render", "-q", "--width", "8", "--height", "8", "-o"];
+    let run = |out: &str| {
+        let mut args = small.to_vec();
+        args.push(out);
+        let o = illum(&d, &args);
+        assert!(o.status.success(), "-o {out}: {}", stderr(&o));
+    };
+    // A 600 file stays 600.
+    std::fs::write(d.join("private.png"), b"old").unwrap();
+    std::fs::set_permissions(
+        d.join("private.png"),
+        std::fs::Permissions::from_mode(0o600),
+    )
+    .unwrap();
+    run("private.png");
+    let meta = std::fs::metadata(d.join("private.png")).unwrap();
+    assert_eq!(meta.permissions().mode() & 0o777, 0o600);
+    assert_eq!(png_size(&d.join("private.png")), (8, 8));
+    // A symlink stays a link; its target gets the image.
+    std::fs::create_dir(d.join("real")).unwrap();
+    std::os::unix::fs::symlink("real/target.png", d.join("link.png")).unwrap();
+    run("link.png");
+    assert!(std::fs::symlink_metadata(d.join("link.png"))
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert_eq!(png_size(&d.join("real/target.png")), (8, 8));
+    // A FIFO is written through, not replaced.
+    let fifo = d.join("out.fifo");
+    if Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success())
+    {
+        let reader = std::thread::spawn({
+            let fifo = fifo.clone();
+            move || std::fs::read(fifo).unwrap()
+        });
+        run("out.fifo");
+        let bytes = reader.join().unwrap();
+        assert!(
+            bytes.starts_with(b"\x89PNG"),
+            "the PNG went through the FIFO"
+        );
+        use std::os::unix::fs::FileTypeExt;
+        assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+    }
+    // `-o -` is standard output.
+    let mut args = small.to_vec();
+    args.push("-");
+    let o = illum(&d, &args);
+    assert!(o.status.success() && o.stdout.starts_with(b"\x89PNG"));
+    // Names of 245 to 255 bytes.
+    for len in [245, 255] {
+        let name = format!("{}.png", "n".repeat(len - 4));
+        run(&name);
+        assert_eq!(png_size(&d.join(&name)), (8, 8), "{len} bytes");
+    }
+    let left: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// A PNG with this IHDR and one small IDAT (not a valid image past its header).
+fn png_with_header(w: u32, h: u32) -> Vec<u8> {
+    fn chunk(out: &mut Vec<u8>, kind: &[u8], data: &[u8]) {
+        out.extend((data.len() as u32).to_be_bytes());
+        let start = out.len();
+        out.extend(kind);
+        out.extend(data);
+        let crc = crc32(&out[start..]);
+        out.extend(crc.to_be_bytes());
+    }
+    fn crc32(bytes: &[u8]) -> u32 {
+        let mut c = !0u32;
+        for &b in bytes {
+            c ^= u32::from(b);
+            for _ in 0..8 {
+                c = if c & 1 == 1 {
+                    0xedb8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+            }
+        }
+        !c
+    }
+    let mut out = b"\x89PNG\r\n\x1a\n".to_vec();
+    let mut ihdr = Vec::new();
+    ihdr.extend(w.to_be_bytes());
+    ihdr.extend(h.to_be_bytes());
+    ihdr.extend([8, 2, 0, 0, 0]);
+    chunk(&mut out, b"IHDR", &ihdr);
+    chunk(
+        &mut out,
+        b"IDAT",
+        &[0x78, 0x9c, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01],
+    );
+    chunk(&mut out, b"IEND", &[]);
+    out
+}
+
+fn sidecar(region: [u32; 4], w: u32, h: u32) -> String {
+    format!(
+        "{{\"format\": \"illum-region-1\", \"region\": [{}, {}, {}, {}], \"width\": {w}, \
+         \"height\": {h}, \"scene_hash\": \"0000000000000000\", \"encoding\": \"linear\", \
+         \"compression\": \"fast\"}}",
+        region[0], region[1], region[2], region[3]
+    )
+}
+
+#[test]
+fn issue_24_merge_bounds_headers_regions_and_sidecars_before_allocating() {
+    let d = temp_dir("issue24-merge");
+    // A 74-byte PNG whose header claims 100000 × 100000 (30 GB of pixels).
+    std::fs::write(d.join("huge.png"), png_with_header(100_000, 100_000)).unwrap();
+    std::fs::write(d.join("huge.png.json"), sidecar([0, 0, 64, 32], 64, 32)).unwrap();
+    let o = illum(&d, &["merge", "huge.png", "-o", "m.png"]);
+    refused_with(
+        &o,
+        "the PNG is 100000×100000 but its sidecar's region 0,0,64,32 is 64×32",
+    );
+    // A sidecar whose region is backwards names it as written, not as 4294967291×32.
+    std::fs::write(d.join("huge.png.json"), sidecar([10, 0, 5, 32], 64, 32)).unwrap();
+    let o = illum(&d, &["merge", "huge.png", "-o", "m.png"]);
+    refused_with(
+        &o,
+        "`region` is [10, 0, 5, 32]: expected X0 < X1 and Y0 < Y1",
+    );
+    assert!(!stderr(&o).contains("4294967291"));
+    // An image larger than any render.
+    std::fs::write(
+        d.join("huge.png.json"),
+        sidecar([0, 0, 100_000, 100_000], 100_000, 100_000),
+    )
+    .unwrap();
+    refused_with(
+        &illum(&d, &["merge", "huge.png", "-o", "m.png"]),
+        "expected 1 to 32768 pixels a side",
+    );
+    // A sidecar is read within a bound.
+    std::fs::write(d.join("huge.png.json"), vec![b' '; 65 * 1024]).unwrap();
+    refused_with(
+        &illum(&d, &["merge", "huge.png", "-o", "m.png"]),
+        "more than the 64 KiB allowed for a sidecar",
+    );
+    assert!(!d.join("m.png").exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn issue_24_an_error_past_column_65535_is_reported_not_a_panic() {
+    let d = temp_dir("issue24-column");
+    let long = format!("[image]\nwidth = 8 {}x\n", " ".repeat(70_000));
+    std::fs::write(d.join("long.toml"), long).unwrap();
+    for args in [
+        &["render", "long.toml"][..],
+        &["explain", "long.toml", "--pixel", "0,0"],
+    ] {
+        refused_with(&illum(&d, args), "long.toml:2:70011:");
+    }
+    let value = format!("image.width={}", "9".repeat(70_000));
+    refused_with(&illum(&d, &["render", "--set", &value]), "image.width");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn issue_24_a_set_key_5000_levels_deep_is_refused_early() {
+    let d = temp_dir("issue24-deep");
+    let key = format!("{}=1", vec!["a"; 5000].join("."));
+    let o = illum(&d, &["render", "--set", &key]);
+    refused_with(&o, "is more than 16 keys deep");
+    assert!(stderr(&o).len() < 8000, "the headline and the excerpt are cut");
+    let key = format!("light{}=1", "[0]".repeat(5000));
+    refused_with(
+        &illum(&d, &["render", "--set", &key]),
+        "is more than 16 keys deep",
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[cfg(unix)]
+#[test]
+fn issue_24_dev_zero_and_fifo_inputs_are_refused_not_read() {
+    let d = temp_dir("issue24-inputs");
+    if Path::new("/dev/zero").exists() {
+        refused_with(
+            &illum(&d, &["shade", "/dev/zero"]),
+            "it is a device, not a regular file",
+        );
+        let o = illum(&d, &["render", "/dev/zero", "--dump-scene", "x.toml"]);
+        refused_with(&o, "it is a device, not a regular file");
+        assert!(!d.join("x.toml").exists());
+        // Standard input is read within the size a cases file may have.
+        let o = Command::new(env!("CARGO_BIN_EXE_illum"))
+            .arg("shade")
+            .stdin(std::fs::File::open("/dev/zero").unwrap())
+            .output()
+            .unwrap();
+        refused_with(&o, "larger than the 64 MiB allowed for the cases");
+    }
+    let fifo = d.join("scene.toml");
+    if Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success())
+    {
+        for args in [
+            &["render", "scene.toml"][..],
+            &["explain", "scene.toml", "--pixel", "0,0"],
+            &["shade", "scene.toml"],
+            &["lab", "scene.toml", "--port", "0"],
+        ] {
+            refused_with(
+                &illum(&d, args),
+                "it is a FIFO (named pipe), not a regular file",
+            );
+        }
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn issue_24_an_absurd_thread_count_is_refused() {
+    let d = temp_dir("issue24-threads");
+    for n in ["100000", "0"] {
+        let o = illum(
+            &d,
+            &["--threads", n, "render", "--width", "8", "--height", "8"],
+        );
+        refused_with(&o, &format!("--threads {n}: expected 1 to "));
+    }
+    assert!(!d.join("illum.png").exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn issue_24_mtllib_of_a_foreign_file_quotes_the_statement_not_the_file() {
+    let d = temp_dir("issue24-mtllib");
+    std::fs::write(d.join("secret.txt"), "root:hunter2:0:0\nsecond line\n").unwrap();
+    std::fs::write(
+        d.join("m.obj"),
+        "mtllib secret.txt\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    let o = illum(&d, &["render", "m.obj"]);
+    refused_with(&o, "m.obj:1:8: `mtllib secret.txt`: ");
+    assert!(!stderr(&o).contains("hunter2"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn issue_24_nothing_is_written_before_everything_is_checked() {
+    let d = temp_dir("issue24-partial");
+    let small = ["render", "-q", "--width", "8", "--height", "8"];
+    let mut args = small.to_vec();
+    args.extend(["--passes", "normal,normal,depth", "-o", "p.png"]);
+    refused_with(&illum(&d, &args), "`normal` is named twice");
+    let mut args = small.to_vec();
+    args.extend([
+        "--sweep",
+        "shading.max_depth=0..100",
+        "--frames",
+        "3",
+        "-o",
+        "s.png",
+    ]);
+    refused_with(&illum(&d, &args), "expected at most 64");
+    let written: Vec<_> = std::fs::read_dir(&d).unwrap().collect();
+    assert!(written.is_empty(), "{written:?}");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn issue_24_huge_coordinates_and_a_tiny_camera_distance_are_named_for_what_they_are() {
+    let d = temp_dir("issue24-numbers");
+    std::fs::write(
+        d.join("big.obj"),
+        "v 0 0 0\nv 3.4e38 0 0\nv 0 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    let o = illum(&d, &["render", "big.obj"]);
+    refused_with(
+        &o,
+        "big.obj: the model reaches 3.4e38 units from the origin",
+    );
+    assert!(!stderr(&o).contains("(scene for"), "{}", stderr(&o));
+    std::fs::write(
+        d.join("eye.toml"),
+        "[camera]\neye = [0, 0, 1e-30]\nlook_at = [0, 0, 0]\n",
+    )
+    .unwrap();
+    let o = illum(&d, &["render", "eye.toml"]);
+    refused_with(&o, "`camera.look_at` is 1e-30 from `camera.eye`: too close");
+    std::fs::remove_dir_all(&d).unwrap();
 }

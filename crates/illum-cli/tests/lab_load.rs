@@ -657,3 +657,87 @@ fn ten_thousand_mixed_requests_32_at_a_time() {
          {SECOND_HALF_GROWTH} KiB: memory kept per request?"
     );
 }
+
+/// `illum lab` with at most `fds` file descriptors (`ulimit -n`), as [`start_lab`] starts it.
+fn start_lab_with_fds(fds: u32) -> Server {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let script = format!("ulimit -n {fds} && exec \"$0\" --quiet lab --port 0",);
+    let mut child = Command::new("sh")
+        .args(["-c", &script, env!("CARGO_BIN_EXE_illum")])
+        .current_dir(&repo)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("cannot run sh");
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .expect("the lab prints its URL");
+    let addr = line
+        .trim()
+        .strip_prefix("illum lab: http://")
+        .and_then(|a| a.strip_suffix('/'))
+        .unwrap_or_else(|| panic!("unexpected first line: {line:?}"))
+        .parse()
+        .unwrap();
+    Server { child, addr }
+}
+
+/// GET `/` on a new connection; the status line and how long the answer took.
+fn get_page(addr: SocketAddr, host: &str) -> (String, Duration) {
+    let start = Instant::now();
+    let mut s = TcpStream::connect(addr).expect("connect");
+    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    write!(
+        s,
+        "GET / HTTP/1.1\r\nhost: {host}\r\nconnection: close\r\n\r\n"
+    )
+    .unwrap();
+    let mut answer = Vec::new();
+    let _ = s.read_to_end(&mut answer);
+    let text = String::from_utf8_lossy(&answer);
+    let status = text.lines().next().unwrap_or("").to_owned();
+    (status, start.elapsed())
+}
+
+#[test]
+fn issue_24_the_lab_answers_its_page_while_idle_connections_exhaust_its_descriptors() {
+    // Four times as many idle (or half-sent) connections as the server has descriptors; the
+    // kernel completes the handshakes it cannot accept. Before the fix the runtime panicked
+    // ("timers are disabled") as soon as accept failed. .ci/checks/lab-idle.sh runs this at
+    // the issue's scale: 2,000 connections at ulimit -n 1024.
+    const FDS: u32 = 128;
+    let mut server = start_lab_with_fds(FDS);
+    let addr = server.addr;
+    let mut held = Vec::new();
+    for i in 0..4 * FDS as usize {
+        let Ok(mut s) = TcpStream::connect(addr) else {
+            break; // our own descriptors, or the kernel's backlog: enough
+        };
+        if i % 2 == 1 {
+            // Half a header, never finished.
+            let _ = s.write_all(b"GET / HTTP/1.1\r\nhost: 127.0.0.1\r\n");
+        }
+        held.push(s);
+    }
+    assert!(
+        held.len() >= 2 * FDS as usize,
+        "only {} connections",
+        held.len()
+    );
+    std::thread::sleep(Duration::from_millis(300));
+    let (status, took) = get_page(addr, &addr.to_string());
+    assert_eq!(
+        status,
+        "HTTP/1.1 200 OK",
+        "with {} connections held",
+        held.len()
+    );
+    assert!(took < Duration::from_secs(1), "the page took {took:?}");
+    // A foreign Host is refused, also under load.
+    let (status, _) = get_page(addr, "evil.example");
+    assert_eq!(status, "HTTP/1.1 403 Forbidden");
+    assert!(server.child.try_wait().unwrap().is_none(), "the lab died");
+    drop(held);
+}

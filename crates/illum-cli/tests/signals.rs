@@ -200,3 +200,123 @@ fn sigkill_at_any_moment_leaves_the_previous_file_or_a_whole_png() {
     assert_eq!(temporaries(&d), Vec::<String>::new());
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// Glass between two mirrors at the deepest depth the limits allow: every glass hit sends a
+/// reflected and a refracted ray, and no ray leaves the hall, so the ray tree has 2^64
+/// leaves. Even 4 × 4 pixels never finish.
+const HALL: &str = r#"
+[image]
+width = 4
+height = 4
+[camera]
+eye = [0, 0, 0]
+look_at = [1, 0.05, 0.02]
+[shading]
+max_depth = 64
+[[light]]
+kind = "point"
+position = [0, 3, 0]
+[material.mirror]
+kd = 0.1
+kr = 0.9
+[material.glass]
+kd = 0
+kr = 0.3
+kt = 0.7
+ior = 1.5
+[[object]]
+kind = "plane"
+point = [5, 0, 0]
+normal = [-1, 0, 0]
+material = "mirror"
+[[object]]
+kind = "plane"
+point = [-5, 0, 0]
+normal = [1, 0, 0]
+material = "mirror"
+[[object]]
+kind = "plane"
+point = [2, 0, 0]
+normal = [-1, 0, 0]
+material = "glass"
+[[object]]
+kind = "plane"
+point = [-2, 0, 0]
+normal = [1, 0, 0]
+material = "glass"
+"#;
+
+#[test]
+fn issue_24_an_exponential_ray_tree_stops_within_a_second_of_sigterm_or_sigint() {
+    let d = temp_dir("hall");
+    std::fs::write(d.join("hall.toml"), HALL).unwrap();
+    for (signal_name, code, backend) in [
+        ("TERM", 143, "raytrace"),
+        ("INT", 130, "raytrace"),
+        ("TERM", 143, "raster"),
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_illum"))
+            .args([
+                "render",
+                "hall.toml",
+                "-q",
+                "-o",
+                "out.png",
+                "--backend",
+                backend,
+            ])
+            .current_dir(&d)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let_it_run(&mut child);
+        signal(&child, signal_name);
+        let (status, took) = wait_at_most(&mut child, Duration::from_secs(10));
+        assert_eq!(status.code(), Some(code), "{signal_name} {backend}");
+        assert!(
+            took < Duration::from_secs(1),
+            "{signal_name} took {took:?} to stop the {backend} render"
+        );
+        assert!(!d.join("out.png").exists());
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn issue_24_sigterm_while_loading_exits_at_once() {
+    // A model that takes a while to read and build: 400,000 coincident triangles (every ray
+    // through them meets all of them). Outside the render a signal ends the process at once.
+    let d = temp_dir("coincident");
+    let mut obj = String::from("v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+    obj.push_str(&"f 1 2 3\n".repeat(400_000));
+    std::fs::write(d.join("stack.obj"), obj).unwrap();
+    for delay in [50, 1500] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_illum"))
+            .args([
+                "render",
+                "stack.obj",
+                "-q",
+                "--width",
+                "64",
+                "--height",
+                "64",
+            ])
+            .current_dir(&d)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(delay));
+        if child.try_wait().unwrap().is_some() {
+            continue; // a fast machine: finished already
+        }
+        signal(&child, "TERM");
+        let (status, took) = wait_at_most(&mut child, Duration::from_secs(10));
+        assert_eq!(status.code(), Some(143), "after {delay} ms");
+        assert!(took < Duration::from_secs(1), "after {delay} ms: {took:?}");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}

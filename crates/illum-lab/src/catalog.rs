@@ -80,6 +80,17 @@ fn with_material_tables(text: &str, scene: &Scene) -> String {
     toml::to_string(&table).unwrap_or_else(|_| text.to_owned())
 }
 
+/// The built-in scene (`scenes/phong-grid.toml`) as a request's base.
+pub(crate) fn phong_grid_base() -> Base {
+    // The built-in scene is valid: `illum render` with no scene renders it, and tests do.
+    Base::read(
+        "scenes/phong-grid.toml".to_owned(),
+        illum::scene::PHONG_GRID_TOML.to_owned(),
+        PathBuf::from("."),
+    )
+    .expect("the built-in scene is valid")
+}
+
 /// Where a scene comes from.
 enum Source {
     /// Already read (a figure's panel, the command line's scene).

@@ -235,6 +235,20 @@ impl LabRequest {
                 Toml::Integer(lab.max_depth.into()),
             )?;
         }
+        // A scene larger than the lab's frames is shown at the largest size that fits, its
+        // aspect kept, unless the request names a size (which the limits then check).
+        let (w, h) = (base.image.width, base.image.height);
+        let side = lab.max_image_side;
+        let sized = self
+            .image
+            .as_ref()
+            .is_some_and(|i| i.contains_key("width") || i.contains_key("height"));
+        if (w > side || h > side) && !sized {
+            let scale = f64::from(side) / f64::from(w.max(h));
+            let fit = |n: u32| ((f64::from(n) * scale).round() as i64).clamp(1, side.into());
+            set(&mut out, "image.width".into(), Toml::Integer(fit(w)))?;
+            set(&mut out, "image.height".into(), Toml::Integer(fit(h)))?;
+        }
         for (k, v) in self.image.iter().flatten() {
             set(
                 &mut out,
@@ -330,6 +344,25 @@ impl LabRequest {
             },
         )
     }
+}
+
+/// The whole path a render request's bytes take short of the render, on the built-in scene
+/// (`scenes/phong-grid.toml`): [`LabRequest::parse`], its overrides on the figure's
+/// text, the validator within the lab's limits. The fuzz target `lab_request` and tests call
+/// it; the `scene` the request names is ignored.
+///
+/// # Errors
+/// The 400 (or 413) the lab would answer.
+pub fn apply_to_phong_grid(bytes: &[u8]) -> Result<Scene, Rejection> {
+    static BASE: std::sync::OnceLock<Base> = std::sync::OnceLock::new();
+    let base = BASE.get_or_init(crate::catalog::phong_grid_base);
+    if bytes.len() > MAX_BODY {
+        return Err(Rejection {
+            status: StatusCode::PAYLOAD_TOO_LARGE,
+            message: format!("the request body is larger than {} KiB", MAX_BODY / 1024),
+        });
+    }
+    LabRequest::parse(bytes)?.apply(base)
 }
 
 /// An override's own message, without the `--set` of the command line.

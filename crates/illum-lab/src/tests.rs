@@ -781,3 +781,53 @@ async fn issue_24_an_abandoned_render_is_cancelled() {
     assert!(answer.starts_with("HTTP/1.1 200"), "{answer}");
     server.abort();
 }
+
+#[tokio::test]
+async fn issue_24_a_request_stays_within_the_lab_limits_whatever_the_scene() {
+    // The user's own scene may be as big as the command line allows; what a request makes the
+    // server do may not.
+    let dir = std::env::temp_dir().join(format!("illum-lab-limits-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("big.toml");
+    std::fs::write(
+        &file,
+        "[image]\nwidth = 4096\nheight = 2048\nsamples = 16\n\n[shading]\nmax_depth = 64\n\n\
+         [material.m]\nkr = 0.5\n\n[[object]]\nkind = \"sphere\"\ncenter = [0, 0, -5]\n\
+         radius = 1\nmaterial = \"m\"\n",
+    )
+    .unwrap();
+    let lab = match Catalog::new(Some(&file), &dir) {
+        Ok(c) => Lab::new(c),
+        Err(f) => panic!("{f:?}"),
+    };
+    let id = format!("file:{}", file.display());
+    let limits = illum::Limits::lab();
+    let scene = scene_of(&lab, &json!({"scene": id})).await;
+    assert_eq!((scene.image.width, scene.image.height), (1024, 512));
+    assert_eq!(scene.image.samples, limits.max_samples);
+    assert_eq!(scene.shading.max_depth, limits.max_depth);
+    // A size the request names is checked, not clamped.
+    let m = refused(
+        &lab,
+        "/api/render",
+        &json!({"scene": id, "image": {"width": 2048}}),
+        StatusCode::BAD_REQUEST,
+    )
+    .await;
+    assert!(
+        m.contains("expected at most 1024 pixels (the lab limit)"),
+        "{m}"
+    );
+    let m = refused(
+        &lab,
+        "/api/render",
+        &json!({"scene": id, "shading": {"max_depth": 9}}),
+        StatusCode::BAD_REQUEST,
+    )
+    .await;
+    assert!(m.contains("(the lab limit)"), "{m}");
+    let small = json!({"scene": id, "image": {"width": 16, "height": 8}});
+    let (rgba, _) = frame(&lab, &small).await;
+    assert_eq!(rgba.len(), 16 * 8 * 4);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

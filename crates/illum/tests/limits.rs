@@ -71,12 +71,13 @@ fn scene_text_and_files_over_the_size_limit_are_refused_before_parsing() {
         Scene::load(&path).is_ok(),
         "the command line's limit is 64 MiB"
     );
-    // A scene file that never ends is cut off at the limit, not read into memory for ever.
+    // A scene "file" that never ends is refused before it is read (issue 24: a device or a
+    // FIFO is not a scene file; the read of a regular file stops at the limit).
     if Path::new("/dev/zero").exists() {
         let e = Scene::load_with_limits(Path::new("/dev/zero"), &Limits::lab()).unwrap_err();
         assert!(
             e.to_string()
-                .contains("larger than the 64 KiB allowed for a scene file"),
+                .contains("it is a device, not a regular file"),
             "{e}"
         );
     }

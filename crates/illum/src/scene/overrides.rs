@@ -44,7 +44,7 @@ pub const PHONG_GRID_TOML: &str = include_str!("../../../../scenes/phong-grid.to
 /// A `--set` argument that cannot be used: the argument, what is wrong and what was expected,
 /// with a pointer into the argument.
 #[derive(Debug, thiserror::Error, Diagnostic)]
-#[error("--set {arg}: {message}")]
+#[error("--set {}: {message}", headline(arg))]
 pub struct SetError {
     /// The argument as given, `KEY=VALUE`.
     pub arg: String,
@@ -58,6 +58,16 @@ pub struct SetError {
     pub at: SourceSpan,
     /// A short text under the pointer.
     pub label: String,
+}
+
+/// An argument as the headline shows it: whole up to 80 characters, else its first 80 and `…`
+/// (the pointer below shows the part that matters).
+fn headline(arg: &str) -> String {
+    const MAX: usize = 80;
+    match arg.char_indices().nth(MAX) {
+        Some((i, _)) => format!("{}…", &arg[..i]),
+        None => arg.to_owned(),
+    }
 }
 
 impl SetError {

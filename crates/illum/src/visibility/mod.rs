@@ -521,7 +521,9 @@ impl<'a> Tracer<'a> {
                 }
                 match &c.sphere {
                     Some(sp) => packet.sphere(sp, c.object),
-                    None => packet.shape(&objects[c.object as usize].shape, c.object),
+                    None => {
+                        packet.shape_until(&objects[c.object as usize].shape, c.object, &cancelled)
+                    }
                 }
             }
             out.extend((0..chunk.len()).map(|i| {

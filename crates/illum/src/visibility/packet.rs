@@ -391,11 +391,21 @@ impl ClosestPacket {
     /// Try `shape` (object `object`) on every ray.
     #[inline]
     pub fn shape(&mut self, shape: &Shape, object: u32) {
+        self.shape_until(shape, object, || false);
+    }
+
+    /// [`ClosestPacket::shape`], a mesh's rays one by one until `cancelled()` (a ray through
+    /// a dense mesh can take milliseconds; the hits of a cancelled packet are meaningless).
+    #[inline]
+    pub fn shape_until(&mut self, shape: &Shape, object: u32, cancelled: impl Fn() -> bool) {
         match shape {
             Shape::Sphere(s) => self.sphere(s, object),
             Shape::Plane(p) => self.plane(p, object),
             Shape::Mesh(_) => {
                 for i in 0..self.count {
+                    if cancelled() {
+                        return;
+                    }
                     let (g, k) = (i / 4, i % 4);
                     let ray = self.lanes.ray(i);
                     if let Some(h) = shape.intersect(&ray, 0.0, self.t[g][k]) {
