@@ -748,7 +748,8 @@ impl ObjModelFrame {
         }
         let bounds = model.positions.iter().fold(Aabb::EMPTY, |b, &p| b.grow(p));
         let extent = bounds.min.abs().max(bounds.max.abs()).max_element();
-        if !(extent <= MAX_FRAMED_EXTENT) {
+        // NaN (a NaN coordinate) is refused too.
+        if extent.is_nan() || extent > MAX_FRAMED_EXTENT {
             return Err(ObjFrameError::TooLarge {
                 path: path.display().to_string(),
                 extent,
