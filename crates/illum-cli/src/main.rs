@@ -74,7 +74,9 @@ struct RenderArgs {
     /// to edit and render again.
     #[arg(long, value_name = "FILE")]
     dump_scene: Option<PathBuf>,
-    /// Where to write the PNG.
+    /// Where to write the PNG: replaced whole or not at all (a temporary beside it, renamed),
+    /// keeping its permissions; through a symbolic link to its target. `-` is standard
+    /// output; a device or FIFO is written straight through (neither is atomic).
     #[arg(short, long, default_value = "illum.png", value_name = "FILE")]
     output: PathBuf,
     /// Image width in pixels (overrides the scene).

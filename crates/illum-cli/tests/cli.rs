@@ -899,7 +899,10 @@ fn issue_24_a_set_key_5000_levels_deep_is_refused_early() {
     let key = format!("{}=1", vec!["a"; 5000].join("."));
     let o = illum(&d, &["render", "--set", &key]);
     refused_with(&o, "is more than 16 keys deep");
-    assert!(stderr(&o).len() < 8000, "the headline and the excerpt are cut");
+    assert!(
+        stderr(&o).len() < 8000,
+        "the headline and the excerpt are cut"
+    );
     let key = format!("light{}=1", "[0]".repeat(5000));
     refused_with(
         &illum(&d, &["render", "--set", &key]),

@@ -13,9 +13,12 @@
 //! | `POST /api/render[?format=png]` | a [lab request](request) | the frame: raw RGBA8 (`x-image-width`, `x-image-height`), or a PNG |
 //! | `POST /api/explain[?format=text]` | `{ "state": REQUEST, "x": X, "y": Y }` | [`illum::teach::explain::Explanation`] as JSON, or its text |
 //!
-//! A request that breaks a rule gets `400` (`413` for a body over 64 KiB) and
-//! `{ "error": MESSAGE }`; see [`request`] for the checks and the limits. Every render reports
-//! where its time went in a `server-timing` header.
+//! A request that breaks a rule gets `400` (`413` for a body over 64 KiB, `408` for one that
+//! does not arrive within [`server::BODY_TIMEOUT`]) and `{ "error": MESSAGE }`; see [`request`]
+//! for the checks and the limits. A request from another site, or naming another host, gets
+//! `403`, and with `--listen-any` one without the launch's token too (see `access.rs`); one
+//! past the [`server::MAX_WAITING`] renders waiting gets `503`. Every render reports where its
+//! time went in a `server-timing` header.
 //!
 //! Stale frames are dropped, not queued: the page keeps one render request in flight and, when
 //! it returns, sends only the latest state; and a render request carrying the page's

@@ -76,8 +76,7 @@ fn scene_text_and_files_over_the_size_limit_are_refused_before_parsing() {
     if Path::new("/dev/zero").exists() {
         let e = Scene::load_with_limits(Path::new("/dev/zero"), &Limits::lab()).unwrap_err();
         assert!(
-            e.to_string()
-                .contains("it is a device, not a regular file"),
+            e.to_string().contains("it is a device, not a regular file"),
             "{e}"
         );
     }
