@@ -153,7 +153,7 @@ impl ExplainRequest {
 }
 
 impl LabRequest {
-    /// Parse and check the shape (not yet the values: [`LabRequest::apply`]).
+    /// Parse and check the shape (not yet the values, which applying the request checks).
     ///
     /// # Errors
     /// A 400 naming what is wrong.

@@ -3,8 +3,7 @@
 //!
 //! * **Timeouts.** A connection must send a request's whole header within
 //!   [`HEADER_TIMEOUT`], whether it is new, idle between requests (keep-alive) or sending it
-//!   byte by byte; a body must arrive within [`BODY_TIMEOUT`] (the handlers' [`read_body`]
-//!   (crate::read_body)).
+//!   byte by byte; a body must arrive within [`BODY_TIMEOUT`] (the handlers' `read_body`).
 //! * **File descriptors.** When `accept` fails because the process has no descriptor left
 //!   (`EMFILE`, `ENFILE`), or [`MAX_CONNECTIONS`] are open, the oldest connections that have no
 //!   request in progress are closed to make room, so a page's request is answered however many
@@ -13,7 +12,7 @@
 //! * **Renders.** At most [`MAX_RENDERS`] renders (and explanations) run at once, and at most
 //!   [`MAX_WAITING`] wait for their turn; past that a request is answered `503` at once. A
 //!   request whose client goes away is cancelled: hyper drops its handler, which sets the
-//!   render's cancel flag ([`CancelOnDrop`]), and the render stops within a tile.
+//!   render's cancel flag (`CancelOnDrop`), and the render stops within a block of rays.
 
 use axum::Router;
 use hyper::body::Incoming;
