@@ -74,7 +74,9 @@ struct RenderArgs {
     /// to edit and render again.
     #[arg(long, value_name = "FILE")]
     dump_scene: Option<PathBuf>,
-    /// Where to write the PNG.
+    /// Where to write the PNG: replaced whole or not at all (a temporary beside it, renamed),
+    /// keeping its permissions; through a symbolic link to its target. `-` is standard
+    /// output; a device or FIFO is written straight through (neither is atomic).
     #[arg(short, long, default_value = "illum.png", value_name = "FILE")]
     output: PathBuf,
     /// Image width in pixels (overrides the scene).
@@ -215,6 +217,15 @@ fn main() -> ExitCode {
         }
     };
     if let Some(n) = cli.threads {
+        let most = max_threads();
+        if n == 0 || n > most {
+            let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+            eprintln!(
+                "illum: --threads {n}: expected 1 to {most} (this machine runs {cores} at \
+                 once; more only add waiting)"
+            );
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
         if let Err(e) = rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global()
@@ -244,10 +255,19 @@ fn main() -> ExitCode {
             ExitCode::from(signals::exit_code())
         }
         Err(f) => {
-            eprintln!("{:?}", f.report);
+            // Not eprintln!, which panics when stderr is a closed pipe (`… 2>&1 | head`).
+            use std::io::Write;
+            let _ = writeln!(std::io::stderr(), "{:?}", f.report);
             ExitCode::from(f.code)
         }
     }
+}
+
+/// The most worker threads `--threads` may ask for: four per core the machine runs at once, and
+/// at least 64 (starting 100,000 threads took the machine down).
+fn max_threads() -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    (4 * cores).max(64)
 }
 
 fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
@@ -263,15 +283,25 @@ fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
             obj_scene_from_text(path, &text)?
         }
         Some(path) => {
+            // Read once, within the limits (a FIFO or /dev/zero is refused), checked before the
+            // dump is written.
+            let limits = illum::Limits::cli();
+            let text = illum::limits::read_scene_text(path, &limits).map_err(|e| {
+                Failure::bad_input(miette::miette!("{}: cannot read: {e}", path.display()))
+            })?;
+            let base = path
+                .parent()
+                .filter(|d| !d.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            let scene =
+                Scene::from_toml_with_limits(&path.display().to_string(), &text, base, &limits)
+                    .map_err(Failure::bad_input)?;
             if let Some(dump) = &args.dump_scene {
-                let text = std::fs::read(path).map_err(|e| {
-                    Failure::bad_input(miette::miette!("{}: cannot read: {e}", path.display()))
-                })?;
-                write_atomically(dump, &text).map_err(|e| {
+                write_atomically(dump, text.as_bytes()).map_err(|e| {
                     Failure::failed(miette::miette!("{}: cannot write: {e}", dump.display()))
                 })?;
             }
-            Scene::load(path).map_err(Failure::bad_input)?
+            scene
         }
         None => {
             if let Some(dump) = &args.dump_scene {
@@ -477,7 +507,8 @@ fn with_progress<T>(rows: u32, quiet: bool, run: impl FnOnce(&RenderOptions) -> 
         progress: Some(&progress),
         cancel: Some(signals::stop_flag()),
     };
-    let out = run(&options);
+    // While the render runs it looks at the flag; outside it a signal exits at once.
+    let out = signals::polling(|| run(&options));
     bar.finish_and_clear();
     out
 }

@@ -30,10 +30,11 @@
 //! ```
 
 use super::{Scene, SceneError};
-use miette::{Diagnostic, NamedSource, SourceSpan};
+use miette::{Diagnostic, SourceSpan};
 use serde::Deserialize;
 use std::ops::Range;
 use std::path::Path;
+use std::sync::Arc;
 use toml::{Table, Value};
 
 /// The text of `scenes/phong-grid.toml`: the built-in scene as a file, for overriding it. (The
@@ -43,7 +44,7 @@ pub const PHONG_GRID_TOML: &str = include_str!("../../../../scenes/phong-grid.to
 /// A `--set` argument that cannot be used: the argument, what is wrong and what was expected,
 /// with a pointer into the argument.
 #[derive(Debug, thiserror::Error, Diagnostic)]
-#[error("--set {arg}: {message}")]
+#[error("--set {}: {message}", headline(arg))]
 pub struct SetError {
     /// The argument as given, `KEY=VALUE`.
     pub arg: String,
@@ -51,12 +52,22 @@ pub struct SetError {
     pub message: String,
     /// The argument, for the pointer into it.
     #[source_code]
-    pub source_code: NamedSource<String>,
+    pub source_code: super::error::Snippet,
     /// The part of the argument pointed at.
     #[label("{label}")]
     pub at: SourceSpan,
     /// A short text under the pointer.
     pub label: String,
+}
+
+/// An argument as the headline shows it: whole up to 80 characters, else its first 80 and `…`
+/// (the pointer below shows the part that matters).
+fn headline(arg: &str) -> String {
+    const MAX: usize = 80;
+    match arg.char_indices().nth(MAX) {
+        Some((i, _)) => format!("{}…", &arg[..i]),
+        None => arg.to_owned(),
+    }
 }
 
 impl SetError {
@@ -66,13 +77,12 @@ impl SetError {
             Some(i) if message.len() - i <= 70 => message[i..].to_owned(),
             _ => "here".to_owned(),
         };
-        let start = span.start.min(arg.len());
-        let end = span.end.clamp(start, arg.len());
+        let (source_code, at) = super::error::Snippet::around("--set", &Arc::from(arg), span);
         SceneError::Set(Box::new(SetError {
             arg: arg.to_owned(),
             message,
-            source_code: NamedSource::new("--set", arg.to_owned()),
-            at: (start, end - start).into(),
+            source_code,
+            at,
             label,
         }))
     }
@@ -410,6 +420,10 @@ pub fn key_segment(name: &str) -> String {
 }
 
 /// `a.b[2]."quoted.key".0` → segments.
+/// The most segments a `--set` key path may have (the scene format's deepest keys have four:
+/// `light[0].attenuation.kc`, `material."name".color`).
+pub const MAX_KEY_DEPTH: usize = 16;
+
 fn parse_path(key: &str) -> Result<Vec<Segment>, String> {
     let bad = |why: &str| {
         format!("`{key}` is not a key path ({why}): expected dotted keys like material.white.n or light.0.position")
@@ -417,6 +431,11 @@ fn parse_path(key: &str) -> Result<Vec<Segment>, String> {
     let mut out = Vec::new();
     let mut chars = key.chars().peekable();
     loop {
+        // Refused before the path is built: applying a path nests a table per segment, and
+        // 5,000 of them overflowed the stack.
+        if out.len() >= MAX_KEY_DEPTH {
+            return Err(too_deep(key));
+        }
         // One name, bare or quoted.
         let name = match chars.peek() {
             Some(&q @ ('"' | '\'')) => {
@@ -459,6 +478,9 @@ fn parse_path(key: &str) -> Result<Vec<Segment>, String> {
         out.push(Segment::Name(name));
         // Any `[N]` after it.
         while chars.peek() == Some(&'[') {
+            if out.len() >= MAX_KEY_DEPTH {
+                return Err(too_deep(key));
+            }
             chars.next();
             let mut digits = String::new();
             while let Some(&c) = chars.peek() {
@@ -482,6 +504,15 @@ fn parse_path(key: &str) -> Result<Vec<Segment>, String> {
             Some(c) => return Err(bad(&format!("unexpected `{c}`"))),
         }
     }
+}
+
+/// The message for a key path past [`MAX_KEY_DEPTH`].
+fn too_deep(key: &str) -> String {
+    format!(
+        "`{}…` is more than {MAX_KEY_DEPTH} keys deep: expected a scene key such as \
+         material.white.n (the deepest have 4)",
+        key.chars().take(40).collect::<String>()
+    )
 }
 
 /// A TOML value, or a bare word as a string.
