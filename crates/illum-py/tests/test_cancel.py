@@ -1,12 +1,24 @@
 """Ctrl-C stops a render; the GIL is released while it runs."""
 
 import _thread
+import signal
 import threading
 import time
 
 import pytest
 
 import illum
+
+
+@pytest.fixture(autouse=True)
+def python_handles_sigint():
+    # Python installs its Ctrl-C handler only when SIGINT is not ignored at start-up, and a
+    # shell ignores SIGINT in the commands it starts in the background (`cmd &`), where
+    # `_thread.interrupt_main` then does nothing. These tests are about illum, not about how
+    # they were launched: give them Python's handler, and put the old one back.
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
 
 
 def test_ctrl_c_cancels_a_render():
