@@ -6,7 +6,8 @@
 //! [`MAX_LINE_BYTES`]), and they are shown under their own line numbers.
 
 use illum::mesh::MeshError;
-use miette::{Diagnostic, MietteError, MietteSpanContents, SourceCode, SourceSpan, SpanContents};
+use illum::scene::Snippet;
+use miette::{Diagnostic, SourceSpan};
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 
@@ -27,7 +28,7 @@ pub(crate) fn mesh_report(e: MeshError) -> miette::Report {
                 Some(at) => miette::Report::new(Pointed {
                     headline: e.to_string(),
                     label: short_label(message),
-                    excerpt,
+                    source: Snippet::from_line(&excerpt.name, &excerpt.text, excerpt.first),
                     at,
                 }),
                 None => miette::miette!("{e}"),
@@ -44,7 +45,7 @@ struct Pointed {
     headline: String,
     label: String,
     #[source_code]
-    excerpt: Excerpt,
+    source: Snippet,
     #[label("{label}")]
     at: SourceSpan,
 }
@@ -147,25 +148,6 @@ impl Excerpt {
             .find(|c: char| c.is_ascii_whitespace())
             .unwrap_or(text.len() - start);
         Some((start_of_line + start, len).into())
-    }
-}
-
-impl SourceCode for Excerpt {
-    fn read_span<'a>(
-        &'a self,
-        span: &SourceSpan,
-        before: usize,
-        after: usize,
-    ) -> Result<Box<dyn SpanContents<'a> + 'a>, MietteError> {
-        let inner = self.text.read_span(span, before, after)?;
-        Ok(Box::new(MietteSpanContents::new_named(
-            self.name.clone(),
-            inner.data(),
-            *inner.span(),
-            inner.line() + self.first - 1,
-            inner.column(),
-            inner.line_count(),
-        )))
     }
 }
 

@@ -1026,3 +1026,24 @@ fn issue_24_huge_coordinates_and_a_tiny_camera_distance_are_named_for_what_they_
     refused_with(&o, "`camera.look_at` is 1e-30 from `camera.eye`: too close");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn an_obj_error_is_drawn_under_the_files_own_line_numbers() {
+    // The error is on line 6; the reader reads back lines 5 to 7 only, and they must be
+    // numbered as in the file, not from 1.
+    let d = temp_dir("obj-lines");
+    std::fs::write(
+        d.join("bad.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\n# c\nv 0 0 1\nf 1 2 x\nf 1 2 3\n",
+    )
+    .unwrap();
+    let o = illum(&d, &["render", "bad.obj"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("bad.obj:6:7:"), "{e}");
+    for line in ["5 │ v 0 0 1", "6 │ f 1 2 x", "7 │ f 1 2 3"] {
+        assert!(e.contains(line), "{line:?} in {e}");
+    }
+    assert!(!e.contains("1 │ v 0 0 0"), "{e}");
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -285,21 +285,14 @@ impl Build<'_> {
     /// `nodes`; returns its index.
     fn node(&self, prims: &mut [u32], first: usize, depth: usize, nodes: &mut Vec<Node>) -> u32 {
         let index = nodes.len() as u32;
-        if prims.len() >= CANCEL_CHECK && self.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-            // Abandoned: a leaf of the first few, so the tree stays valid.
-            let prims = &prims[..MAX_LEAF];
-            let bounds = prims
-                .iter()
-                .fold(Aabb::EMPTY, |b, &p| b.union(self.bounds[p as usize]));
-            nodes.push(Node {
-                min: bounds.min.to_array(),
-                offset: first as u32,
-                max: bounds.max.to_array(),
-                count: MAX_LEAF as u16,
-                axis: 0,
-            });
-            return index;
-        }
+        // Abandoned (cancelled): a leaf of the first few, so the tree stays valid.
+        let prims = if prims.len() >= CANCEL_CHECK
+            && self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+        {
+            &mut prims[..MAX_LEAF]
+        } else {
+            prims
+        };
         let bounds = prims
             .iter()
             .fold(Aabb::EMPTY, |b, &p| b.union(self.bounds[p as usize]));

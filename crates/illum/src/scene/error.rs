@@ -138,6 +138,17 @@ pub struct Snippet {
 }
 
 impl Snippet {
+    /// `text`, some consecutive lines of the file `name` whose first is line `first_line`
+    /// (1-based), drawn under their own line numbers (an OBJ error's lines read back).
+    #[must_use]
+    pub fn from_line(name: &str, text: &str, first_line: usize) -> Snippet {
+        Snippet {
+            name: name.to_owned(),
+            text: Arc::from(text),
+            lines_before: first_line.saturating_sub(1),
+        }
+    }
+
     /// The snippet of `text` (named `name`) for pointing at `span`, and the span in it.
     #[must_use]
     pub fn around(name: &str, text: &Arc<str>, span: Range<usize>) -> (Snippet, SourceSpan) {
