@@ -139,15 +139,16 @@ class Sphere:
 
     def hit(self, O, D, tmin):
         t0, t1 = self.roots(O, D)
-        return np.where(t0 > tmin, t0, np.where(t1 > tmin, t1, INF))
+        return np.where(t0 > tmin, t0, np.where(t1 > tmin, t1, INF)), None
 
     def crossings(self, O, D, tmin, tmax):
         t0, t1 = self.roots(O, D)
         return (((t0 > tmin) & (t0 < tmax)).astype(int) +
                 ((t1 > tmin) & (t1 < tmax)).astype(int))
 
-    def normal(self, P, idx):
-        return (P - self.center) / self.radius
+    def normals(self, P, prim, normalize=True):
+        n = (P - self.center) / self.radius
+        return n, (n if normalize else P - self.center)
 
     def extent(self):
         return float(np.max(np.abs(self.center))) + self.radius
@@ -167,14 +168,15 @@ class Plane:
 
     def hit(self, O, D, tmin):
         t = self._t(O, D)
-        return np.where(t > tmin, t, INF)
+        return np.where(t > tmin, t, INF), None
 
     def crossings(self, O, D, tmin, tmax):
         t = self._t(O, D)
         return ((t > tmin) & (t < tmax)).astype(int)
 
-    def normal(self, P, idx):
-        return np.broadcast_to(self.n, P.shape).copy()
+    def normals(self, P, prim, normalize=True):
+        n = np.broadcast_to(self.n, P.shape).copy()
+        return n, n
 
     def extent(self):
         return float(np.max(np.abs(self.point)))
@@ -229,34 +231,66 @@ class Scene:
 
         self.lights = [Light(t) for t in doc.get("light", [])]
         mats = doc.get("material", {})
-        self.materials = {name: Material(t, self.model) for name, t in mats.items()}
-        default = self.materials.get("default", Material({}, self.model))
+        if sh.get("interpolation", "phong") != "phong" and any(
+                o.get("kind") == "mesh" for o in doc.get("object", [])):
+            raise SceneError("only interpolation = \"phong\" is supported for meshes")
+        # Every material gets an index into self.material_list; objects hold indices.
+        self.material_list = []
+        index = {}
+
+        def add(name, material):
+            index[name] = len(self.material_list)
+            self.material_list.append(material)
+            return index[name]
+
+        for name, t in mats.items():
+            if "#" not in name:
+                add(name, Material(t, self.model))
+        default = index["default"] if "default" in index else add(
+            "\0default", Material({}, self.model))
 
         self.objects = []
-        self.object_materials = []
+        self.object_mats = []  # per object: a material index (or, for a mesh, one per face)
+        folder = os.path.dirname(os.path.abspath(path))
         for t in doc.get("object", []):
             kind = t["kind"]
             if kind == "sphere":
                 obj = Sphere(vec3(t["center"]), float(t["radius"]))
+                mat = index[t["material"]] if "material" in t else default
             elif kind == "plane":
                 obj = Plane(vec3(t["point"]), vec3(t["normal"]))
+                mat = index[t["material"]] if "material" in t else default
             elif kind == "mesh":
-                from mesh import load_mesh  # optional support, tools/grade/mesh.py
-                obj, face_mats = load_mesh(t, os.path.dirname(os.path.abspath(path)),
-                                           self.model)
+                import mesh  # tools/grade/mesh.py
+                try:
+                    a, b, c, cn, tri_mat, mtl = mesh.load_mesh(t, folder)
+                except NotImplementedError as e:
+                    raise SceneError(str(e))
                 if "material" in t:
-                    face_mats = None
+                    fm = np.full(len(a), index[t["material"]], dtype=int)
+                else:
+                    ids = {}
+                    for mname in sorted(set(m for m in tri_mat if m is not None and m in mtl)):
+                        key = f"{t['path']}#{mname}" if "path" in t else mname
+                        table = mesh.mtl_to_table(mtl[mname], self.model)
+                        table.update(mats.get(key, {}))
+                        ids[mname] = add(key, Material(table, self.model))
+                    fm = np.array([ids.get(m, default) for m in tri_mat], dtype=int)
+                obj = mesh.Mesh(a, b, c, cn[0], cn[1], cn[2], fm)
+                mat = fm
             else:
                 raise SceneError(f"unknown object kind {kind!r}")
             self.objects.append(obj)
-            self.object_materials.append(self.materials[t["material"]] if "material" in t
-                                         else default)
+            self.object_mats.append(mat)
 
         extent = float(np.max(np.abs(self.eye)))
         for obj in self.objects:
             extent = max(extent, obj.extent())
         self.eps = 1e-5 * max(1.0, extent)
-        self.transparent = any(np.any(m.kt != 0) for m in self.object_materials)
+        used = set()
+        for mat in self.object_mats:
+            used.update(np.atleast_1d(mat).tolist())
+        self.transparent = any(np.any(self.material_list[i].kt != 0) for i in used)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -268,7 +302,7 @@ class Renderer:
         self.s = scene
         self.m = mistakes  # id -> parameter (True or a factor)
         s = scene
-        self.mats = s.object_materials
+        self.mats = s.material_list
         # Per-object material arrays, indexed by the hit object.
         self.ka = np.array([m.ka for m in self.mats]).reshape(-1, 3)
         self.kd = np.array([m.kd for m in self.mats]).reshape(-1, 3)
@@ -294,29 +328,35 @@ class Renderer:
     # -- visibility -----------------------------------------------------------------------
 
     def closest(self, O, D, tmin):
+        """(t, object index, primitive index) of the closest hits; object -1 for none."""
         best_t = np.full(len(O), INF)
         best_i = np.full(len(O), -1, dtype=int)
+        best_p = np.full(len(O), -1, dtype=int)
         for i, obj in enumerate(self.s.objects):
-            t = obj.hit(O, D, tmin)
+            t, prim = obj.hit(O, D, tmin)
             upd = t < best_t  # strict: on a tie the earlier object stays
             best_t = np.where(upd, t, best_t)
             best_i = np.where(upd, i, best_i)
-        return best_t, best_i
+            if prim is not None:
+                best_p = np.where(upd, prim, best_p)
+        return best_t, best_i, best_p
 
     def shadow_vis(self, O, D, tmax):
         """Visibility along shadow rays from O along D for t in (0, tmax)."""
         s = self.s
-        if not s.transparent:
-            blocked = np.zeros(len(O), dtype=bool)
-            for obj in s.objects:
-                blocked |= obj.crossings(O, D, 0.0, tmax) > 0
-            return np.where(blocked, 0.0, 1.0)
         vis = np.ones(len(O))
         count = np.zeros(len(O), dtype=int)
         for i, obj in enumerate(s.objects):
-            c = obj.crossings(O, D, 0.0, tmax)
+            mat = s.object_mats[i]
+            if np.ndim(mat) == 0:
+                c = obj.crossings(O, D, 0.0, tmax)
+                vis = vis * np.power(self.kt_mean[mat], c)
+            else:
+                c, prod = obj.crossings(O, D, 0.0, tmax, self.kt_mean)
+                vis = vis * prod
             count += c
-            vis = vis * np.power(self.kt_mean[i], c)
+        if not s.transparent:
+            return np.where(count > 0, 0.0, 1.0)
         return np.where(count > 16, 0.0, vis)
 
     # -- the lighting equation --------------------------------------------------------------
@@ -448,40 +488,40 @@ class Renderer:
         s = self.s
         camera = depth == 0
         C = np.broadcast_to(s.background, O.shape).copy()
-        t, obj = self.closest(O, D, 0.0 if camera else s.eps)
+        t, obj, prim = self.closest(O, D, 0.0 if camera else s.eps)
         hit = obj >= 0
         if not np.any(hit):
             return C
         hi = np.nonzero(hit)[0]
-        O, D, t, obj = O[hi], D[hi], t[hi], obj[hi]
+        O, D, t, obj, prim = O[hi], D[hi], t[hi], obj[hi], prim[hi]
         P = O + t[:, None] * D
         Ng = np.empty_like(P)
         Nsh = np.empty_like(P)
+        mid = np.empty(len(P), dtype=int)
+        unnorm = "normal-not-normalized" in self.m
         for i, o in enumerate(s.objects):
             sel = obj == i
             if np.any(sel):
-                Ng[sel] = o.normal(P[sel], np.nonzero(sel)[0])
-                if "normal-not-normalized" in self.m and isinstance(o, Sphere):
-                    Nsh[sel] = P[sel] - o.center
-                else:
-                    Nsh[sel] = Ng[sel]
+                Ng[sel], Nsh[sel] = o.normals(P[sel], prim[sel], not unnorm)
+                mat = s.object_mats[i]
+                mid[sel] = mat if np.ndim(mat) == 0 else mat[prim[sel]]
         back = dot(Ng, D) > 0
         side = np.where(back[:, None], -Ng, Ng)  # geometric normal on the ray's side
-        gl = (self.model[obj] == 4)[:, None]
+        gl = (self.model[mid] == 4)[:, None]
         N = np.where(back[:, None] & ~gl, -Nsh, Nsh)
         if camera and s.viewer == "infinite":
             V = np.broadcast_to(self.v_inf, P.shape)
         else:
             V = -D
-        I = self.local(P, N, V, obj)
+        I = self.local(P, N, V, mid)
 
         if depth < s.max_depth:
-            kr, kt = self.kr[obj], self.kt[obj]
+            kr, kt = self.kr[mid], self.kt[mid]
             trace_mask = np.any(kr != 0, axis=1) | np.any(kt != 0, axis=1)
             if np.any(trace_mask):
                 I[trace_mask] += self.secondary(P[trace_mask], D[trace_mask],
                                                 side[trace_mask], back[trace_mask],
-                                                obj[trace_mask], depth)
+                                                mid[trace_mask], depth)
 
         if camera:
             I = self.atmosphere(I, P)
