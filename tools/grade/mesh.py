@@ -7,7 +7,7 @@ import os
 import numpy as np
 
 INF = np.inf
-LEAF = 32
+LEAF = 128
 
 
 def _rot(axis, deg):
@@ -171,8 +171,8 @@ class Mesh:
             with np.errstate(invalid="ignore"):
                 t1 = (lo - o) * iv
                 t2 = (hi - o) * iv
-            t1 = np.nan_to_num(t1, nan=-INF)
-            t2 = np.nan_to_num(t2, nan=INF)
+            t1 = np.where(np.isnan(t1), -INF, t1)
+            t2 = np.where(np.isnan(t2), INF, t2)
             tn = np.minimum(t1, t2).max(axis=1)
             tf = np.maximum(t1, t2).min(axis=1)
             pad = 1e-9 * (1 + np.abs(tf))
@@ -189,15 +189,24 @@ class Mesh:
     def _tri_t(self, O, D, tris):
         """(k, m) ray-triangle distances (inf where no hit), Moller-Trumbore."""
         e1, e2, a = self.e1[tris], self.e2[tris], self.a[tris]
-        p = np.cross(D[:, None, :], e2[None, :, :])
-        det = np.einsum("kmi,mi->km", p, e1)
+        Dx, Dy, Dz = D[:, 0:1], D[:, 1:2], D[:, 2:3]
+        e1x, e1y, e1z = e1[:, 0], e1[:, 1], e1[:, 2]
+        e2x, e2y, e2z = e2[:, 0], e2[:, 1], e2[:, 2]
+        px = Dy * e2z - Dz * e2y  # p = D x e2
+        py = Dz * e2x - Dx * e2z
+        pz = Dx * e2y - Dy * e2x
+        det = px * e1x + py * e1y + pz * e1z
+        sx = O[:, 0:1] - a[:, 0]
+        sy = O[:, 1:2] - a[:, 1]
+        sz = O[:, 2:3] - a[:, 2]
+        qx = sy * e1z - sz * e1y  # q = s x e1
+        qy = sz * e1x - sx * e1z
+        qz = sx * e1y - sy * e1x
         with np.errstate(divide="ignore", invalid="ignore"):
             inv = 1.0 / det
-            s = O[:, None, :] - a[None, :, :]
-            u = np.einsum("kmi,kmi->km", s, p) * inv
-            q = np.cross(s, e1[None, :, :])
-            v = np.einsum("ki,kmi->km", D, q) * inv
-            t = np.einsum("kmi,mi->km", q, e2) * inv
+            u = (sx * px + sy * py + sz * pz) * inv
+            v = (Dx * qx + Dy * qy + Dz * qz) * inv
+            t = (qx * e2x + qy * e2y + qz * e2z) * inv
         ok = (det != 0) & (u >= 0) & (v >= 0) & (u + v <= 1)
         return np.where(ok, t, INF)
 

@@ -40,7 +40,9 @@ def main():
     ap.add_argument("--keep")
     args = ap.parse_args()
     sizes = args.size or ["160x90"]
-    scenes = args.scenes or sorted(glob.glob(os.path.join(ROOT, "scenes", "*.toml")))
+    scenes = args.scenes or (sorted(glob.glob(os.path.join(ROOT, "scenes", "*.toml"))) +
+                             sorted(glob.glob(os.path.join(ROOT, "tools", "grade", "scenes",
+                                                           "*.toml"))))
     work = args.keep or tempfile.mkdtemp()
     os.makedirs(work, exist_ok=True)
     ok = True
