@@ -13,6 +13,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 mod bench;
+mod grade;
 mod lab;
 mod mesh_report;
 mod scale;
@@ -60,6 +61,9 @@ enum Command {
     /// The lighting lab: a local web page with sliders for every term of the lecture's
     /// equation; the picture follows at once, and a click explains a pixel.
     Lab(lab::LabArgs),
+    /// Compare a student's image with illum's render of the scene: "matches", or which term
+    /// of the lighting equation is wrong, from a catalogue of known mistakes (docs/grading.md).
+    Grade(grade::GradeArgs),
     /// Time the benchmark scenes (default: benches/scenes/*.toml): load, render, PNG encode and
     /// write, in-process, the median of several runs each, as a table or JSON.
     Bench(bench::BenchArgs),
@@ -190,22 +194,40 @@ enum CompressionArg {
 /// A failure and the exit code it maps to.
 struct Failure {
     code: u8,
-    report: miette::Report,
+    /// What is printed; `None` for an outcome the command has already reported (a grade's
+    /// mismatch).
+    report: Option<miette::Report>,
 }
 
 impl Failure {
     fn bad_input(e: impl Into<miette::Report>) -> Failure {
         Failure {
             code: EXIT_BAD_INPUT,
-            report: e.into(),
+            report: Some(e.into()),
         }
     }
     fn failed(e: impl Into<miette::Report>) -> Failure {
         Failure {
             code: EXIT_FAILED,
-            report: e.into(),
+            report: Some(e.into()),
         }
     }
+    /// Exit with `code`, printing nothing more.
+    fn quiet(code: u8) -> Failure {
+        Failure { code, report: None }
+    }
+}
+
+/// Print `text` to standard output, ignoring a closed pipe (`illum grade … | head`), where
+/// `print!` would panic.
+fn print_stdout(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes());
+    if !text.ends_with('\n') {
+        let _ = out.write_all(b"\n");
+    }
+    let _ = out.flush();
 }
 
 fn main() -> ExitCode {
@@ -234,7 +256,7 @@ fn main() -> ExitCode {
             return ExitCode::from(EXIT_FAILED);
         }
     }
-    if matches!(cli.command, Command::Render(_)) {
+    if matches!(cli.command, Command::Render(_) | Command::Grade(_)) {
         // Ctrl-C stops a render and exits 130 without writing (see signals.rs).
         signals::install();
     }
@@ -247,6 +269,7 @@ fn main() -> ExitCode {
         Command::Merge(args) => scale::merge_command(args, cli.quiet),
         Command::Lab(args) => lab::lab_command(args, cli.quiet),
         Command::Bench(args) => bench::bench_command(args, cli.quiet),
+        Command::Grade(args) => grade::grade_command(args, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -257,7 +280,9 @@ fn main() -> ExitCode {
         Err(f) => {
             // Not eprintln!, which panics when stderr is a closed pipe (`… 2>&1 | head`).
             use std::io::Write;
-            let _ = writeln!(std::io::stderr(), "{:?}", f.report);
+            if let Some(report) = &f.report {
+                let _ = writeln!(std::io::stderr(), "{report:?}");
+            }
             ExitCode::from(f.code)
         }
     }

@@ -24,7 +24,7 @@
 //! ([`Integrator::shade_samples_recorded`]), prints the render's own numbers.
 
 use crate::camera::CameraFrame;
-use crate::geometry::{Ray, Shape};
+use crate::geometry::{Ray, Shape, ShapeHit};
 use crate::scene::{Atmosphere, DepthDistance, Interpolation, Scene, ViewerMode};
 use crate::visibility::shadows::{ShadowEntry, Shadows};
 use crate::visibility::{Hit, Tracer};
@@ -59,6 +59,22 @@ pub trait Shading: Sync {
         out: &mut [Vec3A],
         record: &mut R,
     );
+
+    /// The shading normal of a hit shaded at its own point, given the renderer's unit normal
+    /// `n` (a mesh's interpolated one, already turned to the side being shaded): `n` itself
+    /// for the lecture. A teaching variant may return another (an unnormalised one, say).
+    #[inline(always)]
+    fn normal(&self, shape: &Shape, hit: &ShapeHit, n: Vec3A) -> Vec3A {
+        let _ = (shape, hit);
+        n
+    }
+
+    /// Whether shadow rays start ε off the surface, as the scene format says (`true`), or at
+    /// the shaded point itself (a teaching variant's shadow acne).
+    #[inline(always)]
+    fn shadow_offset(&self) -> bool {
+        true
+    }
 }
 
 /// The lecture's equation by the batched kernel ([`shade_batch_recorded`]): what renders use.
@@ -225,7 +241,7 @@ struct Group {
 
 impl Group {
     /// Add `point` of sample `sample` with material `material` (and, with `shadows`, where
-    /// its shadow rays start).
+    /// its shadow rays start: ε off the surface, or with `false` at the point itself).
     #[inline(always)]
     fn add(
         &mut self,
@@ -233,15 +249,17 @@ impl Group {
         material: usize,
         sample: usize,
         weight: Option<f32>,
-        shadows: Option<&Tracer>,
+        shadows: Option<(&Tracer, bool)>,
     ) {
         self.batch.push(&point, material as u32);
         self.points.push(Point {
             sample: sample as u32,
             weight,
         });
-        if let Some(tracer) = shadows {
-            self.shadow.push(ShadowEntry::at(tracer, point.p, point.n));
+        match shadows {
+            Some((tracer, true)) => self.shadow.push(ShadowEntry::at(tracer, point.p, point.n)),
+            Some((_, false)) => self.shadow.push(ShadowEntry::on_surface(point.p, point.n)),
+            None => {}
         }
     }
 }
@@ -516,7 +534,7 @@ impl<'a, S: Shading> Integrator<'a, S> {
             let sf = self.surface(ray, hit);
             let shape = &scene.objects[hit.object].shape;
             let g = &mut lv.groups[model_index(sf.settings.model)];
-            let tracer = (shadows).then_some(&self.tracer);
+            let tracer = shadows.then_some((&self.tracer, self.shading.shadow_offset()));
             let mut add = |point: SurfacePoint, weight: Option<f32>| {
                 g.add(point, sf.material, i, weight, tracer);
                 point
@@ -775,14 +793,17 @@ impl<S: Shading> Integrator<'_, S> {
     }
 
     /// The shading normal of a hit shaded at its own point (not flat or Gouraud): a mesh's
-    /// interpolated normal, another shape's `normal`, times `facing`.
+    /// interpolated normal, another shape's `normal`, times `facing`, as [`Shading::normal`]
+    /// has it.
     #[inline]
     fn smooth_normal(&self, shape: &Shape, hit: &Hit, facing: f32, normal: Vec3A) -> Vec3A {
         match shape {
-            Shape::Mesh(mesh) => {
-                facing * mesh.shading_normal(hit.shape.triangle, hit.shape.u, hit.shape.v)
-            }
-            _ => facing * normal,
+            Shape::Mesh(mesh) => self.shading.normal(
+                shape,
+                &hit.shape,
+                facing * mesh.shading_normal(hit.shape.triangle, hit.shape.u, hit.shape.v),
+            ),
+            _ => self.shading.normal(shape, &hit.shape, facing * normal),
         }
     }
 

@@ -61,5 +61,6 @@ pub(super) fn phong_grid() -> Scene {
         lights: vec![Light::point(Vec3A::new(-20.0, 20.0, 40.0), Vec3A::ONE)],
         materials,
         objects,
+        grading: Grading::default(),
     }
 }

@@ -181,6 +181,46 @@ pub struct Scene {
     pub materials: Vec<NamedMaterial>,
     /// `[[object]]`.
     pub objects: Vec<Object>,
+    /// `[grading]`: the points of each part for `illum grade --gradescope`.
+    pub grading: Grading,
+}
+
+/// `[grading]`: how many points each part of the equation is worth when `illum grade` writes
+/// Gradescope's results (docs/grading.md). Every part is worth 1 unless the scene says
+/// otherwise; none changes a pixel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Grading {
+    /// The camera: rays through the pixel centres, the right way up, the right extent.
+    pub camera: f32,
+    /// The ambient term.
+    pub ambient: f32,
+    /// The diffuse term (and `N`, `L`).
+    pub diffuse: f32,
+    /// The specular term (and `R`, `H`, `V`, `n`).
+    pub specular: f32,
+    /// Distance attenuation.
+    pub attenuation: f32,
+    /// The depth cue.
+    pub depth_cue: f32,
+    /// Shadow rays.
+    pub shadows: f32,
+    /// Turning values into bytes: clamping, gamma, channel order.
+    pub encoding: f32,
+}
+
+impl Default for Grading {
+    fn default() -> Grading {
+        Grading {
+            camera: 1.0,
+            ambient: 1.0,
+            diffuse: 1.0,
+            specular: 1.0,
+            attenuation: 1.0,
+            depth_cue: 1.0,
+            shadows: 1.0,
+            encoding: 1.0,
+        }
+    }
 }
 
 impl Scene {

@@ -28,6 +28,21 @@ pub struct RawScene {
     pub material: BTreeMap<String, S<RawMaterial>>,
     #[serde(default)]
     pub object: Vec<S<RawObject>>,
+    pub grading: Option<S<RawGrading>>,
+}
+
+/// `[grading]`: the points of each part in `illum grade --gradescope`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawGrading {
+    pub camera: Option<S<f32>>,
+    pub ambient: Option<S<f32>>,
+    pub diffuse: Option<S<f32>>,
+    pub specular: Option<S<f32>>,
+    pub attenuation: Option<S<f32>>,
+    pub depth_cue: Option<S<f32>>,
+    pub shadows: Option<S<f32>>,
+    pub encoding: Option<S<f32>>,
 }
 
 #[derive(Debug, Default, Deserialize)]

@@ -275,6 +275,7 @@ pub(super) fn validate(
         ));
     }
 
+    let grading = grading(&cx, &raw)?;
     Ok(Scene {
         image,
         camera,
@@ -285,6 +286,29 @@ pub(super) fn validate(
         lights,
         materials,
         objects,
+        grading,
+    })
+}
+
+/// `[grading]`: each part's points, ≥ 0 (1 unless given).
+fn grading(cx: &Cx, raw: &RawScene) -> Result<Grading> {
+    let Some(g) = &raw.grading else {
+        return Ok(Grading::default());
+    };
+    let g = g.get_ref();
+    let points = |v: &Option<S<f32>>, key: &str| match v {
+        Some(v) => cx.at_least(v, &format!("grading.{key}"), 0.0),
+        None => Ok(1.0),
+    };
+    Ok(Grading {
+        camera: points(&g.camera, "camera")?,
+        ambient: points(&g.ambient, "ambient")?,
+        diffuse: points(&g.diffuse, "diffuse")?,
+        specular: points(&g.specular, "specular")?,
+        attenuation: points(&g.attenuation, "attenuation")?,
+        depth_cue: points(&g.depth_cue, "depth_cue")?,
+        shadows: points(&g.shadows, "shadows")?,
+        encoding: points(&g.encoding, "encoding")?,
     })
 }
 

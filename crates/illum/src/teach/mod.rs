@@ -4,4 +4,5 @@
 
 pub mod explain;
 pub mod figures;
+pub mod grade;
 pub mod passes;

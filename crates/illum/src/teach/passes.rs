@@ -90,6 +90,43 @@ impl Pass {
         Pass::ALL.into_iter().find(|p| p.name() == name)
     }
 
+    /// This pass's value for one camera sample of `scene`, as [`render_passes`] averages it.
+    #[must_use]
+    pub fn value(self, s: &Sample, scene: &Scene) -> Vec3A {
+        let hit = s.hit.is_some();
+        match self {
+            Pass::Emission => s.s0 * s.shade.emission,
+            Pass::Ambient => s.s0 * s.shade.ambient,
+            Pass::Diffuse => s.s0 * s.shade.diffuse,
+            Pass::Specular => s.s0 * s.shade.specular,
+            Pass::Reflected => s.s0 * s.reflected,
+            Pass::Transmitted => s.s0 * s.transmitted,
+            Pass::DepthCue if hit => {
+                let cue_color = match &scene.atmosphere {
+                    Some(Atmosphere::DepthCue(c, _)) => c.color,
+                    Some(Atmosphere::Fog(f)) => f.color,
+                    None => Vec3A::ZERO,
+                };
+                (1.0 - s.s0) * cue_color
+            }
+            Pass::Background if !hit => scene.image.background,
+            Pass::DepthCue | Pass::Background => Vec3A::ZERO,
+            Pass::Attenuation if !s.lights.is_empty() => {
+                let sum: f32 = s
+                    .lights
+                    .iter()
+                    .map(|l| l.sample.f_att * l.sample.spot)
+                    .sum();
+                Vec3A::splat(sum / s.lights.len() as f32)
+            }
+            Pass::Attenuation => Vec3A::ZERO,
+            Pass::S0 => Vec3A::splat(s.s0),
+            Pass::Normal => s.point.map_or(Vec3A::ZERO, |p| p.n),
+            Pass::Depth if hit => Vec3A::splat(s.depth),
+            Pass::Depth => Vec3A::ZERO,
+        }
+    }
+
     /// Whether the pass is a summand of the beauty image.
     #[must_use]
     pub fn is_additive(self) -> bool {
@@ -129,39 +166,6 @@ pub fn render_passes(
     // One buffer: per pixel, the beauty then each pass.
     let mut data = vec![Vec3A::ZERO; w * h * (k + 1)];
     let done = AtomicU32::new(0);
-    let background = scene.image.background;
-    let cue_color = match &scene.atmosphere {
-        Some(Atmosphere::DepthCue(c, _)) => c.color,
-        Some(Atmosphere::Fog(f)) => f.color,
-        None => Vec3A::ZERO,
-    };
-    let value = |pass: &Pass, s: &Sample| -> Vec3A {
-        let hit = s.hit.is_some();
-        match pass {
-            Pass::Emission => s.s0 * s.shade.emission,
-            Pass::Ambient => s.s0 * s.shade.ambient,
-            Pass::Diffuse => s.s0 * s.shade.diffuse,
-            Pass::Specular => s.s0 * s.shade.specular,
-            Pass::Reflected => s.s0 * s.reflected,
-            Pass::Transmitted => s.s0 * s.transmitted,
-            Pass::DepthCue if hit => (1.0 - s.s0) * cue_color,
-            Pass::Background if !hit => background,
-            Pass::DepthCue | Pass::Background => Vec3A::ZERO,
-            Pass::Attenuation if !s.lights.is_empty() => {
-                let sum: f32 = s
-                    .lights
-                    .iter()
-                    .map(|l| l.sample.f_att * l.sample.spot)
-                    .sum();
-                Vec3A::splat(sum / s.lights.len() as f32)
-            }
-            Pass::Attenuation => Vec3A::ZERO,
-            Pass::S0 => Vec3A::splat(s.s0),
-            Pass::Normal => s.point.map_or(Vec3A::ZERO, |p| p.n),
-            Pass::Depth if hit => Vec3A::splat(s.depth),
-            Pass::Depth => Vec3A::ZERO,
-        }
-    };
     data.par_chunks_mut(w * (k + 1)).enumerate().for_each_init(
         || {
             (
@@ -194,7 +198,7 @@ pub fn render_passes(
                 px[0] = mean(&colors[at.clone()]);
                 for (slot, pass) in px[1..].iter_mut().zip(passes) {
                     values.clear();
-                    values.extend(samples[at.clone()].iter().map(|s| value(pass, s)));
+                    values.extend(samples[at.clone()].iter().map(|s| pass.value(s, scene)));
                     *slot = mean(values);
                 }
             }

@@ -159,6 +159,18 @@ impl ShadowEntry {
             n,
         }
     }
+
+    /// The shadow rays of point `p` started at `p` itself, with no offset: what a renderer
+    /// with shadow acne casts (the grader's `shadow-acne` variant).
+    #[inline]
+    pub(crate) fn on_surface(p: Vec3A, n: Vec3A) -> ShadowEntry {
+        ShadowEntry {
+            p,
+            origin: p,
+            offset: 0.0,
+            n,
+        }
+    }
 }
 
 impl Shadows {
