@@ -42,7 +42,9 @@ THRESHOLDS = {"detection": 99.0, "singles_top1": 90.0, "pairs_top2": 70.0}
 
 
 def base_id(m):
-    return m.split(":")[0]
+    """The catalogue id of a mistake as we or the grader write it ("exponent-wrong:2",
+    "exponent-wrong (n × 4)")."""
+    return re.split(r"[:\s(]", m.strip(), maxsplit=1)[0]
 
 
 def changed(a, b):
@@ -149,20 +151,40 @@ def diag_ids(d):
     return {base_id(x) for x in d.get("mistakes", []) + d.get("same_image_as", [])}
 
 
+def to_flag(text):
+    """Our flag for a mistake as the grader names it, or None."""
+    b = base_id(text)
+    if b == "exponent-wrong":
+        m = re.search(r"([×÷x/*])\s*([\d.]+)", text)
+        if m:
+            f = float(m.group(2))
+            return f"exponent-wrong:{f if m.group(1) in '×x*' else 1 / f}"
+        return "exponent-wrong:2"
+    if b == "fov-or-aspect-wrong":
+        return "fov-or-aspect-wrong:aspect" if "aspect" in text else "fov-or-aspect-wrong:fov"
+    return b if b in wr.MISTAKES else None
+
+
 def summarize_diag(res, k=3):
     if res is None:
         return "no JSON"
     if res.get("verdict") != "mismatch":
         return f"verdict {res.get('verdict')} (pixels_off {res.get('pixels_off')}, " \
-               f"max {res.get('max_difference')})"
+               f"edge {res.get('edge_pixels_off')}, max {res.get('max_difference')})"
     ds = res.get("diagnoses", [])[:k]
     if not ds:
-        fit = res.get("fit", {})
-        return f"mismatch, no diagnosis; fit {json.dumps(fit)[:200]}"
+        fit = res.get("fit", {}) or {}
+        return (f"no diagnosis (pixels_off {res.get('pixels_off')}, edge "
+                f"{res.get('edge_pixels_off')}, max {res.get('max_difference')}; fit "
+                f"explained={fit.get('explained')} off={fit.get('off')} rms="
+                f"{fit.get('rms', float('nan')):.4f})")
     parts = []
     for d in ds:
-        parts.append(f"{d.get('id')} ({d.get('confidence', 0):.2f})")
-    return "; ".join(parts)
+        name = "+".join(d.get("mistakes", [])) or d.get("id")
+        if d.get("same_image_as"):
+            name += "=" + "=".join(d["same_image_as"])
+        parts.append(f"{name} ({d.get('confidence', 0):.2f})")
+    return " | ".join(parts)
 
 
 def main():
@@ -176,6 +198,8 @@ def main():
     ap.add_argument("--json", dest="json_out")
     ap.add_argument("--keep", help="keep the images in this folder")
     ap.add_argument("--no-povray", action="store_true")
+    ap.add_argument("--no-explain-failures", dest="explain_failures", action="store_false",
+                    help="do not render the grader's wrong answers to compare with the truth")
     args = ap.parse_args()
 
     illum = args.illum or default_illum()
@@ -191,6 +215,7 @@ def main():
     w, h = map(int, args.size.lower().split("x"))
     scenes = args.scenes or (sorted(glob.glob(os.path.join(ROOT, "scenes", "*.toml"))) +
                              sorted(glob.glob(os.path.join(HERE, "scenes", "*.toml"))))
+    scenes = [os.path.abspath(x) for x in scenes]
     work = args.keep or tempfile.mkdtemp(prefix="grade-eval-")
     os.makedirs(work, exist_ok=True)
     t_start = time.time()
@@ -246,8 +271,8 @@ def main():
         single_changed[s] = ch
 
     # POV-Ray's image of the phong grid
-    if not args.no_povray and shutil.which("povray"):
-        grid = os.path.join(ROOT, "scenes", "phong-grid.toml")
+    grid = os.path.join(ROOT, "scenes", "phong-grid.toml")
+    if not args.no_povray and shutil.which("povray") and grid in supported:
         pov = os.path.join(work, "phong-grid.pov")
         png = os.path.join(work, "phong-grid--povray.png")
         subprocess.run([sys.executable, os.path.join(ROOT, "tools", "bench", "to_pov.py"), grid,
@@ -286,6 +311,7 @@ def main():
             skipped["masked_pairs"] += 1  # one of the two hides the other
             continue
         p = os.path.join(work, f"{names[s]}--{pr[0]}+{pr[1]}.ppm")
+        imgs[(s, pr)] = img
         wr.write_ppm(p, add_noise(img, names[s] + "+".join(pr)))
         cases.append(dict(scene=s, kind="pair", mistakes=list(pr), student=p))
     pool.shutdown()
@@ -344,14 +370,15 @@ def main():
           f"{len(singles)} singles, {len(pairs)} pairs (of {n_pairs_total} rendered: "
           f"{skipped['unchanged_pairs']} unchanged, {skipped['masked_pairs']} with one mistake "
           f"hiding the other), {len(correct)} correct images")
-    print(f"\n{'scene':<18} {'singles':>7} {'det':>5} {'top1':>5} {'pairs':>5} {'det':>5} "
-          f"{'top2':>5} {'correct ok':>10}")
+    print(f"\n{'scene':<18} {'unchanged':>9} {'singles':>7} {'det':>5} {'top1':>5} {'pairs':>5} "
+          f"{'det':>5} {'top2':>5} {'correct ok':>10}")
     for s in supported:
         cs = [c for c in cases if c["scene"] == s]
         sg = [c for c in cs if c["kind"] == "single"]
         pr = [c for c in cs if c["kind"] == "pair"]
         co = [c for c in cs if c["kind"] in ("correct", "correct+noise", "illum", "povray")]
-        print(f"{names[s]:<18} {len(sg):7d} {sum(c['detected'] for c in sg):5d} "
+        nun = sum(u.split(":", 1)[0] == names[s] for u in skipped["unchanged_singles"])
+        print(f"{names[s]:<18} {nun:9d} {len(sg):7d} {sum(c['detected'] for c in sg):5d} "
               f"{sum(c['ok'] for c in sg):5d} {len(pr):5d} {sum(c['detected'] for c in pr):5d} "
               f"{sum(c['ok'] for c in pr):5d} {sum(c['ok'] for c in co):>5d}/{len(co)}")
     print(f"\n{'mistake':<30} {'scenes':>6} {'det':>4} {'top1':>4} {'in pairs':>8} {'top2':>4}")
@@ -367,36 +394,56 @@ def main():
         print(f"{m:<30} {len(sg):6d} {sum(c['detected'] for c in sg):4d} "
               f"{sum(c['ok'] for c in sg):4d} {len(pr):8d} {found:4d}")
 
-    print("\nfailures:")
+    print("\nfailures (what the grader said: its first diagnoses, confidence):")
     nfail = 0
-    for c in cases:
+    order = {"correct": 0, "correct+noise": 0, "illum": 0, "povray": 0, "single": 1, "pair": 2}
+    for c in sorted(cases, key=lambda c: order[c["kind"]]):
         if c.get("ok"):
             continue
         nfail += 1
         extra = ""
-        if c["kind"] == "single" and c["result"] and c["result"].get("diagnoses"):
-            d0 = c["result"]["diagnoses"][0]
-            other = [base_id(x) for x in d0.get("mistakes", [])]
-            key = None
-            if len(other) == 1:
-                key = next((m for m in SINGLES if base_id(m) == other[0]), None)
-                if other[0] == "exponent-wrong":
-                    key = None
-            if key and (c["scene"], (key,)) in imgs:
-                fr, mx = diff_stats(imgs[(c["scene"], (key,))],
-                                    imgs[(c["scene"], tuple(c["mistakes"]))])
-                extra = f"   [our {key} vs our {c['mistakes'][0]}: {fr:.2f} % px > 2/255, " \
-                        f"max {mx}]"
+        ds = (c["result"] or {}).get("diagnoses", []) or []
+        if args.explain_failures and c["kind"] in ("single", "pair") and ds:
+            # Render the grader's first diagnosis with our renderer: if it is our image of the
+            # truth, the scene cannot tell them apart (at the match rule) and the grader's
+            # answer is as good as the truth.
+            flags = [to_flag(x) for x in ds[0].get("mistakes", [])]
+            if flags and None not in flags:
+                truth = imgs[(c["scene"], tuple(c["mistakes"]))]
+                theirs = wr.render(c["scene"], w, h, mistakes_dict(flags))
+                fr, mx = diff_stats(theirs, truth)
+                same = "SAME image" if fr <= 0.5 else "differs"
+                c["equivalent"] = fr <= 0.5
+                extra = f"\n         [{'+'.join(flags)} by our renderer vs the truth: {same}, " \
+                        f"{fr:.2f} % px > 2/255, max {mx}]"
         label = "+".join(c["mistakes"]) or c["kind"]
-        print(f"  {names.get(c['scene'], c['scene'])}: {c['kind']} {label}: "
+        print(f"  {c['kind']:<6} {names.get(c['scene'], c['scene'])}: {label} -> "
               f"{summarize_diag(c['result'])}{extra}")
         if c["result"] is None:
             print(f"      rc {c['rc']}: {c['stderr'].strip()[:500]}")
     if nfail == 0:
         print("  none")
-    if skipped["unchanged_singles"]:
-        print(f"\nmistakes that change nothing (not counted): "
-              f"{', '.join(skipped['unchanged_singles'])}")
+    factors = []
+    for c in singles:
+        if base_id(c["mistakes"][0]) == "exponent-wrong" and c["ok"]:
+            d0 = c["result"]["diagnoses"][0]
+            said = next((m for m in d0.get("mistakes", []) if base_id(m) == "exponent-wrong"), "")
+            factors.append(f"{names[c['scene']]} {c['mistakes'][0]} -> {said}")
+    eq_s = sum(c.get("equivalent", False) for c in singles if not c["ok"])
+    eq_p = sum(c.get("equivalent", False) for c in pairs if not c["ok"])
+    summary["singles_top1_or_same_image"] = pct(sum(c["ok"] for c in singles) + eq_s,
+                                                len(singles))
+    summary["pairs_top2_or_same_image"] = pct(sum(c["ok"] for c in pairs) + eq_p, len(pairs))
+    print(f"\nfailed, but the grader's first answer renders the same image as the truth in our "
+          f"renderer: {eq_s} singles, {eq_p} pairs (counting them: singles "
+          f"{summary['singles_top1_or_same_image']:.1f} %, pairs "
+          f"{summary['pairs_top2_or_same_image']:.1f} %)")
+    if factors:
+        print("\nexponent-wrong, the factor reported (true factor after the colon):")
+        for f in factors:
+            print("  " + f)
+    print("\n(unchanged: catalogue mistakes that change nothing on the scene, not counted; "
+          "--json lists them)")
 
     ok = (summary["detection"] >= THRESHOLDS["detection"] and
           summary["singles_top1"] >= THRESHOLDS["singles_top1"] and
@@ -408,7 +455,7 @@ def main():
           f"{'PASS' if ok else 'FAIL'}; render {summary['seconds']['render']} s, grade "
           f"{summary['seconds']['grade']} s ({summary['seconds']['grade_mean']} s each)")
     if args.json_out:
-        out = dict(summary=summary, cases=[
+        out = dict(summary=summary, unchanged=skipped["unchanged_singles"], cases=[
             {k: v for k, v in c.items() if k not in ("stderr",)} for c in cases])
         for c in out["cases"]:
             c["scene"] = os.path.relpath(c["scene"], ROOT)

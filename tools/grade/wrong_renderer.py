@@ -599,11 +599,12 @@ class Renderer:
     def camera_rays(self, x, y):
         s = self.s
         W, H = s.width, s.height
+        fov_wrong = self.m.get("fov-or-aspect-wrong") == "fov"
         if s.projection == "orthographic":
-            hh = s.cam_height / 2
+            hh = s.cam_height if fov_wrong else s.cam_height / 2
         else:
-            hh = math.tan(math.radians(s.fov_y) / 2)
-        hw = hh if "fov-or-aspect-wrong" in self.m else hh * W / H
+            hh = math.tan(math.radians(s.fov_y) / (1 if fov_wrong else 2))
+        hw = hh if self.m.get("fov-or-aspect-wrong") is True else hh * W / H
         sx = (2 * x / W - 1) * hw
         sy = (1 - 2 * y / H) * hh
         if s.projection == "orthographic":
@@ -666,6 +667,12 @@ def parse_mistakes(items):
                 raise SystemExit(f"unknown mistake {name!r}; known: {', '.join(MISTAKES)}")
             if name == "exponent-wrong":
                 out[name] = float(arg) if arg else 2.0
+            elif name == "fov-or-aspect-wrong" and arg:
+                if arg not in ("aspect", "fov"):
+                    raise SystemExit("fov-or-aspect-wrong:aspect (the default: hw = hh) or "
+                                     ":fov (tan(fov_y) for tan(fov_y/2), an orthographic "
+                                     "height taken as the half-height)")
+                out[name] = True if arg == "aspect" else "fov"
             else:
                 out[name] = True
     return out
@@ -696,7 +703,8 @@ def main(argv=None):
     ap.add_argument("--width", type=int)
     ap.add_argument("--height", type=int)
     ap.add_argument("--mistake", action="append", default=[],
-                    help="a catalogue id (exponent-wrong:FACTOR); repeatable")
+                    help="a catalogue id (exponent-wrong:FACTOR, default 2; "
+                    "fov-or-aspect-wrong:aspect|fov, default aspect); repeatable")
     ap.add_argument("--noise", type=int, metavar="SEED",
                     help="add uniform noise in {-1, 0, +1} per channel after encoding")
     args = ap.parse_args(argv)
