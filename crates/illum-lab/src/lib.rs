@@ -256,6 +256,7 @@ fn router(lab: Arc<Lab>) -> Router {
         .route("/api/scene", get(scene))
         .route("/api/render", post(render))
         .route("/api/explain", post(explain))
+        .route("/api/grade", post(grade))
         .with_state(lab)
 }
 
@@ -300,26 +301,28 @@ struct FormatQuery {
 
 /// The body, at most [`request::MAX_BODY`] bytes.
 async fn read_body(headers: &HeaderMap, body: Body) -> Result<axum::body::Bytes, Rejection> {
+    read_body_within(headers, body, request::MAX_BODY).await
+}
+
+/// The body, at most `max` bytes: a declared length over it is refused before anything is
+/// read, and the read stops at it.
+async fn read_body_within(
+    headers: &HeaderMap,
+    body: Body,
+    max: usize,
+) -> Result<axum::body::Bytes, Rejection> {
     let too_large = || Rejection {
         status: StatusCode::PAYLOAD_TOO_LARGE,
-        message: format!(
-            "the request body is larger than {} KiB",
-            request::MAX_BODY / 1024
-        ),
+        message: format!("the request body is larger than {} KiB", max / 1024),
     };
     let declared = headers
         .get(header::CONTENT_LENGTH)
         .and_then(|v| v.to_str().ok())
         .and_then(|v| v.parse::<u64>().ok());
-    if declared.is_some_and(|n| n > request::MAX_BODY as u64) {
+    if declared.is_some_and(|n| n > max as u64) {
         return Err(too_large());
     }
-    match tokio::time::timeout(
-        server::BODY_TIMEOUT,
-        axum::body::to_bytes(body, request::MAX_BODY),
-    )
-    .await
-    {
+    match tokio::time::timeout(server::BODY_TIMEOUT, axum::body::to_bytes(body, max)).await {
         Ok(read) => read.map_err(|_| too_large()),
         Err(_) => Err(Rejection {
             status: StatusCode::REQUEST_TIMEOUT,
@@ -501,6 +504,97 @@ async fn explain(
         )
             .into_response(),
         Ok(e) => json_response(&e),
+        Err(r) => r.into_response(),
+    }
+}
+
+/// The largest image `/api/grade` takes, in bytes.
+pub const MAX_GRADE_IMAGE: usize = 8 * 1024 * 1024;
+
+#[derive(Deserialize)]
+struct GradeQuery {
+    /// The lab state the image should match, as `/api/render` takes it (JSON).
+    state: String,
+    format: Option<String>,
+}
+
+/// `POST /api/grade?state=JSON`: the body is a student's image (PNG or PPM, at most
+/// [`MAX_GRADE_IMAGE`] bytes, at the state's image size: a header claiming another size is
+/// refused before the image is inflated), graded by `illum grade`'s grader against the
+/// state's scene. The answer is the report as JSON (docs/grading.md), or `format=text`.
+async fn grade(
+    State(lab): State<Arc<Lab>>,
+    query: Result<Query<GradeQuery>, axum::extract::rejection::QueryRejection>,
+    headers: HeaderMap,
+    body: Body,
+) -> Response {
+    let result = async {
+        let q = query.map_err(|e| {
+            Rejection::bad(format!(
+                "expected ?state= with the lab state as JSON (and optionally format=json or text): {e}"
+            ))
+        })?;
+        let text = match q.format.as_deref() {
+            None | Some("json") => false,
+            Some("text") => true,
+            Some(other) => {
+                return Err(Rejection::bad(format!(
+                    "`format` is \"{other}\": expected \"json\" (the default) or \"text\""
+                )))
+            }
+        };
+        if q.state.len() > request::MAX_BODY {
+            return Err(Rejection {
+                status: StatusCode::PAYLOAD_TOO_LARGE,
+                message: format!("`state` is larger than {} KiB", request::MAX_BODY / 1024),
+            });
+        }
+        let req = LabRequest::parse(q.state.as_bytes())?;
+        let bytes = read_body_within(&headers, body, MAX_GRADE_IMAGE).await?;
+        let turn = take_turn(&lab).await?;
+        let base = lab.catalog.get(&req.scene).await?;
+        let scene = req.apply(&base)?;
+        let student = illum::teach::grade::StudentImage::decode(
+            "the uploaded image",
+            &bytes,
+            scene.image.width,
+            scene.image.height,
+        )
+        .map_err(|e| Rejection::bad(e.to_string()))?;
+        let cancel = Arc::new(AtomicBool::new(false));
+        let _abandoned = CancelOnDrop(cancel.clone());
+        let report = tokio::task::spawn_blocking(move || {
+            let _turn = turn;
+            let options = illum::RenderOptions {
+                progress: None,
+                cancel: Some(&cancel),
+            };
+            illum::teach::grade::grade(
+                &scene,
+                &student,
+                illum::teach::grade::Tolerance::default(),
+                &options,
+            )
+        })
+        .await
+        .map_err(|e| Rejection {
+            status: StatusCode::INTERNAL_SERVER_ERROR,
+            message: format!("grading failed: {e}"),
+        })?
+        .map_err(|_| Rejection {
+            status: StatusCode::CONFLICT,
+            message: "the grading was cancelled".into(),
+        })?;
+        Ok((report, text))
+    }
+    .await;
+    match result {
+        Ok((report, true)) => (
+            [(header::CONTENT_TYPE, "text/plain; charset=utf-8")],
+            report.to_text(),
+        )
+            .into_response(),
+        Ok((report, false)) => json_response(&report),
         Err(r) => r.into_response(),
     }
 }

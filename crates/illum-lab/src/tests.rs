@@ -831,3 +831,61 @@ async fn issue_24_a_request_stays_within_the_lab_limits_whatever_the_scene() {
     assert_eq!(rgba.len(), 16 * 8 * 4);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+fn grade_path(state: &Json, format: &str) -> String {
+    let s = state.to_string();
+    let encoded: String = s
+        .bytes()
+        .map(|b| match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' => {
+                char::from(b).to_string()
+            }
+            _ => format!("%{b:02X}"),
+        })
+        .collect();
+    format!("/api/grade?format={format}&state={encoded}")
+}
+
+#[tokio::test]
+async fn the_grade_endpoint_grades_an_upload_against_the_pages_state() {
+    let lab = lab();
+    let state = json!({"scene": PHONG_GRID, "image": {"width": 96, "height": 54}});
+    // The lab's own picture matches.
+    let (status, _, png) = post_json(&lab, "/api/render?format=png", &state).await;
+    assert_eq!(status, StatusCode::OK);
+    let (status, _, body) = send(&lab, post(&grade_path(&state, "json"), png.clone())).await;
+    assert_eq!(status, StatusCode::OK, "{}", String::from_utf8_lossy(&body));
+    let report: Json = serde_json::from_slice(&body).unwrap();
+    assert_eq!(report["verdict"], "match");
+    // Flipped upside down (as a PPM), it does not, and the grader says why.
+    let scene = scene_of(&lab, &state).await;
+    let rgb = illum::render(&scene).to_rgb8(scene.image.encoding);
+    let mut ppm = b"P6\n96 54\n255\n".to_vec();
+    for row in rgb.chunks(96 * 3).rev() {
+        ppm.extend_from_slice(row);
+    }
+    let (status, _, body) = send(&lab, post(&grade_path(&state, "text"), ppm)).await;
+    assert_eq!(status, StatusCode::OK);
+    let text = String::from_utf8(body).unwrap();
+    assert!(text.contains("1. image-flipped-y"), "{text}");
+    // An image of another size is a 400 that says so.
+    let other = json!({"scene": PHONG_GRID, "image": {"width": 48, "height": 27}});
+    let (status, _, body) = send(&lab, post(&grade_path(&other, "json"), png)).await;
+    assert_eq!(status, StatusCode::BAD_REQUEST);
+    let m: Json = serde_json::from_slice(&body).unwrap();
+    let m = m["error"].as_str().unwrap();
+    assert!(
+        m.contains("is 96×54 pixels, but the scene renders 48×27"),
+        "{m}"
+    );
+    // Over 8 MiB, declared or sent, is a 413.
+    let big = vec![0u8; MAX_GRADE_IMAGE + 1];
+    let (status, _, _) = send(&lab, post(&grade_path(&state, "json"), big)).await;
+    assert_eq!(status, StatusCode::PAYLOAD_TOO_LARGE);
+    // No state, or a state the lab refuses, is a 400.
+    let (status, _, _) = send(&lab, post("/api/grade", vec![0u8; 4])).await;
+    assert_eq!(status, StatusCode::BAD_REQUEST);
+    let bad = json!({"scene": PHONG_GRID, "image": {"width": 5000}});
+    let (status, _, _) = send(&lab, post(&grade_path(&bad, "json"), vec![0u8; 4])).await;
+    assert_eq!(status, StatusCode::BAD_REQUEST);
+}
