@@ -274,6 +274,32 @@ test("another scene loads from the picker", async () => {
   await idle();
 });
 
+test("an uploaded image is graded: the picture itself matches, upside down it does not", async () => {
+  // The canvas's own pixels as a PNG, and the same flipped: a student's two submissions.
+  const pngOf = (flip) => page.evaluate(async (flip) => {
+    const c = document.getElementById("image");
+    const t = document.createElement("canvas");
+    t.width = c.width; t.height = c.height;
+    const g = t.getContext("2d");
+    if (flip) { g.translate(0, c.height); g.scale(1, -1); }
+    g.drawImage(c, 0, 0);
+    const blob = await new Promise((r) => t.toBlob(r, "image/png"));
+    return Array.from(new Uint8Array(await blob.arrayBuffer()));
+  }, flip);
+  const upload = async (bytes) => {
+    await page.locator("#compare-file").setInputFiles({ name: "student.png", mimeType: "image/png",
+      buffer: Buffer.from(bytes) });
+    await page.waitForFunction(() => document.body.dataset.graded);
+    assert.equal(await page.evaluate(() => document.body.dataset.graded), "ok");
+    return page.locator("#compare-report").textContent();
+  };
+  assert.match(await upload(await pngOf(false)), /^matches/);
+  const report = await upload(await pngOf(true));
+  assert.match(report, /^does not match/);
+  assert.match(report, /1\. image-flipped-y/);
+  await page.locator("#compare").screenshot({ path: path.join(shots, "07-compare.png") });
+});
+
 test("latency: a 512×512 frame of the Phong grid, request to pixels in the canvas", async () => {
   const count = Number(process.env.LAB_FRAMES || 40);
   const size = { width: 512, height: 512 };
