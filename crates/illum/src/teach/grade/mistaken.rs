@@ -6,7 +6,7 @@ use crate::geometry::{Shape, ShapeHit};
 use crate::integrator::Shading;
 use illum_shading::{
     ambient, lambert, n_dot_h, r_dot_v, schlick, schlick_f0, Attenuation, Exponent, Light,
-    LightSample, Material, Model, PointBatch, Record, Settings, Shade, SpecularWeight,
+    LightKind, LightSample, Material, Model, PointBatch, Record, Settings, Shade, SpecularWeight,
     SurfacePoint, Vec3A, Visibility,
 };
 
@@ -106,6 +106,14 @@ impl Mistaken {
         let exponent = Exponent::of(m.n);
         for (index, light) in lights.iter().enumerate() {
             let mut sample = light.sample(point.p);
+            if f.light_reversed {
+                // The spot factor from this renderer's L as well: −L'·s with L' = −L.
+                if let LightKind::Spot { spot, .. } | LightKind::DirectionalSpot { spot, .. } =
+                    light.kind
+                {
+                    sample.spot = spot.factor(-sample.l);
+                }
+            }
             if f.attenuation_missing {
                 sample.f_att = 1.0;
             } else if f.attenuation_not_clamped {
