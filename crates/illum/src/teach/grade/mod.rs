@@ -285,8 +285,9 @@ fn rgb(c: [f32; 3]) -> String {
 /// Pixels a variant is compared at, at most, on each side: where the student departs from
 /// illum, and elsewhere.
 const COMPARED: usize = 20_000;
-/// Mismatching pixels beyond which edges are not looked for (the image cannot match anyway).
-const MAX_EDGE_CHECK: usize = 200_000;
+/// Mismatching pixels up to which edges are looked for even when there are too many for the
+/// image to match (for the report and the heat map): 9 camera rays each.
+const MAX_EDGE_CHECK: usize = 20_000;
 /// The residual (rms, linear) under which the passes explain the image.
 const FIT_EXPLAINS: f64 = 4.0 / 255.0;
 /// How far a fitted coefficient may be from 1.
@@ -325,7 +326,9 @@ pub fn grade(
         .filter(|&i| diff[i as usize] > tolerance.bytes)
         .collect();
     let integrator = Integrator::cancellable(scene, options.cancel);
-    let edges = (off.len() <= MAX_EDGE_CHECK).then(|| edge_pixels(&integrator, &off));
+    let total = f64::from(w) * f64::from(h);
+    let can_match = off.len() as f64 <= tolerance.fraction * total;
+    let edges = (can_match || off.len() <= MAX_EDGE_CHECK).then(|| edge_pixels(&integrator, &off));
     let edge_count = edges.as_ref().map(|e| e.iter().filter(|&&x| x).count());
     let mut differences: Vec<(u8, bool)> = diff.iter().map(|&d| (d, false)).collect();
     if let Some(e) = &edges {
