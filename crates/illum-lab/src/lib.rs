@@ -12,6 +12,7 @@
 //! | `GET /api/scene?id=ID` | — | the scene's values in scene-file form, to fill the controls |
 //! | `POST /api/render[?format=png]` | a [lab request](request) | the frame: raw RGBA8 (`x-image-width`, `x-image-height`), or a PNG |
 //! | `POST /api/explain[?format=text]` | `{ "state": REQUEST, "x": X, "y": Y }` | [`illum::teach::explain::Explanation`] as JSON, or its text |
+//! | `POST /api/grade?state=REQUEST[&format=text]` | a student's image, PNG or PPM, ≤ 8 MiB, at the state's size | [`illum::teach::grade::Report`] as JSON (docs/grading.md), or its text |
 //!
 //! A request that breaks a rule gets `400` (`413` for a body over 64 KiB, `408` for one that
 //! does not arrive within [`server::BODY_TIMEOUT`]) and `{ "error": MESSAGE }`; see [`request`]

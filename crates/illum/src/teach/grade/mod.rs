@@ -500,17 +500,22 @@ pub fn grade(
         &departing,
         &samples_at,
     ));
-    let worst = off
-        .iter()
-        .enumerate()
-        .filter(|&(k, _)| not_edge(k))
-        .max_by_key(|&(_, &i)| diff[i as usize])
-        .or_else(|| {
-            off.iter()
-                .enumerate()
-                .max_by_key(|&(_, &i)| diff[i as usize])
-        })
-        .map(|(_, &i)| i);
+    // The pixel that departs most: off no edge, and where neither image is clipped (a clipped
+    // byte says nothing of the term behind it) when there is such a pixel.
+    let unclipped = |i: u32| {
+        let ok = |p: [u8; 3]| p.iter().all(|&b| b != 0 && b != 255);
+        ok(student.pixels[i as usize]) && ok(ref_bytes[i as usize])
+    };
+    let worst_of = |keep: &dyn Fn(usize, u32) -> bool| {
+        off.iter()
+            .enumerate()
+            .filter(|&(k, &i)| keep(k, i))
+            .max_by_key(|&(_, &i)| diff[i as usize])
+            .map(|(_, &i)| i)
+    };
+    let worst = worst_of(&|k, i| not_edge(k) && unclipped(i))
+        .or_else(|| worst_of(&|k, _| not_edge(k)))
+        .or_else(|| worst_of(&|_, _| true));
     if let Some(worst) = worst {
         let (x, y) = (worst % w, worst / w);
         report.explain = Some(crate::teach::explain::explain_with(&integrator, x, y).to_text());
