@@ -521,3 +521,73 @@ fn every_mistake_has_an_id_a_part_and_a_formula_and_parses_back() {
         assert!(docs.contains(&format!("| `{}` |", m.id())), "{}", m.id());
     }
 }
+
+#[test]
+fn shadow_acne_only_darkens_and_only_with_shadows_on() {
+    // A lit sphere on a plane: shadow rays from P itself hit P's own surface at t ≈ 0 where f32
+    // rounds the hit inside, so some lit points shadow themselves. Only ever darker.
+    let text = |shadows: bool| {
+        format!(
+            r#"
+[image]
+width = 96
+height = 64
+[camera]
+eye = [0, 2, 6]
+look_at = [0, 0.5, 0]
+[shading]
+shadows = {shadows}
+[[light]]
+kind = "point"
+position = [3, 5, 4]
+[material.m]
+kd = 0.8
+ks = 0.3
+n = 10
+[[object]]
+kind = "sphere"
+center = [0.3, 1.1, 0.2]
+radius = 1.1
+material = "m"
+[[object]]
+kind = "plane"
+point = [0, 0, 0]
+normal = [0, 1, 0]
+material = "m"
+"#
+        )
+    };
+    let scene = Scene::from_toml("acne.toml", &text(true)).unwrap();
+    let integrator = Integrator::new(&scene);
+    let pixels: Vec<u32> = (0..96 * 64).collect();
+    let right = render_variant(&scene, &integrator, &Variant::default(), &pixels);
+    let acne = render_variant(
+        &scene,
+        &integrator,
+        &Variant::one(Mistake::ShadowAcne),
+        &pixels,
+    );
+    let darker = right
+        .iter()
+        .zip(&acne)
+        .filter(|(r, a)| (0..3).any(|c| u16::from(a[c]) + 2 < u16::from(r[c])))
+        .count();
+    let brighter = right
+        .iter()
+        .zip(&acne)
+        .filter(|(r, a)| (0..3).any(|c| u16::from(a[c]) > u16::from(r[c]) + 1))
+        .count();
+    assert!(darker > pixels.len() / 100, "{darker} darker pixels");
+    assert_eq!(brighter, 0);
+    // Without shadows no shadow ray is cast: the variant is the scene itself.
+    let scene = Scene::from_toml("acne.toml", &text(false)).unwrap();
+    let integrator = Integrator::new(&scene);
+    let right = render_variant(&scene, &integrator, &Variant::default(), &pixels);
+    let acne = render_variant(
+        &scene,
+        &integrator,
+        &Variant::one(Mistake::ShadowAcne),
+        &pixels,
+    );
+    assert_eq!(right, acne);
+}
