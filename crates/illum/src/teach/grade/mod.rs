@@ -290,6 +290,8 @@ const COMPARED: usize = 20_000;
 const MAX_EDGE_CHECK: usize = 20_000;
 /// The residual (rms, linear) under which the passes explain the image.
 const FIT_EXPLAINS: f64 = 4.0 / 255.0;
+/// Pixels a pair is screened at before the best are compared at every compared pixel.
+const SCREENED: usize = 4_000;
 /// How far a fitted coefficient may be from 1.
 const FIT_OFF: f64 = 0.05;
 /// A surface this much nearer or farther than a neighbour's is a silhouette.
@@ -439,41 +441,176 @@ pub fn grade(
         .collect();
     ranked.sort_by(|a, b| b.score.total_cmp(&a.score));
 
-    // 2. The best six in pairs.
-    let top: Vec<Candidate> = ranked
+    // 2. Pairs. Seeds: the three best singles. Partners of a seed: the singles that best
+    // explain the departing pixels the seed leaves unexplained, and, for the best seed and
+    // any camera or encoding seed, every other mistake, screened at a few thousand pixels
+    // first; and the partners of the mistakes that can be undone on the student's image.
+    let explains = |bytes: &[[u8; 3]], i: usize| max_diff(bytes[i], student_at[i]) <= slack;
+    let departing_explained =
+        |bytes: &[[u8; 3]]| (0..split).filter(|&i| explains(bytes, i)).count();
+    let single_of = |m: Mistake| singles.iter().find(|s| s.0.mistakes[0] == m);
+    let seeds: Vec<Mistake> = ranked
         .iter()
-        .filter(|c| c.score > baseline)
-        .take(6)
-        .cloned()
+        .take(3)
+        .map(|c| c.variant.mistakes[0])
         .collect();
-    let mut pairs: Vec<Candidate> = Vec::new();
-    for i in 0..top.len() {
-        for j in i + 1..top.len() {
-            let (a, b) = (top[i].variant.mistakes[0], top[j].variant.mistakes[0]);
-            if a.id() == b.id() {
-                continue;
+    let mut tried: Vec<(Mistake, Mistake)> = Vec::new();
+    let mut pair_list: Vec<(Mistake, Mistake)> = Vec::new();
+    let mut add = |a: Mistake, b: Mistake, list: &mut Vec<(Mistake, Mistake)>| {
+        if a.id() != b.id() && !tried.contains(&(a, b)) && !tried.contains(&(b, a)) {
+            tried.push((a, b));
+            list.push((a, b));
+        }
+    };
+    for (k, &a) in seeds.iter().enumerate() {
+        for &b in &seeds[k + 1..] {
+            add(a, b, &mut pair_list);
+        }
+    }
+    let mut screened: Vec<(Mistake, Mistake)> = Vec::new();
+    for (k, &a) in seeds.iter().enumerate() {
+        let Some(seed) = single_of(a) else { continue };
+        // The best seed, and any camera or encoding seed (which moves or recodes every pixel,
+        // so that no single shows its partner), with every other mistake, screened first.
+        if k == 0 || matches!(a.part(), Part::Camera | Part::Encoding) {
+            for s in &singles {
+                add(a, s.0.mistakes[0], &mut screened);
             }
+        }
+        let left: Vec<usize> = (0..split).filter(|&i| !explains(&seed.1, i)).collect();
+        let mut partners: Vec<(usize, Mistake)> = singles
+            .iter()
+            .filter(|s| s.0.mistakes[0].id() != a.id())
+            .map(|s| {
+                (
+                    left.iter().filter(|&&i| explains(&s.1, i)).count(),
+                    s.0.mistakes[0],
+                )
+            })
+            .filter(|&(n, _)| n > 0)
+            .collect();
+        partners.sort_by(|x, y| y.0.cmp(&x.0));
+        for &(_, b) in partners.iter().take(4) {
+            add(a, b, &mut pair_list);
+        }
+    }
+    // A flip, swapped channels or a second sRGB curve can be undone on the student's image:
+    // the single mistake that best explains the image undone is its partner.
+    let w_usize = w as usize;
+    for outer in [
+        Mistake::ImageFlippedY,
+        Mistake::ChannelsBgr,
+        Mistake::GammaTwice,
+    ] {
+        if single_of(outer).is_none() {
+            continue;
+        }
+        let undone: Vec<[u8; 3]> = compared
+            .iter()
+            .map(|&i| {
+                let i = i as usize;
+                match outer {
+                    Mistake::ImageFlippedY => {
+                        let (x, y) = (i % w_usize, i / w_usize);
+                        student.pixels[(h as usize - 1 - y) * w_usize + x]
+                    }
+                    Mistake::ChannelsBgr => {
+                        let [r, g, b] = student.pixels[i];
+                        [b, g, r]
+                    }
+                    _ => student.pixels[i]
+                        .map(|e| (255.0 * srgb_decode(f32::from(e) / 255.0)).round() as u8),
+                }
+            })
+            .collect();
+        let fits = |bytes: &[[u8; 3]]| {
+            bytes
+                .iter()
+                .zip(&undone)
+                .filter(|(x, y)| max_diff(**x, **y) <= slack)
+                .count()
+        };
+        let best = singles
+            .iter()
+            .filter(|s| s.0.mistakes[0].id() != outer.id())
+            .map(|s| (fits(&s.1), s.0.mistakes[0]))
+            .max_by_key(|&(n, _)| n);
+        if let Some((n, b)) = best {
+            if n > fits(&ref_at) {
+                add(outer, b, &mut pair_list);
+            }
+        }
+    }
+    if !screened.is_empty() {
+        let step = compared.len().div_ceil(SCREENED).max(1);
+        let sub: Vec<u32> = compared.iter().copied().step_by(step).collect();
+        let sub_student: Vec<[u8; 3]> = student_at.iter().copied().step_by(step).collect();
+        let mut screen: Vec<(usize, (Mistake, Mistake))> = Vec::new();
+        for &(a, b) in &screened {
             if options.cancelled() {
                 return Err(Cancelled);
             }
             let v = Variant {
                 mistakes: vec![a, b],
             };
-            let bytes = render_variant(scene, &integrator, &v, &compared);
-            pairs.push(Candidate {
-                variant: v,
-                same: top[i].same.iter().chain(&top[j].same).copied().collect(),
-                score: score(&bytes),
-            });
+            let bytes = render_variant(scene, &integrator, &v, &sub);
+            let n = bytes
+                .iter()
+                .zip(&sub_student)
+                .filter(|(x, y)| max_diff(**x, **y) <= slack)
+                .count();
+            screen.push((n, (a, b)));
+        }
+        screen.sort_by(|x, y| y.0.cmp(&x.0));
+        for &(_, (a, b)) in screen.iter().take(4) {
+            if !pair_list.contains(&(a, b)) {
+                pair_list.push((a, b));
+            }
         }
     }
-    pairs.sort_by(|a, b| b.score.total_cmp(&a.score));
+    let mut pairs: Vec<(Candidate, usize)> = Vec::new();
+    for (a, b) in pair_list {
+        if options.cancelled() {
+            return Err(Cancelled);
+        }
+        let v = Variant {
+            mistakes: vec![a, b],
+        };
+        let bytes = render_variant(scene, &integrator, &v, &compared);
+        let same = |m: Mistake| {
+            ranked
+                .iter()
+                .find(|c| c.variant.mistakes[0] == m)
+                .map_or_else(Vec::new, |c| c.same.clone())
+        };
+        pairs.push((
+            Candidate {
+                variant: v,
+                same: same(a).into_iter().chain(same(b)).collect(),
+                score: score(&bytes),
+            },
+            departing_explained(&bytes),
+        ));
+    }
+    pairs.sort_by(|a, b| b.0.score.total_cmp(&a.0.score));
+    let best_departing = ranked
+        .first()
+        .and_then(|c| single_of(c.variant.mistakes[0]))
+        .map_or(0, |s| departing_explained(&s.1));
     let mut list: Vec<Candidate> = ranked
         .into_iter()
         .filter(|c| c.score > baseline + 0.02)
         .collect();
-    if let (Some(pair), Some(best)) = (pairs.first(), list.first()) {
-        if pair.score >= best.score + 0.05 && 1.0 - pair.score <= 0.5 * (1.0 - best.score) {
+    // A pair is the diagnosis when it leaves at most half of what the best single mistake
+    // leaves unexplained, and explains at least 1 % (and 20) more of the departing pixels.
+    if let Some((pair, explained)) = pairs.first() {
+        let best = list.first().map_or(baseline, |c| c.score);
+        let gain = explained.saturating_sub(best_departing);
+        if 1.0 - pair.score <= 0.5 * (1.0 - best)
+            && pair.score > baseline + 0.02
+            && gain >= 20
+            && gain as f64 >= 0.01 * split as f64
+        {
             list.insert(0, pair.clone());
         }
     }
