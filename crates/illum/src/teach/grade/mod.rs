@@ -283,8 +283,25 @@ fn rgb(c: [f32; 3]) -> String {
 }
 
 /// Pixels a variant is compared at, at most, on each side: where the student departs from
-/// illum, and elsewhere.
+/// illum, and elsewhere — for one sample a pixel and no secondary rays; fewer (down to
+/// [`MIN_COMPARED`]) for scenes whose pixels cost more ([`compared_per_side`]).
 const COMPARED: usize = 20_000;
+/// The fewest pixels a variant is compared at on each side (when the image has them).
+const MIN_COMPARED: usize = 2_000;
+
+/// How many pixels a variant is compared at on each side: [`COMPARED`] divided by the samples
+/// of a pixel and by 3 when materials reflect or transmit (a ray tree per sample), at least
+/// [`MIN_COMPARED`]. Counted from the scene, not timed, so a grade is the same on every
+/// machine.
+fn compared_per_side(scene: &Scene) -> usize {
+    let n = scene.image.samples as usize;
+    let secondary = scene.shading.max_depth > 0
+        && scene
+            .materials
+            .iter()
+            .any(|m| m.material.k_r != Vec3A::ZERO || m.material.k_t != Vec3A::ZERO);
+    (COMPARED / (n * n) / if secondary { 3 } else { 1 }).max(MIN_COMPARED)
+}
 /// Mismatching pixels up to which edges are looked for even when there are too many for the
 /// image to match (for the report and the heat map): 9 camera rays each.
 const MAX_EDGE_CHECK: usize = 20_000;
@@ -368,11 +385,12 @@ pub fn grade(
     if departing.is_empty() {
         departing.clone_from(&off);
     }
-    let departing = spread(&departing, COMPARED);
+    let per_side = compared_per_side(scene);
+    let departing = spread(&departing, per_side);
     let rest: Vec<u32> = (0..diff.len() as u32)
         .filter(|&i| diff[i as usize] <= tolerance.bytes)
         .collect();
-    let rest = spread(&rest, COMPARED);
+    let rest = spread(&rest, per_side);
     let compared: Vec<u32> = departing.iter().chain(&rest).copied().collect();
     let split = departing.len();
     let student_at: Vec<[u8; 3]> = compared
