@@ -48,8 +48,10 @@ pub struct GradeArgs {
     /// weakest pair (no grading; `-` prints it).
     #[arg(long, value_name = "OUT.toml", conflicts_with_all = ["student", "json", "heatmap", "gradescope", "tolerance"])]
     make_assignment: Option<PathBuf>,
-    /// With --make-assignment: check this scene instead of the built-in assignment, and write
-    /// it (with --set applied) if it separates every pair.
+    /// With --make-assignment: start from this scene instead of the built-in assignment, add
+    /// what it lacks (sRGB, shadows, a depth cue, an attenuated light with an ambient, a back
+    /// light, a coloured material, …), write it and report the pairs it still cannot tell
+    /// apart (exit 3 if any).
     #[arg(long, value_name = "SCENE", requires = "make_assignment")]
     from: Option<PathBuf>,
     /// Instead of grading, render the scene as a renderer with these mistakes would
@@ -146,8 +148,20 @@ pub fn grade_command(args: &GradeArgs, quiet: bool) -> Result<(), Failure> {
 }
 
 fn make_assignment(args: &GradeArgs, out: &Path, quiet: bool) -> Result<(), Failure> {
-    let (scene, text) = match &args.from {
-        Some(path) => load(path, &args.overrides)?,
+    let (scene, text, added) = match &args.from {
+        Some(path) => {
+            // The scene as given (with --set), then what it lacks added, and checked again.
+            let (given, text) = load(path, &args.overrides)?;
+            let (proposed, added) = assignment::augment(&given, &text)
+                .map_err(|e| Failure::failed(miette::miette!("{e}")))?;
+            let base = path
+                .parent()
+                .filter(|d| !d.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            let scene = Scene::from_toml_in(&path.display().to_string(), &proposed, base)
+                .map_err(Failure::failed)?;
+            (scene, proposed, added)
+        }
         None => {
             let done = load_with_overrides(
                 "the built-in assignment",
@@ -156,7 +170,7 @@ fn make_assignment(args: &GradeArgs, out: &Path, quiet: bool) -> Result<(), Fail
                 &args.overrides.overrides()?,
             )
             .map_err(Failure::bad_input)?;
-            (done.scene, done.text)
+            (done.scene, done.text, Vec::new())
         }
     };
     if !quiet {
@@ -168,23 +182,29 @@ fn make_assignment(args: &GradeArgs, out: &Path, quiet: bool) -> Result<(), Fail
         );
     }
     let separation = assignment::separation(&scene);
-    let report = separation.to_text();
+    let mut report = String::new();
+    if !added.is_empty() {
+        report += "added to the scene:\n";
+        for a in &added {
+            report += &format!("  {a}\n");
+        }
+    }
+    report += &separation.to_text();
     if out == Path::new("-") {
         crate::print_stdout(&text);
         eprint!("{report}");
     } else {
         print!("{report}");
-        if separation.separates_all() || args.from.is_none() {
-            write_output(out, text.as_bytes()).map_err(|e| {
-                Failure::failed(miette::miette!("{}: cannot write: {e}", out.display()))
-            })?;
-            println!("wrote {}", out.display());
-        } else {
-            println!("not written: the scene does not tell every pair apart");
-            return Err(Failure::quiet(EXIT_MISMATCH));
-        }
+        write_output(out, text.as_bytes()).map_err(|e| {
+            Failure::failed(miette::miette!("{}: cannot write: {e}", out.display()))
+        })?;
+        println!("wrote {}", out.display());
     }
-    Ok(())
+    if separation.separates_all() {
+        Ok(())
+    } else {
+        Err(Failure::quiet(EXIT_MISMATCH))
+    }
 }
 
 fn render_mistakes(

@@ -131,7 +131,8 @@ fn make_assignment_writes_a_scene_that_loads_and_separates_every_pair() {
     assert!(out.contains("weakest pair:"), "{out}");
     let o = illum(&d, &["render", "a.toml", "-o", "a.png", "-q"]);
     assert!(o.status.success(), "{}", text(&o.stderr));
-    // From an example scene that cannot show them all: reported, and not written.
+    // From an example scene: what it lacks added, written, and what still cannot be told
+    // apart reported (exit 3 when something is left).
     let grid = scenes().join("phong-grid.toml");
     let o = illum(
         &d,
@@ -142,17 +143,21 @@ fn make_assignment_writes_a_scene_that_loads_and_separates_every_pair() {
             "--from",
             grid.to_str().unwrap(),
             "--set",
-            "image.width=96",
+            "image.width=320",
             "--set",
-            "image.height=54",
+            "image.height=180",
             "-q",
         ],
     );
-    assert_eq!(o.status.code(), Some(3));
     let out = text(&o.stdout);
-    assert!(
-        out.contains("cannot show:") && out.contains("gamma-missing"),
-        "{out}"
-    );
-    assert!(!d.join("b.toml").exists());
+    assert!(out.contains("added to the scene:"), "{out}");
+    assert!(out.contains("sRGB output (gamma-missing)"), "{out}");
+    let left = out.contains("cannot show:") || out.contains("cannot tell apart:");
+    assert_eq!(o.status.code(), Some(if left { 3 } else { 0 }), "{out}");
+    let written = std::fs::read_to_string(d.join("b.toml")).unwrap();
+    assert!(written.contains("encoding = \"srgb\""), "{written}");
+    assert!(written.contains("[depth_cue]"), "{written}");
+    // The proposed scene renders (its meshes, if any, are relative to the original's folder).
+    let o = illum(&d, &["render", "b.toml", "-o", "b.png", "-q"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
 }
