@@ -507,7 +507,7 @@ pub fn grade(
             })
             .filter(|&(n, _)| n > 0)
             .collect();
-        partners.sort_by(|x, y| y.0.cmp(&x.0));
+        partners.sort_by_key(|p| std::cmp::Reverse(p.0));
         for &(_, b) in partners.iter().take(4) {
             add(a, b, &mut pair_list);
         }
@@ -579,7 +579,7 @@ pub fn grade(
                 .count();
             screen.push((n, (a, b)));
         }
-        screen.sort_by(|x, y| y.0.cmp(&x.0));
+        screen.sort_by_key(|p| std::cmp::Reverse(p.0));
         for &(_, (a, b)) in screen.iter().take(4) {
             if !pair_list.contains(&(a, b)) {
                 pair_list.push((a, b));
