@@ -330,7 +330,7 @@ pub fn encode_channel(i: f32, encoding: Encoding) -> u8 {
 ///
 /// ```
 /// use illum::film::srgb_transfer;
-/// assert_eq!(srgb_transfer(0.001), 0.01292);
+/// assert!((srgb_transfer(0.001) - 0.01292).abs() < 1e-7);
 /// assert!((srgb_transfer(0.5) - 0.735_357).abs() < 1e-6);
 /// assert!((srgb_transfer(1.0) - 1.0).abs() < 1e-6);
 /// ```
