@@ -907,18 +907,6 @@ fn edge_pixels(integrator: &Integrator, pixels: &[u32]) -> Vec<bool> {
         .collect()
 }
 
-/// The additive terms the fit uses.
-const FIT_TERMS: [Pass; 8] = [
-    Pass::Emission,
-    Pass::Ambient,
-    Pass::Diffuse,
-    Pass::Specular,
-    Pass::Reflected,
-    Pass::Transmitted,
-    Pass::DepthCue,
-    Pass::Background,
-];
-
 /// Fit the student's image, in linear light, per channel to the passes at the compared
 /// pixels that are neither saturated nor edges.
 fn fit(
@@ -953,27 +941,27 @@ fn fit(
     let pixels = spread(&pixels, 8_000);
     let samples = samples_at(&pixels);
     let encoding = scene.image.encoding;
+    // The terms: the additive passes, which sum to the beauty.
+    let terms: Vec<Pass> = Pass::ALL.into_iter().filter(|p| p.is_additive()).collect();
     // Rows: per pixel the passes and the student's value; kept where the passes sum to the
     // beauty (not under gl's clamp).
-    let mut rows: Vec<([Vec3A; 8], Vec3A)> = Vec::new();
+    let mut rows: Vec<(Vec<Vec3A>, Vec3A)> = Vec::new();
     for (&i, s) in pixels.iter().zip(&samples) {
-        let terms = FIT_TERMS.map(|p| pass_mean(p, s, scene));
+        let values: Vec<Vec3A> = terms.iter().map(|&p| pass_mean(p, s, scene)).collect();
         let colors: Vec<Vec3A> = s.iter().map(|x| x.color).collect();
         let beauty = mean(&colors);
-        let sum = terms.iter().fold(Vec3A::ZERO, |a, &b| a + b);
+        let sum = values.iter().fold(Vec3A::ZERO, |a, &b| a + b);
         if (sum - beauty).abs().max_element() > 1e-4 {
             continue;
         }
-        rows.push((terms, decode(student.pixels[i as usize], encoding)));
+        rows.push((values, decode(student.pixels[i as usize], encoding)));
     }
     // The terms the scene has at these pixels.
-    let used: Vec<usize> = (0..FIT_TERMS.len())
+    let used: Vec<usize> = (0..terms.len())
         .filter(|&k| rows.iter().any(|(t, _)| t[k].max_element() > 1e-3))
         .collect();
-    let mut coefficients: Vec<(&'static str, [f64; 3])> = used
-        .iter()
-        .map(|&k| (FIT_TERMS[k].name(), [0.0; 3]))
-        .collect();
+    let mut coefficients: Vec<(&'static str, [f64; 3])> =
+        used.iter().map(|&k| (terms[k].name(), [0.0; 3])).collect();
     let mut sq = 0.0;
     for c in 0..3 {
         let m = used.len();
