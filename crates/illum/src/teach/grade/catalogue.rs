@@ -478,6 +478,22 @@ impl Variant {
         }
     }
 
+    /// The terms (passes) its mistakes change, each once; empty when one of them changes the
+    /// whole colour (a camera or encoding mistake).
+    #[must_use]
+    pub fn terms(&self) -> Vec<&'static str> {
+        if self.mistakes.iter().any(|m| m.terms().is_empty()) {
+            return Vec::new();
+        }
+        let mut t: Vec<&'static str> = Vec::new();
+        for name in self.mistakes.iter().flat_map(|m| m.terms()) {
+            if !t.contains(name) {
+                t.push(name);
+            }
+        }
+        t
+    }
+
     /// Whether its shading differs from the lecture's.
     #[must_use]
     pub fn changes_shading(&self) -> bool {

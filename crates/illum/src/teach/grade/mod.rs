@@ -355,9 +355,8 @@ pub fn grade(
             differences[i as usize].1 = is_edge;
         }
     }
-    let total = f64::from(w) * f64::from(h);
-    let matches =
-        edge_count.is_some_and(|e| e == off.len() && e as f64 <= tolerance.fraction * total);
+    // Every pixel off lies on an edge, and there are few enough of them.
+    let matches = can_match && edge_count == Some(off.len());
     let mut report = Report {
         verdict: if matches { "match" } else { "mismatch" },
         width: w,
@@ -382,7 +381,9 @@ pub fn grade(
         .filter(|&k| not_edge(k))
         .map(|k| off[k])
         .collect();
-    if departing.is_empty() {
+    // Every pixel off is an edge: compare at those, but fit none of them.
+    let all_edges = departing.is_empty();
+    if all_edges {
         departing.clone_from(&off);
     }
     let per_side = compared_per_side(scene);
@@ -399,19 +400,15 @@ pub fn grade(
         .collect();
     let ref_at: Vec<[u8; 3]> = compared.iter().map(|&i| ref_bytes[i as usize]).collect();
     let slack = tolerance.bytes.saturating_add(1);
+    // Whether a variant's bytes explain compared pixel `i`.
+    let explains = |bytes: &[[u8; 3]], i: usize| max_diff(bytes[i], student_at[i]) <= slack;
+    // The share of `r` explained, averaged over the departing pixels and the others.
     let score = |bytes: &[[u8; 3]]| -> f64 {
-        let hits = |r: std::ops::Range<usize>| {
+        let share = |r: std::ops::Range<usize>| {
             let n = r.len();
-            let k = r
-                .filter(|&i| max_diff(bytes[i], student_at[i]) <= slack)
-                .count();
-            if n == 0 {
-                None
-            } else {
-                Some(k as f64 / n as f64)
-            }
+            (n > 0).then(|| r.filter(|&i| explains(bytes, i)).count() as f64 / n as f64)
         };
-        match (hits(0..split), hits(split..compared.len())) {
+        match (share(0..split), share(split..compared.len())) {
             (Some(a), Some(b)) => 0.5 * (a + b),
             (Some(a), None) | (None, Some(a)) => a,
             (None, None) => 0.0,
@@ -463,7 +460,6 @@ pub fn grade(
     // explain the departing pixels the seed leaves unexplained, and, for the best seed and
     // any camera or encoding seed, every other mistake, screened at a few thousand pixels
     // first; and the partners of the mistakes that can be undone on the student's image.
-    let explains = |bytes: &[[u8; 3]], i: usize| max_diff(bytes[i], student_at[i]) <= slack;
     let departing_explained =
         |bytes: &[[u8; 3]]| (0..split).filter(|&i| explains(bytes, i)).count();
     let single_of = |m: Mistake| singles.iter().find(|s| s.0.mistakes[0] == m);
@@ -646,15 +642,8 @@ pub fn grade(
 
     // 3. The fit, and the evidence at the pixel that departs most.
     let samples_at = |pixels: &[u32]| recorded(&integrator, pixels);
-    report.fit = Some(fit(
-        scene,
-        student,
-        &edges,
-        &off,
-        &rest,
-        &departing,
-        &samples_at,
-    ));
+    let fitted: &[u32] = if all_edges { &[] } else { &departing };
+    report.fit = Some(fit(scene, student, fitted, &rest, &samples_at));
     // The pixel that departs most: off no edge, and where neither image is clipped (a clipped
     // byte says nothing of the term behind it) when there is such a pixel.
     let unclipped = |i: u32| {
@@ -686,20 +675,7 @@ pub fn grade(
             .iter()
             .zip(margins)
             .map(|(c, margin)| {
-                let terms: Vec<&'static str> = {
-                    let mut t: Vec<&'static str> = Vec::new();
-                    for m in &c.variant.mistakes {
-                        for &name in m.terms() {
-                            if !t.contains(&name) {
-                                t.push(name);
-                            }
-                        }
-                    }
-                    if c.variant.mistakes.iter().any(|m| m.terms().is_empty()) {
-                        t.clear();
-                    }
-                    t
-                };
+                let terms = c.variant.terms();
                 let term_value = terms
                     .iter()
                     .filter_map(|&name| Pass::from_name(name))
@@ -871,67 +847,74 @@ fn pass_mean(pass: Pass, samples: &[Sample], scene: &Scene) -> Vec3A {
 /// farther, or is in the shadow of another set of lights.
 fn edge_pixels(integrator: &Integrator, pixels: &[u32]) -> Vec<bool> {
     let scene = integrator.scene();
-    let (w, h) = (scene.image.width as i64, scene.image.height as i64);
-    let key = |x: i64, y: i64| -> (Option<usize>, f32, u64) {
-        let ray = integrator.frame().ray(x as f32 + 0.5, y as f32 + 0.5);
-        let hit = integrator.camera_hit(&ray);
-        let mut c = [Vec3A::ZERO];
-        let s = integrator.shade_samples_recorded(&[ray], &[hit], &mut c, &mut Scratch::default());
-        let shadowed = s[0]
-            .lights
-            .iter()
-            .take(64)
-            .enumerate()
-            .filter(|(_, l)| l.visibility.is_some_and(|v| v < 0.5))
-            .fold(0u64, |m, (k, _)| m | 1 << k);
-        (hit.map(|h| h.object), hit.map_or(0.0, |h| h.t), shadowed)
+    let (w, h) = (i64::from(scene.image.width), i64::from(scene.image.height));
+    let neighbours = |i: u32| {
+        let (x, y) = (i64::from(i) % w, i64::from(i) / w);
+        (-1..=1)
+            .flat_map(move |dy| (-1..=1).map(move |dx| (x + dx, y + dy)))
+            .filter(move |&(nx, ny)| (nx, ny) != (x, y) && nx >= 0 && ny >= 0 && nx < w && ny < h)
+            .map(move |(nx, ny)| (ny * w + nx) as u32)
+    };
+    // Each pixel's centre ray once, though it neighbours up to 8 of `pixels`: what it hits,
+    // where, and which lights shadow it.
+    let mut needed: Vec<u32> = pixels
+        .iter()
+        .flat_map(|&i| std::iter::once(i).chain(neighbours(i)))
+        .collect();
+    needed.sort_unstable();
+    needed.dedup();
+    let keys: Vec<(Option<usize>, f32, u64)> = needed
+        .par_iter()
+        .map(|&i| {
+            let (x, y) = (i % scene.image.width, i / scene.image.width);
+            let ray = integrator.frame().ray(x as f32 + 0.5, y as f32 + 0.5);
+            let hit = integrator.camera_hit(&ray);
+            let mut c = [Vec3A::ZERO];
+            let s =
+                integrator.shade_samples_recorded(&[ray], &[hit], &mut c, &mut Scratch::default());
+            let shadowed = s[0]
+                .lights
+                .iter()
+                .take(64)
+                .enumerate()
+                .filter(|(_, l)| l.visibility.is_some_and(|v| v < 0.5))
+                .fold(0u64, |m, (k, _)| m | 1 << k);
+            (hit.map(|h| h.object), hit.map_or(0.0, |h| h.t), shadowed)
+        })
+        .collect();
+    let key = |i: u32| {
+        keys[needed
+            .binary_search(&i)
+            .expect("every neighbour's key is made")]
     };
     pixels
         .par_iter()
         .map(|&i| {
-            let (x, y) = (i64::from(i) % w, i64::from(i) / w);
-            let me = key(x, y);
-            (-1..=1).any(|dy| {
-                (-1..=1).any(|dx| {
-                    let (nx, ny) = (x + dx, y + dy);
-                    if (dx, dy) == (0, 0) || nx < 0 || ny < 0 || nx >= w || ny >= h {
-                        return false;
-                    }
-                    let other = key(nx, ny);
-                    other.0 != me.0
-                        || other.2 != me.2
-                        || (me.0.is_some() && (other.1 - me.1).abs() > DEPTH_JUMP * me.1.abs())
-                })
+            let me = key(i);
+            neighbours(i).any(|n| {
+                let other = key(n);
+                other.0 != me.0
+                    || other.2 != me.2
+                    || (me.0.is_some() && (other.1 - me.1).abs() > DEPTH_JUMP * me.1.abs())
             })
         })
         .collect()
 }
 
-/// Fit the student's image, in linear light, per channel to the passes at the compared
-/// pixels that are neither saturated nor edges.
+/// Fit the student's image, in linear light, per channel to the passes at `departing` and
+/// `rest` (no edge among them), leaving out saturated pixels.
 fn fit(
     scene: &Scene,
     student: &StudentImage,
-    edges: &Option<Vec<bool>>,
-    off: &[u32],
-    rest: &[u32],
     departing: &[u32],
+    rest: &[u32],
     samples_at: &dyn Fn(&[u32]) -> Vec<Vec<Sample>>,
 ) -> Fit {
-    let edge_set: std::collections::HashSet<u32> = match edges {
-        Some(e) => off
-            .iter()
-            .zip(e)
-            .filter(|(_, &x)| x)
-            .map(|(&i, _)| i)
-            .collect(),
-        None => std::collections::HashSet::new(),
-    };
+    // Neither holds an edge: `departing` is the pixels off no edge, `rest` those not off.
     let pixels: Vec<u32> = departing
         .iter()
         .chain(rest)
         .copied()
-        .filter(|i| !edge_set.contains(i))
         .filter(|&i| {
             student.pixels[i as usize]
                 .iter()
