@@ -339,6 +339,11 @@ fn render_command(args: &RenderArgs, quiet: bool) -> Result<(), Failure> {
         }
     };
     let loaded = load_start.elapsed();
+    if !quiet {
+        for w in &scene.warnings {
+            eprintln!("illum: warning: {w}");
+        }
+    }
     apply_options(args, &mut scene)?;
     if !args.passes.is_empty() {
         let passes = teach::parse_passes(&args.passes)?;

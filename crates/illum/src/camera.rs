@@ -92,6 +92,35 @@ impl Camera {
 }
 
 impl CameraFrame {
+    /// The ray cone of one of a pixel's `samples` × `samples` samples, for the texture
+    /// footprint ([`footprint`](crate::texture::footprint)): a sample is 2·h/(H·N) wide
+    /// (h the half height of the view, H the image height in pixels), at distance 1 in
+    /// perspective, where it is the cone's spread angle (Akenine-Möller et al.'s γ), or
+    /// everywhere in orthographic, where it is the cone's constant width.
+    ///
+    /// ```
+    /// use illum::camera::{Camera, Projection};
+    /// use glam::Vec3A;
+    /// let cam = Camera { projection: Projection::Orthographic { height: 8.0 }, ..Camera::default() };
+    /// let c = cam.frame(960, 540).sample_cone(2);
+    /// assert_eq!((c.width, c.spread), (8.0 / 1080.0, 0.0));
+    /// ```
+    #[must_use]
+    pub fn sample_cone(&self, samples: u32) -> crate::texture::footprint::Cone {
+        let size = 2.0 * self.half_height / (self.height * samples.max(1) as f32);
+        if self.orthographic {
+            crate::texture::footprint::Cone {
+                width: size,
+                spread: 0.0,
+            }
+        } else {
+            crate::texture::footprint::Cone {
+                width: 0.0,
+                spread: size,
+            }
+        }
+    }
+
     /// The ray through image position (`x`, `y`) in pixels, (0, 0) the top-left corner of the
     /// image: pixel (i, j)'s centre is (i + 0.5, j + 0.5). Its direction is a unit vector.
     #[must_use]

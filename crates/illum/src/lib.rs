@@ -31,7 +31,9 @@ pub mod raster;
 mod raycast;
 pub mod render;
 pub mod scene;
+pub mod srgb;
 pub mod teach;
+pub mod texture;
 pub mod visibility;
 
 pub use teach::{explain, figures};

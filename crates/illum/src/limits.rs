@@ -48,6 +48,12 @@ pub struct Limits {
     pub max_scene_bytes: u64,
     /// Largest OBJ or MTL file, in bytes (each file on its own).
     pub max_mesh_bytes: u64,
+    /// Largest texture file (PNG, JPEG, TGA), in bytes, each on its own.
+    pub max_texture_bytes: u64,
+    /// Most texels of one texture's full-size level (its mip levels add a third more); also
+    /// the decoder's own bound, so a small file that inflates to a huge image is refused
+    /// before it is inflated.
+    pub max_texture_pixels: u64,
     /// What the limits are called in messages: "the default limit", "the lab limit".
     pub name: &'static str,
 }
@@ -66,7 +72,8 @@ const GIB: u64 = 1024 * MIB;
 impl Limits {
     /// The command line's limits: the scene format's own maxima for image size (32768),
     /// samples (16) and depth (64), no bound on exponents, and room for big models: 50 million triangles, OBJ and
-    /// MTL files up to 2 GiB, scene files up to 64 MiB, 100 000 lights and 10 million objects.
+    /// MTL files up to 2 GiB, scene files up to 64 MiB, 100 000 lights and 10 million objects,
+    /// textures of up to 8192 × 8192 texels in files of up to 512 MiB.
     #[must_use]
     pub const fn cli() -> Limits {
         Limits {
@@ -79,13 +86,15 @@ impl Limits {
             max_triangles: 50_000_000,
             max_scene_bytes: 64 * MIB,
             max_mesh_bytes: 2 * GIB,
+            max_texture_bytes: 512 * MIB,
+            max_texture_pixels: 8192 * 8192,
             name: "default",
         }
     }
 
     /// Strict limits for input from a web page: 1024 × 1024 pixels, 4 × 4 samples, 8 lights,
     /// 64 objects, depth 8, exponents up to 1000 (the lab's slider), 1 million triangles, scene
-    /// text up to 64 KiB and model files up to 64 MiB. One such render is at most 1024² · 16 camera rays.
+    /// text up to 64 KiB, model files up to 64 MiB and textures up to 2048 × 2048 texels in 16 MiB. One such render is at most 1024² · 16 camera rays.
     #[must_use]
     pub const fn lab() -> Limits {
         Limits {
@@ -98,6 +107,8 @@ impl Limits {
             max_triangles: 1_000_000,
             max_scene_bytes: 64 * KIB,
             max_mesh_bytes: 64 * MIB,
+            max_texture_bytes: 16 * MIB,
+            max_texture_pixels: 2048 * 2048,
             name: "lab",
         }
     }

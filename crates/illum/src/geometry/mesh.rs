@@ -1,7 +1,9 @@
 //! Triangle meshes with per-vertex normals and a BVH.
 
 use super::{Aabb, Bvh, Ray, RayShear};
-use glam::{Mat3A, Vec3A};
+use crate::texture::SurfaceUv;
+use glam::{Mat3A, Vec2, Vec3A, Vec4};
+use std::sync::OnceLock;
 
 /// One triangle: position indices, normal indices, and its material (an index into the scene's
 /// materials).
@@ -57,6 +59,14 @@ pub struct Mesh {
     pub bounds: Aabb,
     /// Where the mesh came from, for messages and `--dump-scene`.
     pub source: String,
+    /// Texture coordinates (OBJ `vt`: v = 0 at the image's bottom row).
+    pub texcoords: Vec<Vec2>,
+    /// Per triangle (in [`Mesh::triangles`]' order), its corners' indices into
+    /// [`Mesh::texcoords`], when every corner had one; empty when the mesh has none.
+    pub triangle_texcoords: Vec<Option<[u32; 3]>>,
+    /// MikkTSpace tangents of each triangle's corners (xyz, and w the bitangent's sign),
+    /// computed the first time a normal or bump map asks.
+    tangents: OnceLock<Vec<[Vec4; 3]>>,
     bvh: Bvh,
 }
 
@@ -65,6 +75,50 @@ impl PartialEq for Mesh {
         self.positions == other.positions
             && self.normals == other.normals
             && self.triangles == other.triangles
+            && self.texcoords == other.texcoords
+            && self.triangle_texcoords == other.triangle_texcoords
+    }
+}
+
+/// A mesh as MikkTSpace reads it: triangles of positions, shading normals and (u, v).
+struct MikkGeometry<'m> {
+    mesh: &'m Mesh,
+    out: Vec<[Vec4; 3]>,
+}
+
+impl bevy_mikktspace::Geometry for MikkGeometry<'_> {
+    fn num_faces(&self) -> usize {
+        self.mesh.triangles.len()
+    }
+
+    fn num_vertices_of_face(&self, _face: usize) -> usize {
+        3
+    }
+
+    fn position(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.mesh.corners(face as u32)[vert].to_array()
+    }
+
+    fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.mesh.corner_normals(face as u32)[vert].to_array()
+    }
+
+    fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
+        match self.mesh.triangle_texcoords.get(face).copied().flatten() {
+            Some(t) => self.mesh.texcoords[t[vert] as usize].to_array(),
+            None => [0.0, 0.0],
+        }
+    }
+
+    fn set_tangent(
+        &mut self,
+        tangent_space: Option<bevy_mikktspace::TangentSpace>,
+        face: usize,
+        vert: usize,
+    ) {
+        if let Some(t) = tangent_space {
+            self.out[face][vert] = Vec4::from_array(t.tangent_encoded());
+        }
     }
 }
 
@@ -120,6 +174,25 @@ impl Mesh {
         transform: &Transform,
         source: String,
     ) -> Mesh {
+        Mesh::new_textured(positions, normals, &[], triangles, &[], transform, source)
+    }
+
+    /// [`Mesh::new`] with texture coordinates: `face_texcoords[i]` are triangle `i`'s corners'
+    /// indices into `texcoords` (or `None`); an empty `face_texcoords` means none at all.
+    ///
+    /// # Panics
+    /// If `face_texcoords` is neither empty nor as long as `triangles`.
+    #[must_use]
+    pub fn new_textured(
+        positions: &[Vec3A],
+        normals: &[Vec3A],
+        texcoords: &[Vec2],
+        triangles: &[Face],
+        face_texcoords: &[Option<[u32; 3]>],
+        transform: &Transform,
+        source: String,
+    ) -> Mesh {
+        assert!(face_texcoords.is_empty() || face_texcoords.len() == triangles.len());
         let linear = transform.linear();
         let normal_matrix = linear.inverse().transpose();
         let positions: Vec<Vec3A> = positions
@@ -184,6 +257,21 @@ impl Mesh {
         let tri_bounds: Vec<Aabb> = tris.iter().map(bounds_of).collect();
         let bvh = Bvh::build(&tri_bounds);
         tris = bvh.order().iter().map(|&i| tris[i as usize]).collect();
+        let triangle_texcoords = if face_texcoords.iter().any(Option::is_some) {
+            bvh.order()
+                .iter()
+                .map(|&i| {
+                    face_texcoords[i as usize].map(|mut t| {
+                        if mirrored {
+                            t.swap(1, 2);
+                        }
+                        t
+                    })
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         let face_normals = tris.iter().map(|t| face(t.v)).collect();
         let bounds = positions.iter().fold(Aabb::EMPTY, |b, &p| b.grow(p));
         Mesh {
@@ -193,8 +281,90 @@ impl Mesh {
             face_normals,
             bounds,
             source,
+            texcoords: if triangle_texcoords.is_empty() {
+                Vec::new()
+            } else {
+                texcoords.to_vec()
+            },
+            triangle_texcoords,
+            tangents: OnceLock::new(),
             bvh,
         }
+    }
+
+    /// Whether some triangle has texture coordinates.
+    #[must_use]
+    pub fn has_texcoords(&self) -> bool {
+        !self.triangle_texcoords.is_empty()
+    }
+
+    /// Where barycentrics (`u`, `v`) of `triangle` lie in texture space, for texturing (see
+    /// [`SurfaceUv`]): the corners' (u, v) interpolated, the triangle's uv area over its world
+    /// area, and, when `tangents` is asked for, the interpolated MikkTSpace tangent and
+    /// bitangent `sign · n × t` for the unit shading normal `n`. `None` for a triangle without
+    /// texture coordinates.
+    ///
+    /// ```
+    /// use illum::geometry::{Face, Mesh, Transform};
+    /// use glam::{Vec2, Vec3A};
+    /// // A right triangle of area 2 with uv area 0.5: density 1/4.
+    /// let p = [Vec3A::ZERO, Vec3A::new(2.0, 0.0, 0.0), Vec3A::new(0.0, 2.0, 0.0)];
+    /// let uv = [Vec2::ZERO, Vec2::X, Vec2::Y];
+    /// let f = [Face { v: [0, 1, 2], n: None, material: 0 }];
+    /// let m = Mesh::new_textured(&p, &[], &uv, &f, &[Some([0, 1, 2])], &Transform::default(), "t".into());
+    /// let at = m.surface_uv(0, 0.5, 0.25, Vec3A::Z, true).unwrap();
+    /// assert_eq!(at.uv, Vec2::new(0.5, 0.25));
+    /// assert_eq!(at.density, 0.25);
+    /// assert!((at.tangent - Vec3A::X).length() < 1e-6 && (at.bitangent - Vec3A::Y).length() < 1e-6);
+    /// ```
+    #[must_use]
+    pub fn surface_uv(
+        &self,
+        triangle: u32,
+        u: f32,
+        v: f32,
+        n: Vec3A,
+        tangents: bool,
+    ) -> Option<SurfaceUv> {
+        let t = (*self.triangle_texcoords.get(triangle as usize)?)?;
+        let [ta, tb, tc] = t.map(|k| self.texcoords[k as usize]);
+        let w = 1.0 - u - v;
+        let uv = w * ta + u * tb + v * tc;
+        let [a, b, c] = self.corners(triangle);
+        let world = (b - a).cross(c - a).length();
+        let tex = (tb - ta).perp_dot(tc - ta).abs();
+        let density = if world > 0.0 { tex / world } else { 0.0 };
+        let (tangent, bitangent) = if tangents {
+            let [ka, kb, kc] = self.tangents()[triangle as usize];
+            let t4 = w * ka + u * kb + v * kc;
+            let t = Vec3A::new(t4.x, t4.y, t4.z);
+            let sign = if ka.w < 0.0 { -1.0 } else { 1.0 };
+            (t, sign * n.cross(t))
+        } else {
+            (Vec3A::ZERO, Vec3A::ZERO)
+        };
+        Some(SurfaceUv {
+            uv,
+            density,
+            tangent,
+            bitangent,
+        })
+    }
+
+    /// The MikkTSpace tangents of every triangle's corners, computed once (Mikkelsen, "Simulation
+    /// of Wrinkled Surfaces Revisited", 2008; the `bevy_mikktspace` port of the reference code,
+    /// which gives the bakers' bytes).
+    #[must_use]
+    pub fn tangents(&self) -> &[[Vec4; 3]] {
+        self.tangents.get_or_init(|| {
+            let mut g = MikkGeometry {
+                mesh: self,
+                out: vec![[Vec4::new(1.0, 0.0, 0.0, 1.0); 3]; self.triangles.len()],
+            };
+            // The reference implementation fails only on an empty mesh.
+            let _ = bevy_mikktspace::generate_tangents(&mut g);
+            g.out
+        })
     }
 
     /// Number of BVH nodes.

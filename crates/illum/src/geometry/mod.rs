@@ -18,7 +18,8 @@ pub use sphere::Sphere;
 pub use tessellate::{displaced_sphere_obj, uv_sphere};
 pub use triangle::{RayShear, TriangleHit};
 
-use glam::Vec3A;
+use crate::texture::SurfaceUv;
+use glam::{Vec2, Vec3A};
 use std::sync::Arc;
 
 /// A shape that rays can hit.
@@ -43,6 +44,15 @@ pub struct ShapeHit {
     pub u: f32,
     /// Barycentric weight of its third vertex.
     pub v: f32,
+}
+
+/// A plane's texture axes ([`Shape::surface_uv`]): e_u = N × a (a = −y when |N_z| > 0.9,
+/// else +z), e_v = N × e_u.
+#[must_use]
+pub fn plane_axes(n: Vec3A) -> (Vec3A, Vec3A) {
+    let a = if n.z.abs() > 0.9 { -Vec3A::Y } else { Vec3A::Z };
+    let e_u = n.cross(a).normalize();
+    (e_u, n.cross(e_u))
 }
 
 impl Shape {
@@ -87,6 +97,71 @@ impl Shape {
             Shape::Sphere(s) => s.normal_at(p),
             Shape::Plane(pl) => pl.normal,
             Shape::Mesh(m) => m.face_normals[hit.triangle as usize],
+        }
+    }
+
+    /// Where a point `p` of the shape lies in texture space, with the tangent frame when
+    /// `tangents` is asked for (docs/scene-format.md, "Textures"); `n` is the unit shading
+    /// normal on the outside (a mesh's interpolated one). `None` for a mesh triangle without
+    /// texture coordinates.
+    ///
+    /// * **Sphere**, centre c, radius r, d = (p − c)/r: u = ½ + atan2(d_x, d_z)/2π (u = ½
+    ///   faces +z, rising towards +x), v = ½ + asin(d_y)/π (1 at the +y pole); T = (d_z, 0,
+    ///   −d_x), B = N × T; ρ = 1/(2π² r² sin θ), sin θ = √(1 − d_y²).
+    /// * **Plane** through q with normal N: e_u = N × a with a = −y when |N_z| > 0.9, else +z,
+    ///   normalised; e_v = N × e_u; u = e_u·(p − q), v = e_v·(p − q): one repeat per world
+    ///   unit (`-s` scales). The floor y = 0 (N = +y) has e_u = +x, e_v = −z; a wall facing +z
+    ///   has e_u = +x, e_v = +y. ρ = 1.
+    /// * **Mesh**: [`Mesh::surface_uv`].
+    ///
+    /// ```
+    /// use illum::geometry::{Plane, Shape, ShapeHit, Sphere};
+    /// use glam::{Vec2, Vec3A};
+    /// let hit = ShapeHit { t: 1.0, triangle: 0, u: 0.0, v: 0.0 };
+    /// let s = Shape::Sphere(Sphere { center: Vec3A::ZERO, radius: 2.0 });
+    /// let at = s.surface_uv(Vec3A::new(0.0, 0.0, 2.0), &hit, Vec3A::Z, true).unwrap();
+    /// assert_eq!(at.uv, Vec2::new(0.5, 0.5));
+    /// assert_eq!((at.tangent, at.bitangent), (Vec3A::X, Vec3A::Y));
+    /// let floor = Shape::Plane(Plane { point: Vec3A::ZERO, normal: Vec3A::Y });
+    /// let at = floor.surface_uv(Vec3A::new(0.25, 0.0, -3.0), &hit, Vec3A::Y, true).unwrap();
+    /// assert_eq!(at.uv, Vec2::new(0.25, 3.0));
+    /// ```
+    #[must_use]
+    pub fn surface_uv(
+        &self,
+        p: Vec3A,
+        hit: &ShapeHit,
+        n: Vec3A,
+        tangents: bool,
+    ) -> Option<SurfaceUv> {
+        use std::f32::consts::PI;
+        match self {
+            Shape::Sphere(s) => {
+                let d = ((p - s.center) / s.radius).normalize_or_zero();
+                let uv = Vec2::new(
+                    0.5 + d.x.atan2(d.z) / (2.0 * PI),
+                    0.5 + d.y.clamp(-1.0, 1.0).asin() / PI,
+                );
+                let sin_theta = (1.0 - d.y * d.y).max(0.0).sqrt().max(1e-3);
+                let tangent = Vec3A::new(d.z, 0.0, -d.x);
+                Some(SurfaceUv {
+                    uv,
+                    density: 1.0 / (2.0 * PI * PI * s.radius * s.radius * sin_theta),
+                    tangent,
+                    bitangent: n.cross(tangent),
+                })
+            }
+            Shape::Plane(pl) => {
+                let (e_u, e_v) = plane_axes(pl.normal);
+                let q = p - pl.point;
+                Some(SurfaceUv {
+                    uv: Vec2::new(e_u.dot(q), e_v.dot(q)),
+                    density: 1.0,
+                    tangent: e_u,
+                    bitangent: e_v,
+                })
+            }
+            Shape::Mesh(m) => m.surface_uv(hit.triangle, hit.u, hit.v, n, tangents),
         }
     }
 

@@ -1,16 +1,19 @@
 //! Shapes turned into triangle meshes.
 
 use super::{Face, Mesh, Transform};
-use glam::Vec3A;
+use glam::{Vec2, Vec3A};
 use std::f32::consts::PI;
 
 /// A latitude–longitude sphere: `stacks` bands from pole to pole, `slices` around the y axis,
-/// with the exact normals `(p − center)/radius` at its vertices. Every triangle is wound
-/// counter-clockwise seen from outside, so face normals point out.
+/// with the exact normals `(p − center)/radius` at its vertices and the sphere's texture
+/// coordinates ([`Shape::surface_uv`](super::Shape::surface_uv): u = ½ + φ/2π, v = 1 − θ/π;
+/// the seam's column repeated at u + 1, each pole's texcoord at its triangle's middle
+/// longitude). Every triangle is wound counter-clockwise seen from outside, so face normals
+/// point out.
 ///
 /// ```
 /// use illum::geometry::uv_sphere;
-/// use glam::Vec3A;
+/// use glam::{Vec2, Vec3A};
 /// let m = uv_sphere(Vec3A::ZERO, 1.0, 8, 16, 0);
 /// // two pole fans of 16 triangles and 6 bands of 32
 /// assert_eq!(m.triangles.len(), 2 * 16 + 6 * 32);
@@ -54,16 +57,35 @@ pub fn uv_sphere(center: Vec3A, radius: f32, stacks: u32, slices: u32, material:
     positions.push(center - radius * Vec3A::Y);
     normals.push(-Vec3A::Y);
     let mut tris = Vec::new();
+    // Texture coordinates on a (stacks + 1) × (slices + 1) grid, (i, j) at (½ + j/slices,
+    // 1 − i/stacks); a pole's triangles use (½ + (j + ½)/slices) at their pole.
+    let mut texcoords = Vec::new();
+    let mut face_texcoords = Vec::new();
+    let mut texcoord = |i: u32, j: f32| -> u32 {
+        texcoords.push(Vec2::new(
+            0.5 + j / slices as f32,
+            1.0 - i as f32 / stacks as f32,
+        ));
+        texcoords.len() as u32 - 1
+    };
     for i in 0..stacks {
         for j in 0..slices {
             let (a, b) = (index(i, j), index(i, j + 1));
             let (c, d) = (index(i + 1, j), index(i + 1, j + 1));
+            let jf = j as f32;
+            let top = |k: f32| if i == 0 { jf + 0.5 } else { k };
+            let bottom = |k: f32| if i + 1 == stacks { jf + 0.5 } else { k };
             if i != 0 {
                 tris.push(Face {
                     v: [a, c, b],
                     n: Some([a, c, b]),
                     material,
                 });
+                face_texcoords.push(Some([
+                    texcoord(i, top(jf)),
+                    texcoord(i + 1, bottom(jf)),
+                    texcoord(i, top(jf + 1.0)),
+                ]));
             }
             if i != stacks - 1 {
                 tris.push(Face {
@@ -71,13 +93,20 @@ pub fn uv_sphere(center: Vec3A, radius: f32, stacks: u32, slices: u32, material:
                     n: Some([b, c, d]),
                     material,
                 });
+                face_texcoords.push(Some([
+                    texcoord(i, top(jf + 1.0)),
+                    texcoord(i + 1, bottom(jf)),
+                    texcoord(i + 1, bottom(jf + 1.0)),
+                ]));
             }
         }
     }
-    Mesh::new(
+    Mesh::new_textured(
         &positions,
         &normals,
+        &texcoords,
         &tris,
+        &face_texcoords,
         &Transform::default(),
         format!("uv_sphere({stacks}×{slices})"),
     )

@@ -26,6 +26,8 @@
 use crate::camera::CameraFrame;
 use crate::geometry::{Ray, Shape, ShapeHit};
 use crate::scene::{Atmosphere, DepthDistance, Interpolation, Scene, ViewerMode};
+use crate::texture::footprint::{on_surface, Cone};
+use crate::texture::{perturb_normal, Lookups, Maps, Selection};
 use crate::visibility::shadows::{ShadowEntry, Shadows};
 use crate::visibility::{Hit, Tracer};
 use illum_shading::{
@@ -162,6 +164,9 @@ pub struct Sample {
     pub transmitted: Vec3A,
     /// The final colour of the sample.
     pub color: Vec3A,
+    /// The texture look-ups at the hit: (u, v), the footprint, each map's level of detail,
+    /// texels and value (`None`: the material has no maps, or they are switched off).
+    pub texture: Option<Lookups>,
 }
 
 /// The mean of a pixel's samples, in their order: the sample itself when there is one, else
@@ -195,6 +200,17 @@ pub struct Integrator<'a, S: Shading = Lecture> {
     any_secondary: bool,
     /// Whether some hit is shaded at a triangle's three corners (Gouraud on a mesh).
     any_gouraud: bool,
+    /// Whether some material has texture maps that apply (`shading.textures`).
+    any_textured: bool,
+    /// Whether some textured hit is lit per vertex or per face (flat or Gouraud on a mesh),
+    /// its texels multiplying the interpolated terms.
+    any_modulated: bool,
+    /// Per scene material with maps: the indices in `materials` of its variants without O_s
+    /// and without O_d (both without E), whose per-vertex or per-face terms the texels
+    /// multiply under flat and Gouraud interpolation.
+    modulate: Vec<Option<[u32; 2]>>,
+    /// The ray cone of a camera sample, for the texture footprint.
+    cone: Cone,
     /// Set to stop: the ray tree's levels look at it before each chunk of secondary rays, so
     /// even an exponential tree (glass between mirrors at depth 64) stops at once. The
     /// colours of a stopped call are not meaningful; the driver reports the cancellation.
@@ -217,9 +233,13 @@ struct Level {
     /// The next level's rays, with the sample each belongs to and its weight.
     next: Vec<(Ray, u32, Vec3A, Branch)>,
     next_rays: Vec<Ray>,
+    /// The next level's rays' cone widths at their origins (with textures only).
+    next_widths: Vec<f32>,
     next_hits: Vec<Option<Hit>>,
     next_colors: Vec<Vec3A>,
     shadows: Shadows,
+    /// With textures: the integrator's materials, then one per textured point of the level.
+    materials: Vec<Material>,
 }
 
 /// Which secondary term a ray of the next level feeds.
@@ -255,6 +275,7 @@ impl Group {
         self.points.push(Point {
             sample: sample as u32,
             weight,
+            tint: Vec3A::ONE,
         });
         match shadows {
             Some((tracer, true)) => self.shadow.push(ShadowEntry::at(tracer, point.p, point.n)),
@@ -269,8 +290,12 @@ impl Group {
 struct Point {
     sample: u32,
     /// `None`: the sample's only evaluation (its lit colour is this one); `Some(w)`: one of
-    /// Gouraud's three corners, weighted `w`.
+    /// Gouraud's three corners, weighted `w`, or a part of a textured flat or Gouraud
+    /// evaluation.
     weight: Option<f32>,
+    /// What the weighted colour is multiplied by: 1, or the texel that modulates this part
+    /// (O_d's for the part without O_s, O_s's for the part without O_d).
+    tint: Vec3A,
 }
 
 /// One sample of a level, as it is put together.
@@ -314,21 +339,61 @@ impl<'a, S: Shading> Integrator<'a, S> {
     fn build(scene: &'a Scene, shading: S, cancel: Option<&AtomicBool>) -> Integrator<'a, S> {
         let tracer = Tracer::cancellable(scene, cancel);
         let v_infinite = -tracer.frame.forward;
+        let selection = scene.shading.textures;
+        let any_mesh = scene
+            .objects
+            .iter()
+            .any(|o| matches!(o.shape, Shape::Mesh(_)));
+        let mut materials: Vec<Material> = scene.materials.iter().map(|m| m.material).collect();
+        let mut modulate = Vec::with_capacity(scene.materials.len());
+        let mut any_textured = false;
+        for m in &scene.materials {
+            let textured = m
+                .maps
+                .as_ref()
+                .is_some_and(|maps| maps.iter().any(|(k, _)| selection.applies(k)));
+            any_textured |= textured;
+            modulate.push(textured.then(|| {
+                let base = m.material;
+                let at = materials.len() as u32;
+                materials.push(Material {
+                    o_s: Vec3A::ZERO,
+                    emission: Vec3A::ZERO,
+                    ..base
+                });
+                materials.push(Material {
+                    o_d: Vec3A::ZERO,
+                    emission: Vec3A::ZERO,
+                    ..base
+                });
+                [at, at + 1]
+            }));
+        }
+        // A cut-out can make a surface transmit where its material alone does not.
+        let alpha = |m: &crate::scene::NamedMaterial| {
+            m.maps.as_ref().is_some_and(|maps| {
+                maps.alpha
+                    && selection.applies(crate::texture::MapKind::D)
+                    && maps.get(crate::texture::MapKind::D).is_some()
+            })
+        };
+        let cone = tracer.frame.sample_cone(scene.image.samples);
         Integrator {
             tracer,
             shading,
-            materials: scene.materials.iter().map(|m| m.material).collect(),
+            materials,
             v_infinite,
             any_secondary: scene.shading.max_depth > 0
-                && scene
-                    .materials
-                    .iter()
-                    .any(|m| m.material.k_r != Vec3A::ZERO || m.material.k_t != Vec3A::ZERO),
-            any_gouraud: scene.shading.interpolation == Interpolation::Gouraud
-                && scene
-                    .objects
-                    .iter()
-                    .any(|o| matches!(o.shape, Shape::Mesh(_))),
+                && scene.materials.iter().any(|m| {
+                    m.material.k_r != Vec3A::ZERO || m.material.k_t != Vec3A::ZERO || alpha(m)
+                }),
+            any_gouraud: scene.shading.interpolation == Interpolation::Gouraud && any_mesh,
+            any_textured,
+            any_modulated: any_textured
+                && any_mesh
+                && scene.shading.interpolation != Interpolation::Phong,
+            modulate,
+            cone,
             cancel: None,
         }
     }
@@ -418,9 +483,9 @@ impl<'a, S: Shading> Integrator<'a, S> {
         assert!(rays.len() == hits.len() && hits.len() == out.len());
         let levels = self.levels(scratch);
         if self.plain(0) {
-            self.level::<false, true>(0, rays, hits, out, levels, &mut []);
+            self.level::<false, true>(0, rays, hits, &[], out, levels, &mut []);
         } else {
-            self.level::<false, false>(0, rays, hits, out, levels, &mut []);
+            self.level::<false, false>(0, rays, hits, &[], out, levels, &mut []);
         }
     }
 
@@ -463,10 +528,11 @@ impl<'a, S: Shading> Integrator<'a, S> {
                 reflected: Vec3A::ZERO,
                 transmitted: Vec3A::ZERO,
                 color: Vec3A::ZERO,
+                texture: None,
             })
             .collect();
         let levels = self.levels(scratch);
-        self.level::<true, false>(0, rays, hits, out, levels, &mut samples);
+        self.level::<true, false>(0, rays, hits, &[], out, levels, &mut samples);
         samples
     }
 
@@ -474,18 +540,24 @@ impl<'a, S: Shading> Integrator<'a, S> {
     /// atmosphere (camera rays), no Gouraud corners to sum; then the shading's colours are the
     /// samples' colours, written straight out.
     fn plain(&self, depth: u32) -> bool {
-        !self.any_secondary && !self.any_gouraud && (depth > 0 || self.scene().atmosphere.is_none())
+        !self.any_secondary
+            && !self.any_gouraud
+            && !self.any_modulated
+            && (depth > 0 || self.scene().atmosphere.is_none())
     }
 
     /// Shade one level of the ray tree: `rays` and their `hits` at recursion depth `depth`
     /// (0: camera rays) into `out`. With `RECORD` (camera rays only), `records[i]` gets
     /// sample `i`'s numbers. `PLAIN` is [`Integrator::plain`]`(depth)`, as a constant so that
-    /// its level compiles to the lighting alone.
+    /// its level compiles to the lighting alone. `widths[i]` is ray `i`'s cone width at its
+    /// origin (textures only; camera rays: empty, the camera's cone).
+    #[allow(clippy::too_many_arguments)]
     fn level<const RECORD: bool, const PLAIN: bool>(
         &self,
         depth: u32,
         rays: &[Ray],
         hits: &[Option<Hit>],
+        widths: &[f32],
         out: &mut [Vec3A],
         levels: &mut [Level],
         records: &mut [Sample],
@@ -520,6 +592,11 @@ impl<'a, S: Shading> Integrator<'a, S> {
             lv.samples.resize(rays.len(), State::default());
         }
         lv.next.clear();
+        lv.next_widths.clear();
+        lv.materials.clear();
+        if self.any_textured {
+            lv.materials.extend_from_slice(&self.materials);
+        }
 
         // 1. The points each hit is evaluated at.
         for (i, (ray, hit)) in rays.iter().zip(hits).enumerate() {
@@ -535,11 +612,53 @@ impl<'a, S: Shading> Integrator<'a, S> {
             let shape = &scene.objects[hit.object].shape;
             let g = &mut lv.groups[model_index(sf.settings.model)];
             let tracer = shadows.then_some((&self.tracer, self.shading.shadow_offset()));
+            let interpolation = match shape {
+                Shape::Mesh(_) => scene.shading.interpolation,
+                _ => Interpolation::Phong,
+            };
+            // The texture look-ups at the hit, when its material has maps that apply.
+            let textured = if self.any_textured {
+                self.textured(
+                    ray,
+                    hit,
+                    &sf,
+                    widths.get(i).copied().unwrap_or(self.cone.width),
+                    interpolation,
+                    RECORD.then(|| &mut records[i].texture),
+                )
+            } else {
+                None
+            };
+            let mut material = sf.material;
+            let mut lit = Vec3A::ZERO;
+            let mut tints = None;
+            if let Some(t) = &textured {
+                match (self.modulate[sf.material], interpolation) {
+                    (Some([d, s]), Interpolation::Flat | Interpolation::Gouraud) => {
+                        lit = t.material.emission;
+                        tints = Some([(d, t.material.o_d), (s, t.material.o_s)]);
+                    }
+                    _ => {
+                        material = lv.materials.len();
+                        lv.materials.push(t.material);
+                    }
+                }
+            }
             let mut add = |point: SurfacePoint, weight: Option<f32>| {
-                g.add(point, sf.material, i, weight, tracer);
+                match tints {
+                    None => g.add(point, material, i, weight, tracer),
+                    // Textured, per vertex or per face: the part without O_s and the part
+                    // without O_d, each multiplied by its texel when summed.
+                    Some(parts) => {
+                        for (m, tint) in parts {
+                            g.add(point, m as usize, i, Some(weight.unwrap_or(1.0)), tracer);
+                            g.points.last_mut().expect("just added").tint = tint;
+                        }
+                    }
+                }
                 point
             };
-            let point = match (shape, scene.shading.interpolation) {
+            let point = match (shape, interpolation) {
                 (Shape::Mesh(mesh), Interpolation::Flat) => {
                     let [a, b, c] = mesh.corners(hit.shape.triangle);
                     let centroid = (a + b + c) / 3.0;
@@ -563,6 +682,7 @@ impl<'a, S: Shading> Integrator<'a, S> {
                 }
                 (shape, _) => {
                     let n = self.smooth_normal(shape, hit, sf.facing, sf.normal);
+                    let n = textured.as_ref().and_then(|t| t.normal).unwrap_or(n);
                     add(
                         SurfacePoint::new(sf.p, n, self.view_at(sf.p, ray, primary)),
                         None,
@@ -573,24 +693,34 @@ impl<'a, S: Shading> Integrator<'a, S> {
                 lv.samples[i] = State {
                     hit: true,
                     p: sf.p,
+                    lit,
                     ..State::default()
                 };
             }
             if RECORD {
                 records[i].point = Some(point);
                 records[i].normal = sf.normal;
+                records[i].local = lit;
             }
             // The secondary rays this hit sends, if any.
             if !PLAIN && depth < scene.shading.max_depth && self.any_secondary {
+                let m = textured
+                    .as_ref()
+                    .map_or(&self.materials[sf.material], |t| &t.material);
                 self.secondary(
                     ray,
                     sf.p,
                     sf.side * sf.normal,
                     sf.normal,
-                    sf.material,
+                    m,
+                    scene.materials[sf.material].fresnel,
                     i,
                     &mut lv.next,
                 );
+                if self.any_textured {
+                    let w = self.cone_width(widths.get(i).copied(), hit.t);
+                    lv.next_widths.resize(lv.next.len(), w);
+                }
             }
         }
 
@@ -604,6 +734,11 @@ impl<'a, S: Shading> Integrator<'a, S> {
             settings.model = model;
             g.colors.resize(g.batch.len(), Vec3A::ZERO);
             let (batch, colors) = (&g.batch, &mut g.colors);
+            let materials = if self.any_textured {
+                &lv.materials[..]
+            } else {
+                &self.materials[..]
+            };
             if RECORD {
                 let mut rec = SampleRecorder {
                     points: &g.points,
@@ -611,6 +746,7 @@ impl<'a, S: Shading> Integrator<'a, S> {
                 };
                 self.shade_group(
                     &settings,
+                    materials,
                     batch,
                     &g.shadow,
                     &mut lv.shadows,
@@ -620,6 +756,7 @@ impl<'a, S: Shading> Integrator<'a, S> {
             } else {
                 self.shade_group(
                     &settings,
+                    materials,
                     batch,
                     &g.shadow,
                     &mut lv.shadows,
@@ -640,13 +777,13 @@ impl<'a, S: Shading> Integrator<'a, S> {
                 let s = &mut lv.samples[pt.sample as usize];
                 match pt.weight {
                     None => s.lit = c,
-                    Some(w) => s.lit += w * c,
+                    Some(w) => s.lit += w * pt.tint * c,
                 }
                 if RECORD {
                     let r = &mut records[pt.sample as usize];
                     match pt.weight {
                         None => r.local = raw,
-                        Some(w) => r.local += w * raw,
+                        Some(w) => r.local += w * pt.tint * raw,
                     }
                 }
             }
@@ -654,12 +791,17 @@ impl<'a, S: Shading> Integrator<'a, S> {
 
         // 3. The secondary rays, a level at a time (in chunks for a deep tree).
         if !lv.next.is_empty() {
-            for chunk in lv.next.chunks(CHUNK) {
+            for (c, chunk) in lv.next.chunks(CHUNK).enumerate() {
                 if self.cancelled() {
                     break;
                 }
                 lv.next_rays.clear();
                 lv.next_rays.extend(chunk.iter().map(|n| n.0));
+                let start = c * CHUNK;
+                let widths = lv
+                    .next_widths
+                    .get(start..start + chunk.len())
+                    .unwrap_or(&[]);
                 lv.next_hits.clear();
                 lv.next_hits.extend(lv.next_rays.iter().map(|r| {
                     self.tracer
@@ -672,6 +814,7 @@ impl<'a, S: Shading> Integrator<'a, S> {
                         depth + 1,
                         &lv.next_rays,
                         &lv.next_hits,
+                        widths,
                         colors,
                         deeper,
                         &mut [],
@@ -681,6 +824,7 @@ impl<'a, S: Shading> Integrator<'a, S> {
                         depth + 1,
                         &lv.next_rays,
                         &lv.next_hits,
+                        widths,
                         colors,
                         deeper,
                         &mut [],
@@ -724,9 +868,11 @@ impl<'a, S: Shading> Integrator<'a, S> {
     }
 
     /// Shade one group (one model) with the visibility the scene and the shading ask for.
+    #[allow(clippy::too_many_arguments)]
     fn shade_group<R: Record>(
         &self,
         settings: &Settings,
+        materials: &[Material],
         batch: &PointBatch,
         shadow: &[ShadowEntry],
         shadows: &mut Shadows,
@@ -734,7 +880,7 @@ impl<'a, S: Shading> Integrator<'a, S> {
         record: &mut R,
     ) {
         let scene = self.scene();
-        let (materials, lights) = (&self.materials[..], &scene.lights[..]);
+        let lights = &scene.lights[..];
         if !scene.shading.shadows || settings.model == Model::Ambient {
             self.shading
                 .shade(settings, materials, lights, batch, Unshadowed, out, record);
@@ -748,6 +894,14 @@ impl<'a, S: Shading> Integrator<'a, S> {
                 .shade(settings, materials, lights, batch, visible, out, record);
         }
     }
+}
+
+/// What [`Integrator::textured`] gives: the material with its maps applied (under flat and
+/// Gouraud, with O_d and O_s the texels themselves, which multiply the interpolated parts),
+/// and the tilted normal, if a map tilts it.
+struct Textured {
+    material: Material,
+    normal: Option<Vec3A>,
 }
 
 /// What [`Integrator::surface`] finds at a hit.
@@ -807,6 +961,80 @@ impl<S: Shading> Integrator<'_, S> {
         }
     }
 
+    /// A ray's cone width at distance `t` from its origin, `width` its width there (`None`:
+    /// a camera ray, the camera's cone).
+    #[inline]
+    fn cone_width(&self, width: Option<f32>, t: f32) -> f32 {
+        width.unwrap_or(self.cone.width) + self.cone.spread * t
+    }
+
+    /// The textured material at a hit whose material has maps that apply, and the normal a
+    /// bump or normal map tilts (shaded at its own point only: under flat and Gouraud
+    /// interpolation the texels multiply the interpolated terms, and the normal stays).
+    /// `width` is the ray's cone width at its origin; `record` gets the look-ups.
+    fn textured(
+        &self,
+        ray: &Ray,
+        hit: &Hit,
+        sf: &Surface,
+        width: f32,
+        interpolation: Interpolation,
+        record: Option<&mut Option<Lookups>>,
+    ) -> Option<Textured> {
+        let scene = self.scene();
+        let named = &scene.materials[sf.material];
+        let maps: &Maps = named.maps.as_deref()?;
+        let selection = scene.shading.textures;
+        if selection == Selection::None {
+            return None;
+        }
+        let shape = &scene.objects[hit.object].shape;
+        let own_point = interpolation == Interpolation::Phong;
+        let tilt = own_point && maps.perturbs_normal(selection);
+        let outward = match shape {
+            Shape::Mesh(mesh) if tilt => {
+                mesh.shading_normal(hit.shape.triangle, hit.shape.u, hit.shape.v)
+            }
+            _ => sf.normal,
+        };
+        let at = shape.surface_uv(sf.p, &hit.shape, outward, tilt)?;
+        let footprint = on_surface(width + self.cone.spread * hit.t, sf.normal.dot(ray.dir));
+        let filter = scene.shading.texture_filter;
+        let mut lookups = record.is_some().then(|| Lookups {
+            uv: at.uv,
+            footprint,
+            maps: Vec::new(),
+        });
+        let base = &self.materials[sf.material];
+        let base = if own_point {
+            *base
+        } else {
+            Material {
+                o_d: Vec3A::ONE,
+                o_s: Vec3A::ONE,
+                ..*base
+            }
+        };
+        let material = maps.apply(&base, &at, footprint, filter, selection, lookups.as_mut());
+        let normal = tilt.then(|| {
+            let n = self.smooth_normal(shape, hit, sf.facing, sf.normal);
+            perturb_normal(
+                maps,
+                n,
+                sf.facing,
+                &at,
+                footprint,
+                filter,
+                selection,
+                lookups.as_mut(),
+            )
+        });
+        if let (Some(r), Some(l)) = (record, lookups) {
+            *r = Some(l);
+        }
+        Some(Textured { material, normal })
+    }
+
     /// `V` at `p`: back along the camera ray for a local viewer (towards the eye in
     /// perspective, the constant view direction in orthographic), the constant for an infinite
     /// one. For a secondary ray it is always back along that ray.
@@ -834,12 +1062,11 @@ impl<S: Shading> Integrator<'_, S> {
         p: Vec3A,
         n: Vec3A,
         outward: Vec3A,
-        material: usize,
+        material: &Material,
+        fresnel: bool,
         sample: usize,
         next: &mut Vec<(Ray, u32, Vec3A, Branch)>,
     ) {
-        let named = &self.scene().materials[material];
-        let material = &named.material;
         let (k_r, k_t) = (material.k_r, material.k_t);
         if k_r == Vec3A::ZERO && k_t == Vec3A::ZERO {
             return;
@@ -855,7 +1082,7 @@ impl<S: Shading> Integrator<'_, S> {
         let direction = refract(ray.dir, n, eta);
         let refracted = if k_t == Vec3A::ZERO { None } else { direction };
         let (mut w_r, mut w_t) = (k_r, k_t);
-        if named.fresnel || self.scene().shading.fresnel {
+        if fresnel || self.scene().shading.fresnel {
             let (eta_i, eta_t) = if entering {
                 (1.0, material.ior)
             } else {
@@ -939,6 +1166,7 @@ impl Record for SampleRecorder<'_> {
         match pt.weight {
             None => *s = *shade,
             Some(w) => {
+                let w = w * pt.tint;
                 s.emission += w * shade.emission;
                 s.ambient += w * shade.ambient;
                 s.diffuse += w * shade.diffuse;

@@ -4,7 +4,7 @@
 //! `sharpness`, `Ni`, the texture maps `map_Ka`, `map_Kd`, `map_Ks`, `map_Ns`, `map_d`,
 //! `map_aat`, `decal`, `disp`, `bump`, `refl`) and the common extensions (`Ke`, `map_Ke`,
 //! `map_bump`, `Tr`, `Kt`, and the PBR set `Pr`, `Pm`, `Ps`, `Pc`, `Pcr`, `aniso`, `anisor`,
-//! `norm`, `map_Pr`, ...). Statement names are matched without regard to case (`map_Bump`,
+//! `norm` (a normal map), `map_Pr`, ...). Statement names are matched without regard to case (`map_Bump`,
 //! `map_kd` and `KD` are all seen in the wild). Every error names the file, line and column.
 
 use super::error::{parse_f32, shown, Line, MeshError, Source, Token, Warnings};
@@ -39,11 +39,14 @@ pub struct MtlMaterial {
     pub illum: Option<u32>,
     /// Texture maps: (statement as written, the rest of the line with its options and file
     /// name), e.g. `("map_Kd", "-s 1 1 1 tex.png")`. For `map_Ka`, `map_Kd`, `map_Ks`, `map_Ke`,
-    /// `map_Ns`, `map_d`, `map_bump`, `bump`, `disp`, `decal` and `refl`. A file name may
-    /// contain spaces.
+    /// `map_Ns`, `map_d`, `map_bump`, `bump`, `norm`, `disp`, `decal` and `refl`. A file name may
+    /// contain spaces. The options of every map were checked when the file was read
+    /// ([`parse_map_statement`](crate::texture::parse_map_statement)).
     pub maps: Vec<(String, String)>,
+    /// The line of each of [`maps`](Self::maps), 1-based.
+    pub map_lines: Vec<usize>,
     /// Every other statement, as (statement as written, rest of the line): the PBR extensions
-    /// (`Pr`, `Pm`, `Ps`, `Pc`, `Pcr`, `aniso`, `anisor`, `norm`, `map_Pr` and other `map_*`),
+    /// (`Pr`, `Pm`, `Ps`, `Pc`, `Pcr`, `aniso`, `anisor`, `map_Pr` and other `map_*`),
     /// `sharpness`, `map_aat`, the `spectral` form of a colour (e.g. `("Kd", "spectral
     /// s.rfl 1")`, the colour itself left `None`), `d -halo` (also stored in [`d`](Self::d)),
     /// and unknown statements (which also give a warning when read through an OBJ file).
@@ -203,7 +206,7 @@ pub(crate) fn parse_mtl_with_warnings(
             }
             "illum" => m.illum = Some(illum(&line, keyword, &values)?),
             "map_ka" | "map_kd" | "map_ks" | "map_ke" | "map_ns" | "map_d" | "map_bump"
-            | "bump" | "disp" | "decal" | "refl" => {
+            | "bump" | "norm" | "disp" | "decal" | "refl" => {
                 if rest.s.is_empty() {
                     return Err(line.error(
                         keyword.end(),
@@ -214,9 +217,15 @@ pub(crate) fn parse_mtl_with_warnings(
                         ),
                     ));
                 }
+                let statement = crate::texture::parse_map_statement(rest.s)
+                    .map_err(|(at, message)| line.error(rest.off + at, message))?;
+                for (_, message) in &statement.warnings {
+                    warnings.push(|| line.warning(&format!("`{}`: {message}", keyword.s)));
+                }
                 keep(&mut m.maps);
+                m.map_lines.push(line.number());
             }
-            "pr" | "pm" | "ps" | "pc" | "pcr" | "aniso" | "anisor" | "norm" | "map_aat" => {
+            "pr" | "pm" | "ps" | "pc" | "pcr" | "aniso" | "anisor" | "map_aat" => {
                 keep(&mut m.other)
             }
             s if s.starts_with("map_") => keep(&mut m.other),

@@ -1,8 +1,8 @@
-//! Reader of Wavefront OBJ files: positions, normals and polygonal faces (fan-triangulated),
+//! Reader of Wavefront OBJ files: positions, normals, texture coordinates and polygonal faces (fan-triangulated),
 //! with their materials from the `mtllib` files and their smoothing groups.
 //!
 //! Every error names the file, line and column and says what was found and what was expected;
-//! whatever is valid OBJ but not used here (texture coordinates, lines, points, free-form
+//! whatever is valid OBJ but not used here (lines, points, free-form
 //! geometry, unknown statements) is skipped, the unused ones with a warning. The reader runs in
 //! time linear in the size of its input and never panics.
 
@@ -10,7 +10,7 @@ use std::collections::hash_map::Entry;
 use std::collections::HashMap;
 use std::path::Path;
 
-use glam::Vec3A;
+use glam::{Vec2, Vec3A};
 
 use super::error::{parse_f32, shown, Line, MeshError, Source, Token, Tokens, Warnings};
 use super::mtl::{parse_mtl_with_warnings, MtlMaterial};
@@ -23,6 +23,9 @@ pub struct ObjModel {
     pub positions: Vec<Vec3A>,
     /// Vertex normals (`vn`) as in the file, not normalised.
     pub normals: Vec<Vec3A>,
+    /// Texture coordinates (`vt`): u and v (0 when absent); a `w` is dropped. OBJ's v = 0 is
+    /// the image's bottom row.
+    pub texcoords: Vec<Vec2>,
     /// The faces, each polygon fan-triangulated from its first vertex, in file order.
     pub triangles: Vec<ObjTriangle>,
     /// The materials of all `mtllib` files, in the order they were read.
@@ -40,6 +43,8 @@ pub struct ObjTriangle {
     pub v: [u32; 3],
     /// Indices into [`ObjModel::normals`] (0-based), when every corner of the face had one.
     pub n: Option<[u32; 3]>,
+    /// Indices into [`ObjModel::texcoords`] (0-based), when every corner of the face had one.
+    pub t: Option<[u32; 3]>,
     /// Index into [`ObjModel::materials`], or `None` before any `usemtl` or when its name is
     /// not defined by any library. `usemtl` may come before the `mtllib` that defines the
     /// name; when several libraries define a name, the first definition is used (a warning).
@@ -123,7 +128,7 @@ fn read_text(path: &Path, limits: &Limits, what: &str) -> Result<String, MeshErr
 ///
 /// Accepted:
 /// * `v x y z`, `v x y z w`, `v x y z r g b` (`w` and colours are dropped); `vn x y z`;
-///   `vt u [v [w]]` (checked, then dropped).
+///   `vt u [v [w]]` (u and v kept, w dropped).
 /// * `f` with 3 or more corners, each `v`, `v/vt`, `v//vn` or `v/vt/vn`; the forms may be
 ///   mixed within a face. Indices are 1-based; negative ones count back from the last element
 ///   defined so far (`-1` is the last). 0, and indices past what is defined, are errors. A
@@ -211,7 +216,7 @@ pub fn parse_obj_with_limits(
         limits,
         positions: Vec::new(),
         normals: Vec::new(),
-        texcoords: 0,
+        texcoords: Vec::new(),
         triangles: Vec::new(),
         materials: Vec::new(),
         warnings: Warnings::default(),
@@ -266,7 +271,7 @@ struct Parser<'l> {
     limits: &'l Limits,
     positions: Vec<Vec3A>,
     normals: Vec<Vec3A>,
-    texcoords: usize,
+    texcoords: Vec<Vec2>,
     /// While parsing, `material` holds an index into `usemtl_names`; `finish` resolves it.
     triangles: Vec<ObjTriangle>,
     materials: Vec<MtlMaterial>,
@@ -277,8 +282,8 @@ struct Parser<'l> {
     smoothing_group: u32,
     /// Library names asked for so far, and whether they were found.
     libraries: HashMap<String, bool>,
-    /// Scratch: the current face's (vertex, normal) corners.
-    corners: Vec<(u32, Option<u32>)>,
+    /// Scratch: the current face's (vertex, normal, texture coordinate) corners.
+    corners: Vec<(u32, Option<u32>, Option<u32>)>,
     loader: &'l mut dyn FnMut(&str) -> Option<(String, String)>,
 }
 
@@ -333,8 +338,9 @@ impl Parser<'_> {
                 Ok(())
             }
             "vt" => {
-                numbers::<3>(line, keyword, tokens, 1, "1 to 3 numbers (u [v [w]])")?;
-                self.texcoords += 1;
+                let [u, v, _] =
+                    numbers::<3>(line, keyword, tokens, 1, "1 to 3 numbers (u [v [w]])")?;
+                self.texcoords.push(Vec2::new(u, v));
                 Ok(())
             }
             "f" => self.face(line, keyword, tokens),
@@ -405,6 +411,7 @@ impl Parser<'_> {
     ) -> Result<(), MeshError> {
         self.corners.clear();
         let mut all_normals = true;
+        let mut all_texcoords = true;
         for token in tokens {
             // Split `v/vt/vn` into its (offset, text) fields.
             let mut fields = [(token.off, ""); 3];
@@ -440,9 +447,18 @@ impl Parser<'_> {
             }
             let v = resolve(line, off, text, self.positions.len(), Kind::Vertex)?;
             let (off, text) = fields[1];
-            if !text.is_empty() {
-                resolve(line, off, text, self.texcoords, Kind::TexCoord)?;
-            }
+            let t = if text.is_empty() {
+                all_texcoords = false;
+                None
+            } else {
+                Some(resolve(
+                    line,
+                    off,
+                    text,
+                    self.texcoords.len(),
+                    Kind::TexCoord,
+                )?)
+            };
             let (off, text) = fields[2];
             let n = if text.is_empty() {
                 all_normals = false;
@@ -461,7 +477,7 @@ impl Parser<'_> {
                     Err(e) => return Err(e),
                 }
             };
-            self.corners.push((v, n));
+            self.corners.push((v, n, t));
         }
         if self.corners.len() < 3 {
             return Err(line.error(
@@ -472,7 +488,7 @@ impl Parser<'_> {
                 ),
             ));
         }
-        let (v0, n0) = self.corners[0];
+        let (v0, n0, t0) = self.corners[0];
         let adds = self.corners.len() - 2;
         if self.triangles.len().saturating_add(adds) > self.limits.max_triangles {
             let max = self.limits.max_triangles;
@@ -485,14 +501,19 @@ impl Parser<'_> {
             ));
         }
         for pair in self.corners[1..].windows(2) {
-            let [(v1, n1), (v2, n2)] = [pair[0], pair[1]];
+            let [(v1, n1, t1), (v2, n2, t2)] = [pair[0], pair[1]];
             let n = match (all_normals, n0, n1, n2) {
+                (true, Some(a), Some(b), Some(c)) => Some([a, b, c]),
+                _ => None,
+            };
+            let t = match (all_texcoords, t0, t1, t2) {
                 (true, Some(a), Some(b), Some(c)) => Some([a, b, c]),
                 _ => None,
             };
             self.triangles.push(ObjTriangle {
                 v: [v0, v1, v2],
                 n,
+                t,
                 material: self.current_material,
                 smoothing_group: self.smoothing_group,
             });
@@ -661,6 +682,7 @@ impl Parser<'_> {
         ObjModel {
             positions: self.positions,
             normals: self.normals,
+            texcoords: self.texcoords,
             triangles: self.triangles,
             materials: self.materials,
             warnings: self.warnings.finish(),

@@ -23,6 +23,7 @@ pub(super) fn phong_grid() -> Scene {
                 material: Material::lecture(0.1, 0.45, k_s, n, Vec3A::ONE),
                 model: None,
                 fresnel: false,
+                maps: None,
             });
             objects.push(Object {
                 shape: Shape::Sphere(Sphere {
@@ -56,11 +57,14 @@ pub(super) fn phong_grid() -> Scene {
             shadows: false,
             max_depth: 5,
             fresnel: false,
+            textures: crate::texture::Selection::All,
+            texture_filter: crate::texture::Filter::Trilinear,
         },
         atmosphere: None,
         lights: vec![Light::point(Vec3A::new(-20.0, 20.0, 40.0), Vec3A::ONE)],
         materials,
         objects,
         grading: Grading::default(),
+        warnings: Vec::new(),
     }
 }

@@ -126,6 +126,10 @@ pub struct ShadingSettings {
     /// Weight the ray-traced terms by Schlick's Fresnel for every material (off: `k_r` and
     /// `k_t` mean what the scene says).
     pub fresnel: bool,
+    /// `shading.textures`: which texture maps apply (all, none, or one alone).
+    pub textures: crate::texture::Selection,
+    /// `shading.texture_filter`: how texels are filtered.
+    pub texture_filter: crate::texture::Filter,
 }
 
 /// What distance fades a point, and towards what.
@@ -149,6 +153,8 @@ pub struct NamedMaterial {
     pub model: Option<illum_shading::Model>,
     /// Whether the ray-traced terms are weighted by Fresnel (MTL `illum` 5 and 7).
     pub fresnel: bool,
+    /// Its texture maps (the table's `map_*`, `bump` and `norm` keys, or the MTL's), shared.
+    pub maps: Option<Arc<crate::texture::Maps>>,
 }
 
 /// A shape with a material.
@@ -183,6 +189,10 @@ pub struct Scene {
     pub objects: Vec<Object>,
     /// `[grading]`: the points of each part for `illum grade --gradescope`.
     pub grading: Grading,
+    /// `file:line: message` for what loading skipped and the render cannot show: an MTL's
+    /// texture that could not be read (that material renders untextured, as modelling tools
+    /// do), a map option not supported. Front ends print them.
+    pub warnings: Vec<String>,
 }
 
 /// `[grading]`: how many points each part of the equation is worth when `illum grade` writes
@@ -473,6 +483,10 @@ impl MeshKey {
 struct BuiltMesh {
     mesh: Arc<crate::geometry::Mesh>,
     mtl: Vec<(String, crate::mesh::MtlShading)>,
+    /// Each MTL material's maps (as `mtl`), read relative to its MTL file.
+    mtl_maps: Vec<Option<Arc<crate::texture::Maps>>>,
+    /// The OBJ's and its textures' warnings.
+    warnings: Vec<String>,
 }
 
 /// A material's exponent is beyond what the `gl` model takes ([`Scene::set_model`]).

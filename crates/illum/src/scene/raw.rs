@@ -84,6 +84,8 @@ pub struct RawShading {
     pub shadows: Option<S<bool>>,
     pub max_depth: Option<S<i64>>,
     pub fresnel: Option<S<bool>>,
+    pub textures: Option<S<String>>,
+    pub texture_filter: Option<S<String>>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -144,6 +146,35 @@ pub struct RawMaterial {
     pub kt: Option<S<Color>>,
     pub ior: Option<S<f32>>,
     pub model: Option<S<String>>,
+    // Texture maps: a file name, or a table `{ file, offset, scale, clamp, bm, channel,
+    // colorspace }` (checked in validate.rs, which keeps the key's span for errors).
+    pub map_ka: Option<S<toml::Value>>,
+    pub map_kd: Option<S<toml::Value>>,
+    pub map_ks: Option<S<toml::Value>>,
+    pub map_ns: Option<S<toml::Value>>,
+    pub map_d: Option<S<toml::Value>>,
+    pub map_ke: Option<S<toml::Value>>,
+    pub bump: Option<S<toml::Value>>,
+    pub norm: Option<S<toml::Value>>,
+}
+
+impl RawMaterial {
+    /// The map keys given, with their kinds.
+    pub fn maps(&self) -> impl Iterator<Item = (crate::texture::MapKind, &S<toml::Value>)> {
+        use crate::texture::MapKind as K;
+        [
+            (K::Ka, &self.map_ka),
+            (K::Kd, &self.map_kd),
+            (K::Ks, &self.map_ks),
+            (K::Ns, &self.map_ns),
+            (K::D, &self.map_d),
+            (K::Ke, &self.map_ke),
+            (K::Bump, &self.bump),
+            (K::Norm, &self.norm),
+        ]
+        .into_iter()
+        .filter_map(|(k, v)| v.as_ref().map(|v| (k, v)))
+    }
 }
 
 #[derive(Debug, Default, Deserialize)]

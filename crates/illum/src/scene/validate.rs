@@ -6,6 +6,7 @@ use super::raw::{
 use super::*;
 use crate::camera::{Camera, Projection};
 use crate::geometry::{Face, Mesh, Plane, Shape, Sphere, Transform};
+use crate::texture::{Channel, ColorSpace, MapKind, MapOptions, Maps, TextureCache, TextureMap};
 use illum_shading::{Attenuation, FogMode, LightKind, Model, SpecularWeight, Spot};
 use std::collections::BTreeMap;
 use std::ops::Range;
@@ -22,9 +23,15 @@ pub const MAX_DEPTH: i64 = 64;
 struct Cx<'a> {
     file: &'a str,
     text: &'a Arc<str>,
+    /// The scene file's folder: relative paths start there.
+    base: &'a std::path::Path,
     /// What the input may ask for, and the triangles its meshes have used so far.
     limits: &'a crate::Limits,
     triangles: std::cell::Cell<usize>,
+    /// The textures read so far: one file, read once, shared.
+    textures: std::cell::RefCell<TextureCache>,
+    /// What loading skipped ([`Scene::warnings`]).
+    warnings: std::cell::RefCell<Vec<String>>,
 }
 
 impl Cx<'_> {
@@ -161,8 +168,11 @@ pub(super) fn validate(
     let cx = Cx {
         file,
         text,
+        base,
         limits,
         triangles: std::cell::Cell::new(0),
+        textures: std::cell::RefCell::default(),
+        warnings: std::cell::RefCell::default(),
     };
     let raw: RawScene = toml::from_str(text).map_err(|e| {
         let span = e.span().unwrap_or(0..0);
@@ -231,6 +241,7 @@ pub(super) fn validate(
                         material: Material::default(),
                         model: None,
                         fresnel: false,
+                        maps: None,
                     });
                     materials.len() - 1
                 }),
@@ -287,6 +298,7 @@ pub(super) fn validate(
         materials,
         objects,
         grading,
+        warnings: cx.warnings.into_inner(),
     })
 }
 
@@ -453,6 +465,8 @@ fn shading(cx: &Cx, raw: &RawScene) -> Result<ShadingSettings> {
         shadows: false,
         max_depth: 5,
         fresnel: false,
+        textures: crate::texture::Selection::All,
+        texture_filter: crate::texture::Filter::Trilinear,
     };
     let Some(t) = &raw.shading else {
         return Ok(out);
@@ -504,6 +518,24 @@ fn shading(cx: &Cx, raw: &RawScene) -> Result<ShadingSettings> {
     }
     if let Some(d) = &t.max_depth {
         out.max_depth = cx.int(d, "shading.max_depth", 0, MAX_DEPTH)?;
+    }
+    if let Some(v) = &t.textures {
+        use crate::texture::{MapKind, Selection};
+        let mut options = vec![("on", Selection::All), ("off", Selection::None)];
+        options.extend(MapKind::ALL.iter().map(|&k| (k.key(), Selection::Only(k))));
+        out.textures = cx.choice(v, "shading.textures", &options)?;
+    }
+    if let Some(v) = &t.texture_filter {
+        use crate::texture::Filter;
+        out.texture_filter = cx.choice(
+            v,
+            "shading.texture_filter",
+            &[
+                ("trilinear", Filter::Trilinear),
+                ("bilinear", Filter::Bilinear),
+                ("nearest", Filter::Nearest),
+            ],
+        )?;
     }
     Ok(out)
 }
@@ -792,12 +824,14 @@ fn materials<'r>(
             None => None,
         };
         let material = material(cx, name, m, own_model.unwrap_or(model), Material::default())?;
+        let maps = scene_maps(cx, name, m.get_ref(), None)?;
         index.insert(name.clone(), out.len());
         out.push(NamedMaterial {
             name: name.clone(),
             material,
             model: own_model,
             fresnel: false,
+            maps,
         });
     }
     Ok((out, index, patches))
@@ -1076,10 +1110,13 @@ fn mesh_object(
             built
         }
     };
+    cx.warnings
+        .borrow_mut()
+        .extend(built.warnings.iter().cloned());
     if !overrides {
-        for (name, s) in &built.mtl {
+        for ((name, s), maps) in built.mtl.iter().zip(&built.mtl_maps) {
             let name = format!("{}#{}", path.get_ref(), name);
-            let (mut material, mut model) = (s.material, s.model);
+            let (mut material, mut model, mut maps) = (s.material, s.model, maps.clone());
             if let Some(patch) = mtl.patches.get(&name) {
                 if let Some(v) = &patch.get_ref().model {
                     let options: Vec<(&str, Model)> =
@@ -1087,6 +1124,7 @@ fn mesh_object(
                     model = Some(cx.choice(v, &format!("material.{name}.model"), &options)?);
                 }
                 material = self::material(cx, &name, patch, model.unwrap_or(mtl.model), material)?;
+                maps = scene_maps(cx, &name, patch.get_ref(), maps)?;
                 mtl.patched.insert(name.clone(), ());
             }
             materials.push(NamedMaterial {
@@ -1094,6 +1132,7 @@ fn mesh_object(
                 material,
                 model,
                 fresnel: s.fresnel,
+                maps,
             });
         }
     }
@@ -1153,7 +1192,22 @@ fn build_mesh(
             },
         })
         .collect();
-    let mesh = Mesh::new(&model.positions, &model.normals, &faces, transform, name);
+    let face_texcoords: Vec<Option<[u32; 3]>> = model.triangles.iter().map(|t| t.t).collect();
+    let mesh = Mesh::new_textured(
+        &model.positions,
+        &model.normals,
+        &model.texcoords,
+        &faces,
+        &face_texcoords,
+        transform,
+        name,
+    );
+    let mut warnings = Vec::new();
+    let mtl_maps = model
+        .materials
+        .iter()
+        .map(|m| mtl_maps(cx, m, &mut warnings))
+        .collect();
     Ok(super::BuiltMesh {
         mesh: Arc::new(mesh),
         mtl: model
@@ -1161,5 +1215,195 @@ fn build_mesh(
             .iter()
             .map(|m| (m.name.clone(), crate::mesh::mtl_material(m)))
             .collect(),
+        mtl_maps,
+        warnings,
     })
+}
+
+/// An MTL material's texture maps, read relative to its MTL file. A map that cannot be read
+/// is a warning naming the MTL file and line, and the material renders without it, as
+/// modelling tools do; so is a map illum does not apply (`disp`, `decal`, `refl`, and `map_d`
+/// on a material whose `illum` has no transparency).
+fn mtl_maps(
+    cx: &Cx,
+    m: &crate::mesh::mtl::MtlMaterial,
+    warnings: &mut Vec<String>,
+) -> Option<Arc<Maps>> {
+    let alpha = match m.illum.unwrap_or(2) {
+        4 | 9 => true,
+        6 | 7 => m.tf.is_none(),
+        _ => false,
+    };
+    let folder = std::path::Path::new(&m.file)
+        .parent()
+        .unwrap_or(std::path::Path::new(""));
+    let mut maps = Maps::new(alpha);
+    for ((statement, text), line) in m.maps.iter().zip(&m.map_lines) {
+        let at = format!("{}:{line}: `{statement}`", m.file);
+        let Some(kind) = MapKind::from_name(statement) else {
+            warnings.push(format!("{at}: not supported (illum reads map_Ka, map_Kd, map_Ks, map_Ns, map_d, map_Ke, bump and norm); ignored"));
+            continue;
+        };
+        if kind == MapKind::D && !alpha {
+            warnings.push(format!(
+                "{at}: `illum {}` has no transparency (a scalar `d` is used by illum 4, 6, 7 and 9), so neither has the map; ignored",
+                m.illum.unwrap_or(2)
+            ));
+            continue;
+        }
+        // Checked when the MTL was read.
+        let Ok(parsed) = crate::texture::parse_map_statement(text) else {
+            continue;
+        };
+        for (_, w) in &parsed.warnings {
+            warnings.push(format!("{at}: {w}"));
+        }
+        let space = parsed
+            .options
+            .color_space
+            .unwrap_or(kind.default_color_space());
+        let path = folder.join(&parsed.file);
+        match cx
+            .textures
+            .borrow_mut()
+            .load(&path, &path.display().to_string(), space, cx.limits)
+        {
+            Ok(texture) => maps.set(
+                kind,
+                TextureMap {
+                    texture,
+                    options: parsed.options,
+                },
+            ),
+            Err(e) => warnings.push(format!(
+                "{at}: cannot read the texture: {e}; the material renders without this map"
+            )),
+        }
+    }
+    (!maps.is_empty()).then(|| Arc::new(maps))
+}
+
+/// A scene-file material's maps (`map_kd = "wood.png"` or `map_kd = { file = "wood.png",
+/// scale = [4, 4], ... }`) on top of `base` (an MTL material's, for a patch). A texture that
+/// cannot be read is an error at its key.
+fn scene_maps(
+    cx: &Cx,
+    name: &str,
+    t: &RawMaterial,
+    base: Option<Arc<Maps>>,
+) -> Result<Option<Arc<Maps>>> {
+    if t.maps().next().is_none() {
+        return Ok(base);
+    }
+    let mut maps = base.map_or_else(|| Maps::new(true), |m| (*m).clone());
+    for (kind, value) in t.maps() {
+        let key = format!("material.{name}.{}", kind.key());
+        let (file, options) = map_value(cx, &key, kind, value)?;
+        let space = options.color_space.unwrap_or(kind.default_color_space());
+        let path = cx.base.join(&file);
+        let texture = cx
+            .textures
+            .borrow_mut()
+            .load(&path, &file, space, cx.limits)
+            .map_err(|e| {
+                cx.err(
+                    value.span(),
+                    format!("`{key}`: cannot read the texture {}: {}", e.path, e.message),
+                )
+            })?;
+        maps.set(kind, TextureMap { texture, options });
+    }
+    Ok(Some(Arc::new(maps)))
+}
+
+/// A map key's value: a file name, or a table of `file` and the options (docs/scene-format.md,
+/// "Textures").
+fn map_value(
+    cx: &Cx,
+    key: &str,
+    kind: MapKind,
+    value: &S<toml::Value>,
+) -> Result<(String, MapOptions)> {
+    let span = value.span();
+    let err = |m: String| cx.err(span.clone(), m);
+    let mut options = MapOptions::default();
+    let table = match value.get_ref() {
+        toml::Value::String(f) if !f.is_empty() => return Ok((f.clone(), options)),
+        toml::Value::Table(t) => t,
+        _ => {
+            return Err(err(format!(
+                "`{key}` expects a file name or a table {{ file = \"...\", ... }}"
+            )))
+        }
+    };
+    let pair = |k: &str, v: &toml::Value| -> Result<glam::Vec2> {
+        let a = v.as_array().filter(|a| a.len() == 2);
+        let n = |x: &toml::Value| x.as_float().or(x.as_integer().map(|i| i as f64));
+        match a.and_then(|a| Some(glam::Vec2::new(n(&a[0])? as f32, n(&a[1])? as f32))) {
+            Some(p) if p.is_finite() => Ok(p),
+            _ => Err(err(format!("`{key}.{k}` expects [u, v], two numbers"))),
+        }
+    };
+    let mut file = None;
+    for (k, v) in table {
+        match k.as_str() {
+            "file" => match v.as_str() {
+                Some(f) if !f.is_empty() => file = Some(f.to_string()),
+                _ => return Err(err(format!("`{key}.file` expects a file name"))),
+            },
+            "offset" => options.offset = pair(k, v)?,
+            "scale" => {
+                options.scale = pair(k, v)?;
+                if options.scale.x == 0.0 || options.scale.y == 0.0 {
+                    return Err(err(format!("`{key}.scale` must not be 0")));
+                }
+            }
+            "clamp" => {
+                options.clamp = v
+                    .as_bool()
+                    .ok_or_else(|| err(format!("`{key}.clamp` expects true or false")))?;
+            }
+            "bm" => {
+                options.bump_multiplier = v
+                    .as_float()
+                    .or(v.as_integer().map(|i| i as f64))
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| err(format!("`{key}.bm` expects a number")))?
+                    as f32;
+            }
+            "channel" => {
+                options.channel = Some(match v.as_str() {
+                    Some("r") => Channel::R,
+                    Some("g") => Channel::G,
+                    Some("b") => Channel::B,
+                    Some("m") => Channel::M,
+                    Some("l") => Channel::L,
+                    _ => {
+                        return Err(err(format!(
+                            "`{key}.channel` expects \"r\", \"g\", \"b\", \"m\" (alpha) or \"l\" (luminance)"
+                        )))
+                    }
+                });
+            }
+            "colorspace" => {
+                options.color_space = Some(match v.as_str() {
+                    Some("srgb") => ColorSpace::Srgb,
+                    Some("linear") => ColorSpace::Linear,
+                    _ => {
+                        return Err(err(format!(
+                            "`{key}.colorspace` expects \"srgb\" or \"linear\""
+                        )))
+                    }
+                });
+            }
+            other => {
+                return Err(err(format!(
+                    "`{key}` has no key `{other}` (expected file, offset, scale, clamp, bm, channel, colorspace)"
+                )))
+            }
+        }
+    }
+    let _ = kind;
+    let file = file.ok_or_else(|| err(format!("`{key}` needs `file`")))?;
+    Ok((file, options))
 }

@@ -232,7 +232,7 @@ impl<'a> Tracer<'a> {
             transparent: scene
                 .materials
                 .iter()
-                .any(|m| m.material.k_t != Vec3A::ZERO),
+                .any(|m| m.material.k_t != Vec3A::ZERO || cut_out(scene, m).is_some()),
         }
     }
 
@@ -616,7 +616,20 @@ impl<'a> Tracer<'a> {
             let Some(hit) = self.closest_hit(&ray, 0.0, t_max) else {
                 return fraction;
             };
-            let k_t = self.scene.materials[self.material_index(&hit)].material.k_t;
+            let named = &self.scene.materials[self.material_index(&hit)];
+            let p = ray.at(hit.t);
+            let shape = &self.scene.objects[hit.object].shape;
+            let normal = shape.normal_at(p, &hit.shape);
+            let mut k_t = named.material.k_t;
+            // A cut-out: k_t = 1 − (1 − k_t)·α, α the map's texel at the full-size level (a
+            // shadow ray has no footprint), as the camera rays see it magnified.
+            if let Some(map) = cut_out(self.scene, named) {
+                if let Some(at) = shape.surface_uv(p, &hit.shape, normal, false) {
+                    let t = map.sample(at.uv, 0.0, self.scene.shading.texture_filter, &mut |_| {});
+                    let alpha = map.scalar(crate::texture::MapKind::D, t);
+                    k_t = Vec3A::ONE - (Vec3A::ONE - k_t) * alpha;
+                }
+            }
             let mean = (k_t.x + k_t.y + k_t.z) / 3.0;
             if mean <= 0.0 {
                 return 0.0;
@@ -625,10 +638,6 @@ impl<'a> Tracer<'a> {
             // Go on from ε beyond the surface along its normal. (A step of ε along the ray
             // leaves a grazing ray within rounding of the surface, and it crossed the same
             // surface twice.)
-            let p = ray.at(hit.t);
-            let normal = self.scene.objects[hit.object]
-                .shape
-                .normal_at(p, &hit.shape);
             let beyond = if normal.dot(ray.dir) < 0.0 {
                 -normal
             } else {
@@ -644,6 +653,18 @@ impl<'a> Tracer<'a> {
         }
         0.0
     }
+}
+
+/// A material's `map_d`, when it applies (its transparency comes from `d`, and
+/// `shading.textures` selects it).
+fn cut_out<'s>(
+    scene: &'s Scene,
+    m: &'s crate::scene::NamedMaterial,
+) -> Option<&'s crate::texture::TextureMap> {
+    let maps = m.maps.as_deref()?;
+    (maps.alpha && scene.shading.textures.applies(crate::texture::MapKind::D))
+        .then(|| maps.get(crate::texture::MapKind::D))
+        .flatten()
 }
 
 #[cfg(test)]
