@@ -203,6 +203,7 @@ fn glass_of_index_one_is_invisible() {
         },
         model: None,
         fresnel: false,
+        maps: None,
     };
     with.materials.push(glass);
     with.objects.push(illum::scene::Object {

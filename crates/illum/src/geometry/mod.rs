@@ -107,7 +107,7 @@ impl Shape {
     ///
     /// * **Sphere**, centre c, radius r, d = (p − c)/r: u = ½ + atan2(d_x, d_z)/2π (u = ½
     ///   faces +z, rising towards +x), v = ½ + asin(d_y)/π (1 at the +y pole); T = (d_z, 0,
-    ///   −d_x), B = N × T; ρ = 1/(2π² r² sin θ), sin θ = √(1 − d_y²).
+    ///   −d_x) normalised, B = N × T; ρ = 1/(2π² r² sin θ), sin θ = √(1 − d_y²).
     /// * **Plane** through q with normal N: e_u = N × a with a = −y when |N_z| > 0.9, else +z,
     ///   normalised; e_v = N × e_u; u = e_u·(p − q), v = e_v·(p − q): one repeat per world
     ///   unit (`-s` scales). The floor y = 0 (N = +y) has e_u = +x, e_v = −z; a wall facing +z
@@ -143,7 +143,9 @@ impl Shape {
                     0.5 + d.y.clamp(-1.0, 1.0).asin() / PI,
                 );
                 let sin_theta = (1.0 - d.y * d.y).max(0.0).sqrt().max(1e-3);
-                let tangent = Vec3A::new(d.z, 0.0, -d.x);
+                // ∂P/∂u's direction, unit (its length sin θ would fade a normal map towards
+                // the poles); zero at the poles themselves, where u has no direction.
+                let tangent = Vec3A::new(d.z, 0.0, -d.x).normalize_or_zero();
                 Some(SurfaceUv {
                     uv,
                     density: 1.0 / (2.0 * PI * PI * s.radius * s.radius * sin_theta),

@@ -167,6 +167,9 @@ pub struct Sample {
     /// The texture look-ups at the hit: (u, v), the footprint, each map's level of detail,
     /// texels and value (`None`: the material has no maps, or they are switched off).
     pub texture: Option<Lookups>,
+    /// The material as shaded at the hit, its maps applied (under flat and Gouraud, O_d and
+    /// O_s are the texels that multiply the interpolated terms); `None` where nothing is hit.
+    pub material: Option<Material>,
 }
 
 /// The mean of a pixel's samples, in their order: the sample itself when there is one, else
@@ -529,6 +532,7 @@ impl<'a, S: Shading> Integrator<'a, S> {
                 transmitted: Vec3A::ZERO,
                 color: Vec3A::ZERO,
                 texture: None,
+                material: None,
             })
             .collect();
         let levels = self.levels(scratch);
@@ -701,6 +705,11 @@ impl<'a, S: Shading> Integrator<'a, S> {
                 records[i].point = Some(point);
                 records[i].normal = sf.normal;
                 records[i].local = lit;
+                records[i].material = Some(
+                    textured
+                        .as_ref()
+                        .map_or(self.materials[sf.material], |t| t.material),
+                );
             }
             // The secondary rays this hit sends, if any.
             if !PLAIN && depth < scene.shading.max_depth && self.any_secondary {

@@ -16,6 +16,9 @@ pub struct MtlShading {
     pub fresnel: bool,
     /// The `illum` number as given (2 when absent).
     pub illum: u32,
+    /// Whether the transparency `k_t` comes from `d` (`illum` 4 and 9, and 6 and 7 without
+    /// `Tf`): where a `map_d` scales it ([`Maps::alpha`](crate::texture::Maps::alpha)).
+    pub transparent_by_d: bool,
 }
 
 /// Map an MTL material onto illum's shading (docs/scene-format.md, "Meshes"):
@@ -86,5 +89,10 @@ pub fn mtl_material(m: &MtlMaterial) -> MtlShading {
         model,
         fresnel: matches!(illum, 5 | 7),
         illum,
+        transparent_by_d: match illum {
+            4 | 9 => true,
+            6 | 7 => m.tf.is_none(),
+            _ => false,
+        },
     }
 }

@@ -824,7 +824,7 @@ fn materials<'r>(
             None => None,
         };
         let material = material(cx, name, m, own_model.unwrap_or(model), Material::default())?;
-        let maps = scene_maps(cx, name, m.get_ref(), None)?;
+        let maps = scene_maps(cx, name, m.get_ref(), None, true)?;
         index.insert(name.clone(), out.len());
         out.push(NamedMaterial {
             name: name.clone(),
@@ -1124,7 +1124,7 @@ fn mesh_object(
                     model = Some(cx.choice(v, &format!("material.{name}.model"), &options)?);
                 }
                 material = self::material(cx, &name, patch, model.unwrap_or(mtl.model), material)?;
-                maps = scene_maps(cx, &name, patch.get_ref(), maps)?;
+                maps = scene_maps(cx, &name, patch.get_ref(), maps, s.transparent_by_d)?;
                 mtl.patched.insert(name.clone(), ());
             }
             materials.push(NamedMaterial {
@@ -1229,11 +1229,7 @@ fn mtl_maps(
     m: &crate::mesh::mtl::MtlMaterial,
     warnings: &mut Vec<String>,
 ) -> Option<Arc<Maps>> {
-    let alpha = match m.illum.unwrap_or(2) {
-        4 | 9 => true,
-        6 | 7 => m.tf.is_none(),
-        _ => false,
-    };
+    let alpha = crate::mesh::mtl_material(m).transparent_by_d;
     let folder = std::path::Path::new(&m.file)
         .parent()
         .unwrap_or(std::path::Path::new(""));
@@ -1284,21 +1280,23 @@ fn mtl_maps(
 }
 
 /// A scene-file material's maps (`map_kd = "wood.png"` or `map_kd = { file = "wood.png",
-/// scale = [4, 4], ... }`) on top of `base` (an MTL material's, for a patch). A texture that
-/// cannot be read is an error at its key.
+/// scale = [4, 4], ... }`) on top of `base` (an MTL material's, for a patch). `alpha`: whether
+/// `map_d` applies ([`Maps::alpha`]; always for a table of its own, the MTL's `illum` rule for
+/// a patch). A texture that cannot be read is an error at its key.
 fn scene_maps(
     cx: &Cx,
     name: &str,
     t: &RawMaterial,
     base: Option<Arc<Maps>>,
+    alpha: bool,
 ) -> Result<Option<Arc<Maps>>> {
     if t.maps().next().is_none() {
         return Ok(base);
     }
-    let mut maps = base.map_or_else(|| Maps::new(true), |m| (*m).clone());
+    let mut maps = base.map_or_else(|| Maps::new(alpha), |m| (*m).clone());
     for (kind, value) in t.maps() {
         let key = format!("material.{name}.{}", kind.key());
-        let (file, options) = map_value(cx, &key, kind, value)?;
+        let (file, options) = map_value(cx, &key, value)?;
         let space = options.color_space.unwrap_or(kind.default_color_space());
         let path = cx.base.join(&file);
         let texture = cx
@@ -1318,12 +1316,7 @@ fn scene_maps(
 
 /// A map key's value: a file name, or a table of `file` and the options (docs/scene-format.md,
 /// "Textures").
-fn map_value(
-    cx: &Cx,
-    key: &str,
-    kind: MapKind,
-    value: &S<toml::Value>,
-) -> Result<(String, MapOptions)> {
+fn map_value(cx: &Cx, key: &str, value: &S<toml::Value>) -> Result<(String, MapOptions)> {
     let span = value.span();
     let err = |m: String| cx.err(span.clone(), m);
     let mut options = MapOptions::default();
@@ -1403,7 +1396,6 @@ fn map_value(
             }
         }
     }
-    let _ = kind;
     let file = file.ok_or_else(|| err(format!("`{key}` needs `file`")))?;
     Ok((file, options))
 }

@@ -55,6 +55,51 @@ pub struct SampleExplanation {
     pub atmosphere_color: [f32; 3],
     /// The sample's final colour: `s0·I + (1 − s0)·I_dc`.
     pub color: [f32; 3],
+    /// The texture look-ups at the hit, if its material has maps that apply.
+    pub texture: Option<TextureExplanation>,
+}
+
+/// What the maps read at a sample's hit.
+#[derive(Clone, Debug, Serialize)]
+pub struct TextureExplanation {
+    /// The surface's (u, v).
+    pub uv: [f32; 2],
+    /// The footprint: the ray cone's width at the hit over |cos θ|, world units.
+    pub footprint: f32,
+    /// Each map read.
+    pub maps: Vec<MapExplanation>,
+}
+
+/// One map's look-up: its level of detail, the texels read and what the filtered value fed.
+#[derive(Clone, Debug, Serialize)]
+pub struct MapExplanation {
+    /// The map's key (`map_kd`, `bump`, ...).
+    pub map: &'static str,
+    /// The file.
+    pub file: String,
+    /// The term it feeds (`O_d`, `N (normal map)`, ...).
+    pub feeds: &'static str,
+    /// λ, the level of detail (≤ 0: magnified).
+    pub lod: f32,
+    /// The filtered value, linear RGBA.
+    pub value: [f32; 4],
+    /// The texels: level, column, row, weight, linear RGBA.
+    pub texels: Vec<TexelExplanation>,
+}
+
+/// One texel read.
+#[derive(Clone, Debug, Serialize)]
+pub struct TexelExplanation {
+    /// Mip level.
+    pub level: u32,
+    /// Column.
+    pub x: u32,
+    /// Row from the top.
+    pub y: u32,
+    /// Weight in the filtered value.
+    pub weight: f32,
+    /// Linear RGBA, decoded.
+    pub value: [f32; 4],
 }
 
 /// What a ray hit.
@@ -236,7 +281,8 @@ fn explain_sample(
             let object = &scene.objects[hit.object];
             let index = integrator.tracer.material_index(&hit);
             let named = &scene.materials[index];
-            let m = &named.material;
+            // The material as shaded: its maps applied at this point.
+            let m = s.material.as_ref().unwrap_or(&named.material);
             let settings = scene.settings_for(index);
             let kind = match object.shape {
                 Shape::Sphere(_) => "sphere",
@@ -357,6 +403,32 @@ fn explain_sample(
         s0: s.s0,
         atmosphere_color: a(atmosphere_color),
         color: a(s.color),
+        texture: s.texture.as_ref().map(|t| TextureExplanation {
+            uv: t.uv.to_array(),
+            footprint: t.footprint,
+            maps: t
+                .maps
+                .iter()
+                .map(|l| MapExplanation {
+                    map: l.kind.key(),
+                    file: l.source.clone(),
+                    feeds: l.kind.feeds(),
+                    lod: l.lod,
+                    value: l.value.to_array(),
+                    texels: l
+                        .fetches
+                        .iter()
+                        .map(|f| TexelExplanation {
+                            level: f.level,
+                            x: f.x,
+                            y: f.y,
+                            weight: f.weight,
+                            value: f.value.to_array(),
+                        })
+                        .collect(),
+                })
+                .collect(),
+        }),
     }
 }
 
@@ -367,6 +439,10 @@ fn c(v: [f32; 3]) -> String {
     } else {
         format!("({}, {}, {})", g(v[0]), g(v[1]), g(v[2]))
     }
+}
+
+fn c4(v: [f32; 4]) -> String {
+    format!("({}, {}, {}, {})", g(v[0]), g(v[1]), g(v[2]), g(v[3]))
 }
 
 fn g(x: f32) -> String {
@@ -458,6 +534,41 @@ impl SampleExplanation {
             v3(h.normal),
             v3(h.view)
         );
+        if let Some(tx) = &self.texture {
+            let _ = writeln!(
+                o,
+                "  texture: uv = ({}, {}), footprint = {} (the ray cone's width / |cos θ|)",
+                g(tx.uv[0]),
+                g(tx.uv[1]),
+                g(tx.footprint)
+            );
+            for m in &tx.maps {
+                let lod = if m.lod <= 0.0 {
+                    format!("λ = {} (magnified: the full-size level)", g(m.lod))
+                } else {
+                    format!("λ = {}", g(m.lod))
+                };
+                let _ = writeln!(
+                    o,
+                    "    {} {} → {}: {lod}, filtered = {}",
+                    m.map,
+                    m.file,
+                    m.feeds,
+                    c4(m.value)
+                );
+                for t in &m.texels {
+                    let _ = writeln!(
+                        o,
+                        "      level {} texel ({}, {}) × {} = {}",
+                        t.level,
+                        t.x,
+                        t.y,
+                        g(t.weight),
+                        c4(t.value)
+                    );
+                }
+            }
+        }
         let spec_term = match t.model {
             "phong" => " + k_s O_s (R·V)^n",
             "blinn-phong" | "gl" => " + k_s O_s (N·H)^n",

@@ -17,7 +17,9 @@ use std::sync::atomic::{AtomicU32, Ordering};
 /// where `depth-cue` is `(1 − s0)·I_dc` (or the fog term) and `background` is the colour of
 /// samples that hit nothing. The others — `attenuation` (the mean over lights of
 /// `f_att · spot`), `s0`, `normal` (the shading normal, x y z in R G B) and `depth` (the
-/// distance the atmosphere uses, eye-plane by default) — are extra channels, not summands.
+/// distance the atmosphere uses, eye-plane by default), `uv` (the texture coordinates,
+/// wrapped to [0, 1) as repeat wraps them, u in R and v in G) and `albedo` (k_d O_d as shaded,
+/// its maps applied) — are extra channels, not summands.
 /// Under the `gl` model the lit colour is clamped before the sum, so the additive passes sum to
 /// the beauty only where no channel exceeded 1.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -46,11 +48,15 @@ pub enum Pass {
     Normal,
     /// The depth the atmosphere uses; 0 where nothing is hit.
     Depth,
+    /// The texture coordinates (u, v, 0), wrapped to [0, 1); 0 where there are none.
+    Uv,
+    /// The diffuse colour k_d O_d as shaded (its maps applied); 0 where nothing is hit.
+    Albedo,
 }
 
 impl Pass {
     /// Every pass, in a fixed order.
-    pub const ALL: [Pass; 12] = [
+    pub const ALL: [Pass; 14] = [
         Pass::Emission,
         Pass::Ambient,
         Pass::Diffuse,
@@ -63,6 +69,8 @@ impl Pass {
         Pass::S0,
         Pass::Normal,
         Pass::Depth,
+        Pass::Uv,
+        Pass::Albedo,
     ];
 
     /// The name on the command line and in file names.
@@ -81,6 +89,8 @@ impl Pass {
             Pass::S0 => "s0",
             Pass::Normal => "normal",
             Pass::Depth => "depth",
+            Pass::Uv => "uv",
+            Pass::Albedo => "albedo",
         }
     }
 
@@ -124,6 +134,11 @@ impl Pass {
             Pass::Normal => s.point.map_or(Vec3A::ZERO, |p| p.n),
             Pass::Depth if hit => Vec3A::splat(s.depth),
             Pass::Depth => Vec3A::ZERO,
+            Pass::Uv => s.texture.as_ref().map_or(Vec3A::ZERO, |t| {
+                let w = t.uv - t.uv.floor();
+                Vec3A::new(w.x, w.y, 0.0)
+            }),
+            Pass::Albedo => s.material.map_or(Vec3A::ZERO, |m| m.k_d * m.o_d),
         }
     }
 
@@ -132,7 +147,7 @@ impl Pass {
     pub fn is_additive(self) -> bool {
         !matches!(
             self,
-            Pass::Attenuation | Pass::S0 | Pass::Normal | Pass::Depth
+            Pass::Attenuation | Pass::S0 | Pass::Normal | Pass::Depth | Pass::Uv | Pass::Albedo
         )
     }
 }

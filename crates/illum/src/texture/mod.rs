@@ -749,10 +749,13 @@ fn look_up(
 ///   N' = normalize(n_t.x T + n_t.y B + n_t.z N) with T, B the MikkTSpace tangent and
 ///   bitangent, as the bakers write them (OpenGL's +Y: green points towards +v). A texel
 ///   (0.5, 0.5, 1) leaves N as it is.
-/// * **bump map** (`bump`, `-bm` scale b): the height h is read at the point and one texel
-///   further along u and along v (of the level the footprint picks); with those differences
+/// * **bump map** (`bump`, `-bm` scale b): the height h, filtered as every map is, is read at
+///   the point and one full-size texel further along u and along v; with those differences
 ///   Δu, Δv, N' = normalize(N − b (Δu T̂ + Δv B̂)), T̂, B̂ the unit tangent and bitangent
-///   (the height rises by Δu per texel, so the surface tilts against it).
+///   (the height rises by Δu per texel, so the surface tilts against it). The step is the
+///   full-size level's texel whatever level the footprint reads, so the strength does not
+///   change with distance; a normal map made with n = normalize(−s ∂h/∂u, −s ∂h/∂v, 1), the
+///   derivatives per unit of u and v, is the bump map with b = s·W (W the texture's width).
 ///
 /// `sign` is +1 on the outside, −1 inside (the tangent frame flips with the normal).
 #[must_use]
@@ -789,17 +792,7 @@ pub fn perturb_normal(
         .get(MapKind::Bump)
         .filter(|_| selection.applies(MapKind::Bump))
     {
-        let lod = footprint::lod(footprint, at.density, map);
-        let level = if filter == Filter::Trilinear {
-            lod.clamp(0.0, (map.texture.levels.len() - 1) as f32)
-                .round() as usize
-        } else {
-            0
-        };
-        let (w, h) = (
-            map.texture.levels[level].width,
-            map.texture.levels[level].height,
-        );
+        let (w, h) = map.texture.size();
         let du = Vec2::new(1.0 / (w as f32 * map.options.scale.x), 0.0);
         let dv = Vec2::new(0.0, 1.0 / (h as f32 * map.options.scale.y));
         let height = |uv: Vec2, rec: Option<&mut Lookups>| {
