@@ -335,6 +335,9 @@ pub(crate) struct Description {
     pub materials: Vec<Json>,
     /// Whether any object is a mesh (only then does interpolation matter).
     pub meshes: bool,
+    /// The texture maps the scene's materials have, by key (`map_kd`, `norm`, ...), in the
+    /// order of `MapKind::ALL`: what `shading.textures` can show alone.
+    pub maps: Vec<&'static str>,
 }
 
 /// A number as JSON, written as the shortest decimal that reads back as the same `f32` (so
@@ -369,6 +372,8 @@ pub(crate) fn describe(entry: Option<&Entry>, scene: &Scene) -> Description {
         },
         "shadows": sh.shadows,
         "max_depth": sh.max_depth,
+        "textures": sh.textures.name(),
+        "texture_filter": sh.texture_filter.name(),
     });
     let depth_cue = match &scene.atmosphere {
         Some(Atmosphere::DepthCue(c, distance)) => Some(json!({
@@ -422,6 +427,16 @@ pub(crate) fn describe(entry: Option<&Entry>, scene: &Scene) -> Description {
             .objects
             .iter()
             .any(|o| matches!(o.shape, illum::geometry::Shape::Mesh(_))),
+        maps: illum::texture::MapKind::ALL
+            .into_iter()
+            .filter(|&k| {
+                scene
+                    .materials
+                    .iter()
+                    .any(|m| m.maps.as_ref().is_some_and(|maps| maps.get(k).is_some()))
+            })
+            .map(illum::texture::MapKind::key)
+            .collect(),
     }
 }
 

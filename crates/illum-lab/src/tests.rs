@@ -667,8 +667,13 @@ async fn every_scene_of_the_picker_renders_and_explains() {
         let body = json!({"scene": id, "image": {"width": 40, "height": 30},
                           "shading": {"interpolation": "gouraud"}});
         let (rgba, _) = frame(&lab, &body).await;
-        let expected = illum::render(&scene_of(&lab, &body).await).to_rgb8(illum::Encoding::Linear);
-        assert_eq!(rgb_of(&rgba), expected, "{id}");
+        // In the scene's own encoding, as the page shows it.
+        let scene = scene_of(&lab, &body).await;
+        let expected = illum::render(&scene).to_rgb8(scene.image.encoding);
+        assert!(
+            rgb_of(&rgba) == expected,
+            "{id}: the frame differs from the render"
+        );
         let (status, _, _) = post_json(
             &lab,
             "/api/explain",

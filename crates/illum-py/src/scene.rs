@@ -322,6 +322,7 @@ fn material_index(scene: &mut illum::Scene, name: Option<&str>) -> PyResult<u32>
         material: Material::default(),
         model: None,
         fresnel: false,
+        maps: None,
     });
     Ok((scene.materials.len() - 1) as u32)
 }

@@ -506,7 +506,13 @@ fn mtl_files() {
     // PBR extensions.
     let m = &mtl("pbr-mat-ext.mtl")[0];
     assert_eq!(m.ke, Some([0.1; 3]));
-    assert_eq!(m.maps, [("map_Ke".into(), "emissive.tex".into())]);
+    assert_eq!(
+        m.maps,
+        [
+            ("map_Ke".into(), "emissive.tex".into()),
+            ("norm".into(), "normalmap.tex".into())
+        ]
+    );
     let other: Vec<_> = m.other.iter().map(|(s, v)| format!("{s} {v}")).collect();
     assert_eq!(
         other,
@@ -520,12 +526,12 @@ fn mtl_files() {
             "anisor 0.8",
             "map_Pr roughness.tex",
             "map_Pm metallic.tex",
-            "map_Ps sheen.tex",
-            "norm normalmap.tex"
+            "map_Ps sheen.tex"
         ]
     );
+    // `norm` is a normal map: a map, with its options checked.
     assert_eq!(
-        mtl("norm-texopt.mtl")[0].other,
+        mtl("norm-texopt.mtl")[0].maps,
         [("norm".into(), "-bm 3 normalmap.jpg".into())]
     );
 }

@@ -79,7 +79,8 @@ fn original_and_copy(name: &str, dir: &Path) -> (PathBuf, PathBuf) {
     std::fs::write(&copy, z_up_text(&text)).unwrap();
     for entry in std::fs::read_dir(models()).unwrap() {
         let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "mtl") {
+        // The materials and the textures they name.
+        if path.extension().is_some_and(|e| e == "mtl" || e == "png") {
             std::fs::copy(&path, dir.join(path.file_name().unwrap())).unwrap();
         }
     }

@@ -519,17 +519,13 @@ mod tests {
             statements,
             [
                 "map_Ka", "map_Kd", "map_Ks", "map_Ke", "map_Ns", "map_d", "map_Bump", "bump",
-                "disp", "decal", "refl"
+                "disp", "decal", "refl", "norm"
             ]
         );
         assert_eq!(m.maps[1].1, "-s 1 1 1 -o 0 0 0 my tex.png");
         assert_eq!(
             m.other,
-            [
-                pair("map_aat", "on"),
-                pair("norm", "-bm 3 n.png"),
-                pair("map_Pr", "rough.png")
-            ]
+            [pair("map_aat", "on"), pair("map_Pr", "rough.png")]
         );
         assert!(err("newmtl m\nmap_Kd   ").starts_with("t.mtl:2:7: `map_Kd` expects a file name"));
     }

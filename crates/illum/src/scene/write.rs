@@ -89,7 +89,8 @@ impl Scene {
         let _ = write!(
             t,
             "\n[shading]\nmodel = {}\nambient = {}\nspecular_weight = {}\nviewer = {}\n\
-             interpolation = {}\nshadows = {}\nmax_depth = {}\nfresnel = {}\n",
+             interpolation = {}\nshadows = {}\nmax_depth = {}\nfresnel = {}\ntextures = {}\n\
+             texture_filter = {}\n",
             string(s.settings.model.name()),
             vec3(s.settings.ambient),
             string(match s.settings.specular_weight {
@@ -107,7 +108,9 @@ impl Scene {
             }),
             s.shadows,
             s.max_depth,
-            s.fresnel
+            s.fresnel,
+            string(s.textures.name()),
+            string(s.texture_filter.name())
         );
         match &self.atmosphere {
             None => {}
@@ -216,6 +219,29 @@ impl Scene {
             if let Some(model) = m.model {
                 let _ = writeln!(t, "model = {}", string(model.name()));
             }
+            // Each map with every option given: its file as the scene named it (an MTL's, as
+            // the MTL's folder joined with its name).
+            for (kind, map) in m.maps.iter().flat_map(|maps| maps.iter()) {
+                let o = &map.options;
+                let channel = match o.channel {
+                    Some(c) => format!(", channel = {}", string(c.name())),
+                    None => String::new(),
+                };
+                let space = o.color_space.unwrap_or(kind.default_color_space());
+                let _ = writeln!(
+                    t,
+                    "{} = {{ file = {}, offset = [{}, {}], scale = [{}, {}], clamp = {}, bm = {}{channel}, colorspace = {} }}",
+                    kind.key(),
+                    string(&map.texture.source),
+                    num(o.offset.x),
+                    num(o.offset.y),
+                    num(o.scale.x),
+                    num(o.scale.y),
+                    o.clamp,
+                    num(o.bump_multiplier),
+                    string(space.name())
+                );
+            }
         }
         t
     }
@@ -247,10 +273,12 @@ mod tests {
                 continue;
             }
             let scene = Scene::load(&path).unwrap();
+            // Textures are named relative to the scene's folder, which the text read back
+            // from here does not have.
             if scene
                 .materials
                 .iter()
-                .any(|m| m.name.contains('#') || m.name == "default")
+                .any(|m| m.name.contains('#') || m.name == "default" || m.maps.is_some())
             {
                 continue;
             }

@@ -190,6 +190,18 @@ pub enum Channel {
 }
 
 impl Channel {
+    /// The scene format's name: `"r"`, `"g"`, `"b"`, `"m"`, `"l"`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Channel::R => "r",
+            Channel::G => "g",
+            Channel::B => "b",
+            Channel::M => "m",
+            Channel::L => "l",
+        }
+    }
+
     /// The channel's value of a texel.
     ///
     /// ```
@@ -376,8 +388,11 @@ pub struct TextureMap {
 }
 
 impl PartialEq for TextureMap {
+    /// The same texture (one shared, or two equal: read twice from the same file) with the
+    /// same options.
     fn eq(&self, other: &TextureMap) -> bool {
-        Arc::ptr_eq(&self.texture, &other.texture) && self.options == other.options
+        self.options == other.options
+            && (Arc::ptr_eq(&self.texture, &other.texture) || self.texture == other.texture)
     }
 }
 
