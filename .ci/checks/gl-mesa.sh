@@ -79,3 +79,35 @@ start=$(date +%s)
 PYTHON=$py SEED=$seed CASES=$cases VERTICES=10 TOL=5e-5 \
   tools/gl-reference/live-check.sh "$illum"
 echo "gl-mesa: ok in $(($(date +%s) - start)) s"
+
+# Textures: llvmpipe draws the texture-quad fixture again here (GL_LINEAR_MIPMAP_LINEAR), and
+# illum's render of the same scene must agree with that fresh picture within the bounds
+# crates/illum/tests/texture_peer.rs holds on the committed one.
+start=$(date +%s)
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cp crates/illum/tests/fixtures/texture-quad/{checker.png,quad.obj,scene.toml} "$work/"
+"$py" tools/gl-reference/texture_quad.py --out "$work" --ss 1 >/dev/null
+"$illum" render "$work/scene.toml" -o "$work/illum.png" --quiet
+bounds=crates/illum/tests/fixtures/texture-quad/bounds.json
+bands=$("$py" -c 'import json, sys
+bands = json.load(open(sys.argv[1]))["bands"]
+print(",".join("%s:%d:%d" % (b["name"], b["rows"][0], b["rows"][1]) for b in bands if b["name"] != "all covered"))' "$bounds")
+"$py" tools/gl-reference/texture_quad_compare.py "$work/illum.png" --gl "$work/gl.png" \
+  --bands "$bands" --json >"$work/compare.json"
+"$py" - "$work/compare.json" "$bounds" <<'PY'
+import json, sys
+measured = json.load(open(sys.argv[1]))
+bounds = json.load(open(sys.argv[2]))["bands"]
+by_name = {b["name"]: b for b in measured["bands"] + [measured["all"]]}
+ok = measured["coverage_mismatch"] == 0
+print(f"gl-mesa: textures, coverage mismatch {measured['coverage_mismatch']} pixels")
+for b in bounds:
+    m = by_name[b["name"]]
+    good = m["mean_abs"] <= b["mean"] and m["max_abs"] <= b["max"]
+    ok &= good
+    print(f"gl-mesa: textures, {b['name']:<12} mean {m['mean_abs']:.2f} (bound {b['mean']}), "
+          f"max {m['max_abs']} (bound {b['max']}){'' if good else '  FAILED'}")
+sys.exit(0 if ok else 1)
+PY
+echo "gl-mesa: textures compared in $(($(date +%s) - start)) s"

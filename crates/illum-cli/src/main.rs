@@ -100,7 +100,8 @@ struct RenderArgs {
     #[arg(long, value_enum, default_value_t = CompressionArg::Fast)]
     compression: CompressionArg,
     /// Also write per-term passes, comma-separated (emission, ambient, diffuse, specular,
-    /// reflected, transmitted, depth-cue, background, attenuation, s0, normal, depth): each as
+    /// reflected, transmitted, depth-cue, background, attenuation, s0, normal, depth, uv,
+    /// albedo): each as
     /// OUT-NAME.png, and all with the beauty as layers of a float OUT.exr.
     #[arg(long, value_delimiter = ',', value_name = "LIST")]
     passes: Vec<String>,

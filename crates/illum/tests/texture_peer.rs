@@ -112,20 +112,20 @@ fn the_checkerboard_to_the_horizon_agrees_with_llvmpipe_within_the_stated_bounds
         }
     }
     let (ours, gl) = (red(&ours_rgb), red(&gl_rgb));
-    // Measured at the commit that added this test (mean, max), and the bound held:
-    // horizon 56–79 (0.02, 1), far 80–132 (3.69, 38), middle 133–185 (1.76, 24),
-    // near 186–239 (0.31, 20), all covered (1.66, 38).
-    let bounds = [
-        ("horizon", 56..80, 0.1, 2),
-        ("far", 80..133, 4.5, 48),
-        ("middle", 133..186, 2.2, 32),
-        ("near", 186..240, 0.5, 24),
-        ("all covered", 56..240, 2.0, 48),
-    ];
-    for (name, rows, mean_bound, max_bound) in bounds {
+    // The bounds, and what was measured when they were set, are in bounds.json, which the
+    // live check (.ci/checks/gl-mesa.sh) holds a fresh llvmpipe picture to as well.
+    let bounds: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(fixture().join("bounds.json")).unwrap())
+            .unwrap();
+    let bands = bounds["bands"].as_array().unwrap();
+    assert_eq!(bands.len(), 5);
+    for b in bands {
+        let name = b["name"].as_str().unwrap();
+        let rows = b["rows"][0].as_u64().unwrap() as usize..b["rows"][1].as_u64().unwrap() as usize;
+        let (mean_bound, max_bound) = (b["mean"].as_f64().unwrap(), b["max"].as_u64().unwrap());
         let (mean, max) = band(&ours, &gl, w, rows.clone());
         assert!(
-            mean <= mean_bound && max <= max_bound,
+            mean <= mean_bound && u64::from(max) <= max_bound,
             "{name} rows {rows:?}: mean {mean:.2} (bound {mean_bound}), max {max} (bound {max_bound})"
         );
     }

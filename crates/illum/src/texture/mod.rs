@@ -825,7 +825,7 @@ pub fn perturb_normal(
         };
         let h0 = height(at.uv, record.as_deref_mut());
         let hu = height(at.uv + du, record.as_deref_mut());
-        let hv = height(at.uv + dv, record.as_deref_mut());
+        let hv = height(at.uv + dv, record);
         let bm = map.options.bump_multiplier;
         let tilted =
             n - bm * ((hu - h0) * t.normalize_or_zero() + (hv - h0) * b.normalize_or_zero());
