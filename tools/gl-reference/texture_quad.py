@@ -57,6 +57,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, os.path.join(ROOT, "tools", "bench"))
 import compare_images  # noqa: E402  (the project's PNG reader/writer, pure Python)
+from gl_reference import GLFailure, _check  # noqa: E402  (the conformance harness's)
 
 DEFAULT_OUT = os.path.join(ROOT, "crates", "illum", "tests", "fixtures", "texture-quad")
 
@@ -191,16 +192,6 @@ def look_at(eye, at, up):
 # ---------------------------------------------------------------------------- GL
 
 
-class GLFailure(Exception):
-    pass
-
-
-def _check(what):
-    err = GL.glGetError()
-    if err != GL.GL_NO_ERROR:
-        raise GLFailure("GL error 0x%04x after %s" % (err, what))
-
-
 class Mesa:
     def __init__(self):
         self.ctx = osmesa.OSMesaCreateContextExt(osmesa.OSMESA_RGBA, 0, 0, 0, None)
@@ -242,34 +233,7 @@ class Mesa:
         """The quad at w x h; returns (h, w, 3) uint8, top row first."""
         self._target(w, h)
         GL.glViewport(0, 0, w, h)
-        for cap in (GL.GL_LIGHTING, GL.GL_DEPTH_TEST, GL.GL_DITHER, GL.GL_BLEND,
-                    GL.GL_CULL_FACE, GL.GL_ALPHA_TEST, GL.GL_FOG, GL.GL_SCISSOR_TEST):
-            GL.glDisable(cap)
-        GL.glShadeModel(GL.GL_SMOOTH)
-        GL.glHint(GL.GL_PERSPECTIVE_CORRECTION_HINT, GL.GL_NICEST)
-        GL.glMatrixMode(GL.GL_PROJECTION)
-        GL.glLoadMatrixd(perspective(FOV_Y, w / h, NEAR, FAR).T.ravel())  # column-major
-        GL.glMatrixMode(GL.GL_MODELVIEW)
-        GL.glLoadMatrixd(look_at(EYE, LOOK_AT, UP).T.ravel())
-        GL.glClearColor(BACKGROUND[0], BACKGROUND[1], BACKGROUND[2], 1.0)
-        GL.glClear(GL.GL_COLOR_BUFFER_BIT)
-        if textured:
-            GL.glEnable(GL.GL_TEXTURE_2D)
-            GL.glBindTexture(GL.GL_TEXTURE_2D, self.tex)
-            GL.glTexEnvi(GL.GL_TEXTURE_ENV, GL.GL_TEXTURE_ENV_MODE, GL.GL_REPLACE)
-        else:
-            GL.glDisable(GL.GL_TEXTURE_2D)
-        pos, uv, tris = quad()
-        GL.glColor4d(1.0, 1.0, 1.0, 1.0)
-        GL.glBegin(GL.GL_TRIANGLES)
-        for t in tris:
-            for i in t:
-                GL.glTexCoord2d(*uv[i])
-                GL.glVertex3d(*pos[i])
-        GL.glEnd()
-        GL.glFinish()
-        _check("draw")
-        return np.ascontiguousarray(self.buf[::-1, :, :3])
+        return _draw_with_projection(self, perspective(FOV_Y, w / h, NEAR, FAR), textured)
 
 
 def box_down(img, n):
@@ -309,19 +273,26 @@ def draw_ss(mesa, n):
     return box_down(np.concatenate(rows, axis=0), n)
 
 
-def _draw_with_projection(mesa, proj):
+def _draw_with_projection(mesa, proj, textured=True):
+    """Draw the quad with projection `proj` into mesa's current target; (h, w, 3) uint8, top
+    row first."""
     for cap in (GL.GL_LIGHTING, GL.GL_DEPTH_TEST, GL.GL_DITHER, GL.GL_BLEND,
                 GL.GL_CULL_FACE, GL.GL_ALPHA_TEST, GL.GL_FOG, GL.GL_SCISSOR_TEST):
         GL.glDisable(cap)
+    GL.glShadeModel(GL.GL_SMOOTH)
+    GL.glHint(GL.GL_PERSPECTIVE_CORRECTION_HINT, GL.GL_NICEST)
     GL.glMatrixMode(GL.GL_PROJECTION)
-    GL.glLoadMatrixd(proj.T.ravel())
+    GL.glLoadMatrixd(proj.T.ravel())  # column-major
     GL.glMatrixMode(GL.GL_MODELVIEW)
     GL.glLoadMatrixd(look_at(EYE, LOOK_AT, UP).T.ravel())
     GL.glClearColor(BACKGROUND[0], BACKGROUND[1], BACKGROUND[2], 1.0)
     GL.glClear(GL.GL_COLOR_BUFFER_BIT)
-    GL.glEnable(GL.GL_TEXTURE_2D)
-    GL.glBindTexture(GL.GL_TEXTURE_2D, mesa.tex)
-    GL.glTexEnvi(GL.GL_TEXTURE_ENV, GL.GL_TEXTURE_ENV_MODE, GL.GL_REPLACE)
+    if textured:
+        GL.glEnable(GL.GL_TEXTURE_2D)
+        GL.glBindTexture(GL.GL_TEXTURE_2D, mesa.tex)
+        GL.glTexEnvi(GL.GL_TEXTURE_ENV, GL.GL_TEXTURE_ENV_MODE, GL.GL_REPLACE)
+    else:
+        GL.glDisable(GL.GL_TEXTURE_2D)
     pos, uv, tris = quad()
     GL.glColor4d(1.0, 1.0, 1.0, 1.0)
     GL.glBegin(GL.GL_TRIANGLES)
@@ -331,7 +302,7 @@ def _draw_with_projection(mesa, proj):
             GL.glVertex3d(*pos[i])
     GL.glEnd()
     GL.glFinish()
-    _check("draw (strip)")
+    _check("draw")
     return np.ascontiguousarray(mesa.buf[::-1, :, :3])
 
 

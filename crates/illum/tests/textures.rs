@@ -28,8 +28,8 @@ fn byte(v: f32) -> u8 {
 }
 
 /// An orthographic 64 × 64 view of the square [−4, 4]² on z = 0, one pixel 1/8 unit, shaded
-/// ambient-only with k_a = 1 and I_a = 1, so a pixel is its texel (linear encoding).
-fn quad_scene(map: &str, filter: &str) -> String {
+/// ambient-only with I_a = 1 (then `rest`: materials and objects).
+fn ambient_view(filter: &str, rest: &str) -> String {
     format!(
         r#"
 [image]
@@ -45,6 +45,17 @@ height = 8
 model = "ambient"
 ambient = 1
 texture_filter = "{filter}"
+{rest}"#
+    )
+}
+
+/// [`ambient_view`] of a quad covering the view with k_a = 1, so a pixel is its texel
+/// (linear encoding).
+fn quad_scene(map: &str, filter: &str) -> String {
+    ambient_view(
+        filter,
+        &format!(
+            r#"
 [material.t]
 ka = 1
 kd = 0
@@ -65,6 +76,7 @@ f 1/1 2/2 3/3
 f 1/1 3/3 4/4
 """
 "#
+        ),
     )
 }
 
@@ -477,25 +489,11 @@ fn mtl_maps_load_with_their_options_and_a_missing_texture_is_a_warning_naming_th
          vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n",
     )
     .unwrap();
-    let text = r#"
-[image]
-width = 64
-height = 64
-encoding = "linear"
-[camera]
-projection = "orthographic"
-eye = [0, 0, 10]
-look_at = [0, 0, 0]
-height = 8
-[shading]
-model = "ambient"
-ambient = 1
-texture_filter = "nearest"
-[[object]]
-kind = "mesh"
-path = "quad.obj"
-"#;
-    let scene = scene_in(&dir, text);
+    let text = ambient_view(
+        "nearest",
+        "[[object]]\nkind = \"mesh\"\npath = \"quad.obj\"\n",
+    );
+    let scene = scene_in(&dir, &text);
     let mtl = dir.join("quad.mtl").display().to_string();
     let w = scene.warnings.join("\n");
     assert!(
@@ -530,7 +528,7 @@ fn a_scene_file_texture_that_cannot_be_read_is_an_error_at_its_key() {
     let m = e.to_string();
     assert!(
         m.starts_with(
-            "t.toml:18:10: `material.t.map_kd`: cannot read the texture textures/no-such.png"
+            "t.toml:19:10: `material.t.map_kd`: cannot read the texture textures/no-such.png"
         ),
         "{m}"
     );
@@ -571,4 +569,32 @@ fn textures_off_renders_the_untextured_material() {
     assert_eq!(render(&textured).get(10, 10), Vec3A::ONE);
     textured.shading.textures = Selection::Only(MapKind::Kd);
     assert_ne!(render(&textured).get(10, 10), Vec3A::ONE);
+}
+
+#[test]
+fn a_mesh_cache_keeps_the_textures_so_a_scene_read_again_shares_them() {
+    // What the lab and Python do on every change: read the scene text again with the cache.
+    let dir = root().join("scenes");
+    let text = std::fs::read_to_string(dir.join("textures-bump-normal.toml")).unwrap();
+    let cache = illum::scene::MeshCache::default();
+    let load = || {
+        Scene::from_toml_cached("t.toml", &text, &dir, &Limits::cli(), &cache)
+            .unwrap_or_else(|e| panic!("{e}"))
+    };
+    let texture = |s: &Scene| {
+        let m = s.materials.iter().find(|m| m.name == "bumped").unwrap();
+        m.maps
+            .as_ref()
+            .unwrap()
+            .get(MapKind::Bump)
+            .unwrap()
+            .texture
+            .clone()
+    };
+    let (a, b) = (load(), load());
+    assert!(Arc::ptr_eq(&texture(&a), &texture(&b)));
+    // Without the cache, a second read decodes the file again: equal, not shared.
+    let c = scene_in(&dir, &text);
+    assert!(!Arc::ptr_eq(&texture(&a), &texture(&c)));
+    assert_eq!(*texture(&a), *texture(&c));
 }

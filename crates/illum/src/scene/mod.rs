@@ -392,6 +392,9 @@ impl Scene {
 #[derive(Default)]
 pub struct MeshCache {
     meshes: std::sync::Mutex<std::collections::HashMap<MeshKey, BuiltMesh>>,
+    /// The textures the scene files' materials name, read once (an MTL's are kept with its
+    /// mesh): a lab request or a Python `set` does not decode them again.
+    pub(crate) textures: std::sync::Mutex<crate::texture::TextureCache>,
 }
 
 impl MeshCache {
@@ -433,6 +436,14 @@ impl MeshCache {
             .collect();
         let mut m = self.meshes.lock().unwrap_or_else(|e| e.into_inner());
         m.retain(|_, b| used.contains(&Arc::as_ptr(&b.mesh)));
+        let textures: Vec<*const crate::texture::Texture> = scene
+            .materials
+            .iter()
+            .flat_map(|m| m.maps.iter().flat_map(|maps| maps.iter()))
+            .map(|(_, map)| Arc::as_ptr(&map.texture))
+            .collect();
+        let mut t = self.textures.lock().unwrap_or_else(|e| e.into_inner());
+        t.retain(|x| textures.contains(&std::ptr::from_ref(x)));
     }
 
     /// How many meshes the cache keeps.

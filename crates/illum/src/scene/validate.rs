@@ -171,7 +171,9 @@ pub(super) fn validate(
         base,
         limits,
         triangles: std::cell::Cell::new(0),
-        textures: std::cell::RefCell::default(),
+        textures: std::cell::RefCell::new(meshes.map_or_else(Default::default, |m| {
+            m.textures.lock().unwrap_or_else(|e| e.into_inner()).clone()
+        })),
         warnings: std::cell::RefCell::default(),
     };
     let raw: RawScene = toml::from_str(text).map_err(|e| {
@@ -298,7 +300,12 @@ pub(super) fn validate(
         materials,
         objects,
         grading,
-        warnings: cx.warnings.into_inner(),
+        warnings: cx.warnings.take(),
+    })
+    .inspect(|_| {
+        if let Some(m) = meshes {
+            *m.textures.lock().unwrap_or_else(|e| e.into_inner()) = cx.textures.take();
+        }
     })
 }
 
@@ -1202,11 +1209,16 @@ fn build_mesh(
         transform,
         name,
     );
+    // The MTL's maps, unless the object's own material replaces the MTL's.
     let mut warnings = Vec::new();
     let mtl_maps = model
         .materials
         .iter()
-        .map(|m| mtl_maps(cx, m, &mut warnings))
+        .map(|m| {
+            (!overrides)
+                .then(|| mtl_maps(cx, m, &mut warnings))
+                .flatten()
+        })
         .collect();
     Ok(super::BuiltMesh {
         mesh: Arc::new(mesh),

@@ -5,6 +5,7 @@ use super::{ColorSpace, Texture};
 use crate::limits::{read_limited, Limits};
 use crate::srgb::srgb_decode;
 use glam::Vec4;
+use rayon::prelude::*;
 use std::collections::HashMap;
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
@@ -95,21 +96,43 @@ pub fn decode_texture(
     r.limits(l);
     let image = r.decode().map_err(|e| err(e.to_string()))?;
     let has_alpha = image.color().has_alpha();
-    let rgba = image.to_rgba32f();
-    let decode = |c: f32| match space {
-        ColorSpace::Srgb => srgb_decode(c),
-        ColorSpace::Linear => c,
+    // Every channel value of the file becomes its linear value through a table of all the
+    // values its depth has (256, or 65536 for 16 bits): the same numbers as the curve applied
+    // to each texel (`srgb_decode(v / max)`), computed once per value, not once per texel.
+    let table = |max: u32| -> Vec<f32> {
+        (0..=max)
+            .map(|v| {
+                let c = v as f32 / max as f32;
+                match space {
+                    ColorSpace::Srgb => srgb_decode(c),
+                    ColorSpace::Linear => c,
+                }
+            })
+            .collect()
     };
-    let texels = rgba
-        .pixels()
-        .map(|p| Vec4::new(decode(p[0]), decode(p[1]), decode(p[2]), p[3]))
-        .collect();
+    let texels = if image.color().bytes_per_pixel() / image.color().channel_count() > 1 {
+        linear_texels(image.to_rgba16().as_raw(), &table(65535))
+    } else {
+        linear_texels(image.to_rgba8().as_raw(), &table(255))
+    };
     Ok(Texture::from_linear(w, h, texels, has_alpha, name))
+}
+
+/// RGBA channel values (8- or 16-bit) as linear texels: RGB through `table` (indexed by the
+/// value), alpha value/max.
+fn linear_texels<T: Copy + Into<usize> + Sync>(raw: &[T], table: &[f32]) -> Vec<Vec4> {
+    let max = (table.len() - 1) as f32;
+    raw.par_chunks(4)
+        .map(|p| {
+            let [r, g, b, a] = [p[0], p[1], p[2], p[3]].map(Into::into);
+            Vec4::new(table[r], table[g], table[b], a as f32 / max)
+        })
+        .collect()
 }
 
 /// Textures read so far, by file and colour space: a file two materials name is read, decoded
 /// and mip-mapped once, and both share it.
-#[derive(Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct TextureCache {
     textures: HashMap<(PathBuf, ColorSpace), Arc<Texture>>,
 }
@@ -143,6 +166,11 @@ impl TextureCache {
         let t = Arc::new(decode_texture(&bytes, name, space, limits)?);
         self.textures.insert(key, t.clone());
         Ok(t)
+    }
+
+    /// Keep only the textures `keep` says to (by the texture).
+    pub fn retain(&mut self, mut keep: impl FnMut(&Texture) -> bool) {
+        self.textures.retain(|_, t| keep(t));
     }
 
     /// The number of distinct textures read.
