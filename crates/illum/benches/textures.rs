@@ -1,6 +1,7 @@
 //! Textures, in-process: reading Spot's 1024 × 1024 sRGB PNG (decode, sRGB to linear, all mip
-//! levels), the mip levels alone, and a million trilinear look-ups at scattered (u, v) and
-//! levels of detail. The renders of textured Spot at 1080p are `illum bench`'s
+//! levels), the mip levels alone, and a million trilinear look-ups, at scattered (u, v) and
+//! levels of detail (nearly every one a cache miss) and in rows (as a render reads them). The
+//! renders of textured Spot at 1080p are `illum bench`'s
 //! (benches/scenes/spot-*-1080p*.toml; BENCHMARKS.md, "Textures").
 //!
 //! `cargo bench -p illum --bench textures`
@@ -44,12 +45,23 @@ fn benches(c: &mut Criterion) {
     let probes: Vec<(Vec2, f32)> = (0..1_000_000)
         .map(|_| (Vec2::new(next(), next()), 6.0 * next()))
         .collect();
-    g.bench_function("1M trilinear look-ups", |b| {
-        b.iter(|| {
-            probes.iter().fold(Vec4::ZERO, |acc, &(uv, lod)| {
-                acc + map.sample(uv, lod, Filter::Trilinear, &mut |_| {})
-            })
+    let look_ups = |probes: &[(Vec2, f32)]| {
+        probes.iter().fold(Vec4::ZERO, |acc, &(uv, lod)| {
+            acc + map.sample(uv, lod, Filter::Trilinear, &mut |_| {})
         })
+    };
+    g.bench_function("1M trilinear look-ups, scattered", |b| {
+        b.iter(|| look_ups(black_box(&probes)))
+    });
+    // As a render reads them: row after row of a 1000 × 1000 sweep over the texture, λ = 0.5.
+    let rows: Vec<(Vec2, f32)> = (0..1_000_000)
+        .map(|i| {
+            let (x, y) = ((i % 1000) as f32, (i / 1000) as f32);
+            (Vec2::new((x + 0.5) / 1000.0, 1.0 - (y + 0.5) / 1000.0), 0.5)
+        })
+        .collect();
+    g.bench_function("1M trilinear look-ups, in rows", |b| {
+        b.iter(|| look_ups(black_box(&rows)))
     });
     g.finish();
 }
