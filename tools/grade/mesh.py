@@ -41,6 +41,10 @@ def parse_mtl(path):
                 cur[key] = float(rest[0])
             elif cur is not None and key == "illum":
                 cur[key] = int(rest[0])
+            elif cur is not None and key.lower() in ("map_ka", "map_kd", "map_ks", "map_ns",
+                                                     "map_d", "map_ke", "map_bump", "bump",
+                                                     "norm"):
+                cur.setdefault("maps", []).append(key)  # only noted: not rendered here
     return mats
 
 

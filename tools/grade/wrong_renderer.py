@@ -243,6 +243,11 @@ class Scene:
             self.material_list.append(material)
             return index[name]
 
+        # Texture maps are not written here: a scene with any is not this renderer's.
+        MAPS = ("map_ka", "map_kd", "map_ks", "map_ns", "map_d", "map_ke", "bump", "norm")
+        if sh.get("textures", "on") != "off" and any(
+                k in t for t in mats.values() for k in MAPS):
+            raise SceneError("texture maps are not supported")
         for name, t in mats.items():
             if "#" not in name:
                 add(name, Material(t, self.model))
@@ -268,6 +273,9 @@ class Scene:
                     raise SceneError(str(e))
                 if "material" in t:
                     fm = np.full(len(a), index[t["material"]], dtype=int)
+                elif sh.get("textures", "on") != "off" and any(
+                        m.get("maps") for m in mtl.values()):
+                    raise SceneError("texture maps (an MTL's) are not supported")
                 else:
                     ids = {}
                     for mname in sorted(set(m for m in tri_mat if m is not None and m in mtl)):
