@@ -894,3 +894,56 @@ async fn the_grade_endpoint_grades_an_upload_against_the_pages_state() {
     let (status, _, _) = send(&lab, post(&grade_path(&bad, "json"), vec![0u8; 4])).await;
     assert_eq!(status, StatusCode::BAD_REQUEST);
 }
+
+/// A scene with maps lists them for the page's Textures menu, and switching them off (or
+/// keeping one alone) changes the frame; the texture-free scenes list none.
+#[tokio::test]
+async fn textures_can_be_switched_off_and_shown_alone() {
+    let lab = lab();
+    let describe = |id: &'static str| {
+        let lab = lab.clone();
+        async move {
+            let uri = format!("/api/scene?id={id}");
+            let (status, _, bytes) = send(
+                &lab,
+                Request::get(uri.as_str()).body(Body::empty()).unwrap(),
+            )
+            .await;
+            assert_eq!(status, StatusCode::OK, "{id}");
+            serde_json::from_slice::<Json>(&bytes).unwrap()
+        }
+    };
+    let d = describe("scenes/textures-bump-normal.toml").await;
+    assert_eq!(d["maps"], json!(["bump", "norm"]));
+    assert_eq!(d["shading"]["textures"], json!("on"));
+    assert_eq!(d["shading"]["texture_filter"], json!("trilinear"));
+    assert_eq!(describe(PHONG_GRID).await["maps"], json!([]));
+    let frame_with = |textures: &str| {
+        let body = json!({"scene": "scenes/textures-bump-normal.toml",
+                          "image": {"width": 96, "height": 36},
+                          "shading": {"textures": textures}});
+        let lab = lab.clone();
+        async move { frame(&lab, &body).await.0 }
+    };
+    let (on, off, norm) = (
+        frame_with("on").await,
+        frame_with("off").await,
+        frame_with("norm").await,
+    );
+    assert!(on != off && norm != off && norm != on);
+    // Off is the scene with every map removed, byte for byte.
+    let body = json!({"scene": "scenes/textures-bump-normal.toml",
+                      "image": {"width": 96, "height": 36},
+                      "shading": {"textures": "off"}});
+    let mut plain = scene_of(&lab, &body).await;
+    for m in &mut plain.materials {
+        m.maps = None;
+    }
+    assert!(rgb_of(&off) == illum::render(&plain).to_rgb8(plain.image.encoding));
+    // A name that is not a map is refused with the scene format's own message.
+    let body =
+        json!({"scene": "scenes/textures-bump-normal.toml", "shading": {"textures": "map_xx"}});
+    let (status, _, bytes) = post_json(&lab, "/api/render", &body).await;
+    assert_eq!(status, StatusCode::BAD_REQUEST);
+    assert!(String::from_utf8_lossy(&bytes).contains("shading.textures"));
+}

@@ -598,3 +598,111 @@ fn a_mesh_cache_keeps_the_textures_so_a_scene_read_again_shares_them() {
     assert!(!Arc::ptr_eq(&texture(&a), &texture(&c)));
     assert_eq!(*texture(&a), *texture(&c));
 }
+
+#[test]
+fn sixteen_bit_textures_read_their_full_precision() {
+    // ramp16-4x2.png: texel (i, j) = (16384 i, 65535 j, 32768) of 65535, read linear.
+    let dir = root().join("scenes");
+    let film = render(&scene_in(
+        &dir,
+        &quad_scene(
+            r#"{ file = "textures/ramp16-4x2.png", colorspace = "linear" }"#,
+            "nearest",
+        ),
+    ));
+    for (x, y) in [(0u32, 0u32), (20, 40), (63, 63), (40, 10)] {
+        let (i, j) = ((4 * (2 * x + 1)) / 128, (2 * (2 * y + 1)) / 128);
+        let expect = Vec3A::new(16384.0 * i as f32, 65535.0 * j as f32, 32768.0) / 65535.0;
+        assert!(
+            (film.get(x, y) - expect).abs().max_element() < 1e-6,
+            "pixel ({x}, {y}): {} vs {expect}",
+            film.get(x, y)
+        );
+    }
+}
+
+#[test]
+fn under_gouraud_and_flat_the_texel_multiplies_the_interpolated_terms() {
+    // A quad facing the camera lit head-on by a directional light of 0.5 (N·L = 1 at every
+    // corner), Lambert with k_d = 1 and no ambient: each corner's term without O_s is 0.5, so
+    // the pixel is 0.5 · T_d, T_d its own texel, under flat and Gouraud alike; the same as
+    // per-pixel (Phong) shading, which evaluates 0.5 · O_d with O_d = T_d.
+    let dir = root().join("scenes");
+    let base = quad_scene(r#"{ file = "textures/ramp-5x3.png", colorspace = "linear" }"#, "nearest")
+        .replace("model = \"ambient\"\nambient = 1", "model = \"lambert\"\nambient = 0")
+        .replace(
+            "[material.t]\nka = 1\nkd = 0",
+            "[[light]]\nkind = \"directional\"\ndirection = [0, 0, -1]\nintensity = 0.5\n[material.t]\nka = 0\nkd = 1",
+        );
+    for interpolation in ["flat", "gouraud", "phong"] {
+        let text = base.replace(
+            "[shading]",
+            &format!("[shading]\ninterpolation = \"{interpolation}\""),
+        );
+        let film = render(&scene_in(&dir, &text));
+        for (x, y) in [(3u32, 3u32), (30, 30), (60, 50)] {
+            let (i, j) = ((5 * (2 * x + 1)) / 128, (3 * (2 * y + 1)) / 128);
+            let t = Vec3A::from_array(ramp(i, j).map(|b| b as f32 / 255.0));
+            assert!(
+                (film.get(x, y) - 0.5 * t).abs().max_element() < 1e-6,
+                "{interpolation}, pixel ({x}, {y}): {}",
+                film.get(x, y)
+            );
+        }
+    }
+}
+
+#[test]
+fn explain_and_the_passes_show_the_texels_that_made_the_pixel() {
+    let dir = root().join("scenes");
+    let scene = scene_in(
+        &dir,
+        &quad_scene(
+            r#"{ file = "textures/ramp-5x3.png", colorspace = "linear" }"#,
+            "bilinear",
+        ),
+    );
+    // Pixel (30, 30): u = 61/128, v = 1 − 61/128; texel position x = 5u − ½ = 1.883, y =
+    // 3(1 − v) − ½ = 0.930: texels (1, 0), (2, 0), (1, 1), (2, 1) with weights
+    // 0.117·0.070, 0.883·0.070, 0.117·0.930, 0.883·0.930.
+    let e = illum::explain::explain(&scene, 30, 30);
+    let t = e.samples[0].texture.as_ref().expect("the look-ups");
+    assert!((t.uv[0] - 61.0 / 128.0).abs() < 1e-6 && (t.uv[1] - 67.0 / 128.0).abs() < 1e-6);
+    let m = &t.maps[0];
+    assert_eq!((m.map, m.feeds), ("map_kd", "O_d"));
+    let texels: Vec<(u32, u32)> = m.texels.iter().map(|f| (f.x, f.y)).collect();
+    assert_eq!(texels, [(1, 0), (2, 0), (1, 1), (2, 1)]);
+    let (fx, fy) = (5.0 * 61.0 / 128.0 - 0.5, 3.0 * 61.0 / 128.0 - 0.5 - 0.0);
+    let (fx, fy) = (fx - 1.0, fy);
+    let weights = [
+        (1.0 - fx) * (1.0 - fy),
+        fx * (1.0 - fy),
+        (1.0 - fx) * fy,
+        fx * fy,
+    ];
+    for (f, w) in m.texels.iter().zip(weights) {
+        assert!((f.weight - w as f32).abs() < 1e-5, "{} vs {w}", f.weight);
+    }
+    // The filtered value is the weighted sum, and it is the O_d the equation used.
+    let sum: [f32; 3] = [0, 1, 2].map(|c| m.texels.iter().map(|f| f.weight * f.value[c]).sum());
+    let terms = e.samples[0].terms.as_ref().unwrap();
+    for c in 0..3 {
+        assert!((terms.o_d[c] - sum[c]).abs() < 1e-6);
+    }
+    // The passes: uv is (u, v) and albedo k_d O_d (k_d = 0 here, so 0; ambient = O_d).
+    use illum::teach::passes::{render_passes, Pass};
+    let p = render_passes(
+        &scene,
+        &[Pass::Uv, Pass::Albedo, Pass::Ambient],
+        &illum::RenderOptions::default(),
+    )
+    .unwrap();
+    let uv = p.passes[0].1.get(30, 30);
+    assert!(
+        (uv.x - 61.0 / 128.0).abs() < 1e-6 && (uv.y - 67.0 / 128.0).abs() < 1e-6,
+        "{uv}"
+    );
+    assert_eq!(p.passes[1].1.get(30, 30), Vec3A::ZERO);
+    let ambient = p.passes[2].1.get(30, 30);
+    assert!((ambient - Vec3A::from_array(sum)).abs().max_element() < 1e-6);
+}
