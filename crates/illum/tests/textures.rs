@@ -686,8 +686,8 @@ fn explain_and_the_passes_show_the_texels_that_made_the_pixel() {
     // The filtered value is the weighted sum, and it is the O_d the equation used.
     let sum: [f32; 3] = [0, 1, 2].map(|c| m.texels.iter().map(|f| f.weight * f.value[c]).sum());
     let terms = e.samples[0].terms.as_ref().unwrap();
-    for c in 0..3 {
-        assert!((terms.o_d[c] - sum[c]).abs() < 1e-6);
+    for (o_d, s) in terms.o_d.iter().zip(sum) {
+        assert!((o_d - s).abs() < 1e-6, "{o_d} vs {s}");
     }
     // The passes: uv is (u, v) and albedo k_d O_d (k_d = 0 here, so 0; ambient = O_d).
     use illum::teach::passes::{render_passes, Pass};
