@@ -2,7 +2,7 @@
 # Bounded fuzzing: each cargo-fuzz target of fuzz/ (scene, mtl, obj, shade, lab_request) for FUZZ_SECONDS
 # (default 30) from a corpus seeded by fuzz/seed-corpus.sh. Needs a nightly toolchain and
 # cargo-fuzz: without nightly it prints a notice and exits 0; with nightly but no cargo-fuzz it
-# installs it (`cargo install cargo-fuzz --locked`, about 2 minutes on 2 cores) unless
+# installs it (`cargo install cargo-fuzz --locked --debug`, under a minute on 2 cores) unless
 # FUZZ_INSTALL=0, in which case it skips with a notice.
 #
 # A crash fails the check; libFuzzer's reproducer is left in fuzz/artifacts/<target>/. Turn it
@@ -26,8 +26,10 @@ if ! cargo +nightly fuzz --version >/dev/null 2>&1; then
     echo "fuzz: cargo-fuzz is not installed and FUZZ_INSTALL=0; skipping the fuzz targets"
     exit 0
   fi
-  echo "fuzz: installing cargo-fuzz (cargo install cargo-fuzz --locked)"
-  if ! cargo install cargo-fuzz --locked; then
+  # A debug build: cargo-fuzz only runs cargo, and its release build took two of CI's
+  # minutes on every clean machine.
+  echo "fuzz: installing cargo-fuzz (cargo install cargo-fuzz --locked --debug)"
+  if ! cargo install cargo-fuzz --locked --debug; then
     echo "fuzz: cargo-fuzz could not be installed; skipping the fuzz targets"
     exit 0
   fi
