@@ -274,6 +274,38 @@ test("another scene loads from the picker", async () => {
   await idle();
 });
 
+test("a textured scene gets the Textures menu: on, off and one map alone change the picture", async () => {
+  const checksum = () => page.evaluate(() => {
+    const c = document.getElementById("image");
+    const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+    let s = 0;
+    for (let i = 0; i < d.length; i += 4) s = (s * 31 + d[i] * 3 + d[i + 1] * 5 + d[i + 2] * 7) % 1000000007;
+    return s;
+  });
+  assert.equal(await page.locator("#textures-row").isVisible(), false, "the Phong grid has no maps");
+  await page.locator("#scene").selectOption("scenes/textures-bump-normal.toml");
+  await page.waitForFunction(() => window.illumLab.state.id === "scenes/textures-bump-normal.toml");
+  await idle();
+  assert.equal(await page.locator("#textures-row").isVisible(), true);
+  const options = await page.locator("#textures option").evaluateAll((os) => os.map((o) => o.value));
+  assert.deepEqual(options, ["on", "off", "bump", "norm"]);
+  const on = await checksum();
+  await page.locator("#textures").selectOption("off");
+  await idle();
+  const off = await checksum();
+  await page.locator("#textures").selectOption("norm");
+  await idle();
+  const norm = await checksum();
+  assert.notEqual(on, off);
+  assert.notEqual(norm, off);
+  assert.notEqual(norm, on);
+  assert.equal(await page.locator("#error").textContent(), "");
+  await page.screenshot({ path: path.join(shots, "07-textures-norm-alone.png") });
+  await page.locator("#scene").selectOption("figure:phong-grid");
+  await page.waitForFunction(() => window.illumLab.state.id === "figure:phong-grid");
+  await idle();
+});
+
 test("an uploaded image is graded: the picture itself matches, upside down it does not", async () => {
   // The canvas's own pixels as a PNG, and the same flipped: a student's two submissions.
   const pngOf = (flip) => page.evaluate(async (flip) => {
@@ -297,7 +329,7 @@ test("an uploaded image is graded: the picture itself matches, upside down it do
   const report = await upload(await pngOf(true));
   assert.match(report, /^does not match/);
   assert.match(report, /1\. image-flipped-y/);
-  await page.locator("#compare").screenshot({ path: path.join(shots, "07-compare.png") });
+  await page.locator("#compare").screenshot({ path: path.join(shots, "08-compare.png") });
 });
 
 test("latency: a 512×512 frame of the Phong grid, request to pixels in the canvas", async () => {
