@@ -70,10 +70,9 @@ def _norm(v):
     return [x / n for x in v]
 
 
-def load_scene(path):
-    """The subset of illum's scene format this benchmark draws, with illum's defaults."""
-    with open(path, "rb") as f:
-        s = tomllib.load(f)
+def load_view(s):
+    """Image size, background, encoding and perspective camera of scene dict `s`, with
+    illum's defaults (refusing samples > 1, other encodings and projections)."""
     img = s.get("image", {})
     if img.get("samples", 1) != 1:
         raise SceneError("image.samples != 1 is not supported")
@@ -83,17 +82,20 @@ def load_scene(path):
     cam = s.get("camera", {})
     if cam.get("projection", "perspective") != "perspective":
         raise SceneError("only perspective cameras are supported")
-    sh = s.get("shading", {})
-    if sh.get("model", "phong") != "phong":
-        raise SceneError("only shading.model = phong is supported")
-    if sh.get("interpolation", "phong") != "phong":
-        raise SceneError("only shading.interpolation = phong is supported")
-    if sh.get("viewer", "local") != "local" or sh.get("specular_weight", "constant") != "constant":
-        raise SceneError("only viewer = local, specular_weight = constant are supported")
-    if sh.get("shadows", False):
-        raise SceneError("shadows are not supported")
-    if "depth_cue" in s or "fog" in s:
-        raise SceneError("depth cue / fog are not supported")
+    return {
+        "width": int(img.get("width", 512)),
+        "height": int(img.get("height", 512)),
+        "background": _col(img.get("background"), 0.0),
+        "encoding": enc,
+        "eye": [float(x) for x in cam.get("eye", [0, 0, 5])],
+        "look_at": [float(x) for x in cam.get("look_at", [0, 0, 0])],
+        "up": [float(x) for x in cam.get("up", [0, 1, 0])],
+        "fov_y": float(cam.get("fov_y", 45)),
+    }
+
+
+def load_lights(s):
+    """Scene dict `s`'s lights: directional / point, no attenuation, no light ambient, <= 8."""
     lights = []
     for L in s.get("light", []):
         kind = L["kind"]
@@ -114,6 +116,26 @@ def load_scene(path):
         })
     if len(lights) > 8:
         raise SceneError("at most 8 lights")
+    return lights
+
+
+def load_scene(path):
+    """The subset of illum's scene format this benchmark draws, with illum's defaults."""
+    with open(path, "rb") as f:
+        s = tomllib.load(f)
+    view = load_view(s)
+    sh = s.get("shading", {})
+    if sh.get("model", "phong") != "phong":
+        raise SceneError("only shading.model = phong is supported")
+    if sh.get("interpolation", "phong") != "phong":
+        raise SceneError("only shading.interpolation = phong is supported")
+    if sh.get("viewer", "local") != "local" or sh.get("specular_weight", "constant") != "constant":
+        raise SceneError("only viewer = local, specular_weight = constant are supported")
+    if sh.get("shadows", False):
+        raise SceneError("shadows are not supported")
+    if "depth_cue" in s or "fog" in s:
+        raise SceneError("depth cue / fog are not supported")
+    lights = load_lights(s)
     objs = s.get("object", [])
     if len(objs) != 1 or objs[0].get("kind") != "mesh":
         raise SceneError("exactly one mesh object is supported")
@@ -127,15 +149,7 @@ def load_scene(path):
     od, os_ = _col(m.get("color"), 1.0), _col(m.get("specular_color"), 1.0)
     ka, kd, ks = _col(m.get("ka"), 0.2), _col(m.get("kd"), 0.8), _col(m.get("ks"), 0.0)
     ia = _col(sh.get("ambient"), 1.0)
-    return {
-        "width": int(img.get("width", 512)),
-        "height": int(img.get("height", 512)),
-        "background": _col(img.get("background"), 0.0),
-        "encoding": enc,
-        "eye": [float(x) for x in cam.get("eye", [0, 0, 5])],
-        "look_at": [float(x) for x in cam.get("look_at", [0, 0, 0])],
-        "up": [float(x) for x in cam.get("up", [0, 1, 0])],
-        "fov_y": float(cam.get("fov_y", 45)),
+    return dict(view, **{
         "lights": lights,
         "ambient": [ka[i] * ia[i] * od[i] for i in range(3)],   # ka Ia Od
         "diffuse": [kd[i] * od[i] for i in range(3)],           # kd Od
@@ -143,7 +157,7 @@ def load_scene(path):
         "n": float(m.get("n", m.get("Ns", 0.0))),
         "mesh": os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(path)),
                                               obj["path"])),
-    }
+    })
 
 
 # ---------------------------------------------------------------------------- mesh
@@ -340,10 +354,10 @@ void main() {
 }
 """
 
-def fragment_shader(lights, zero_normals):
-    """GLSL 3.30 fragment shader for these lights: the light count and kinds are compiled
-    in (the loop unrolled, as an application that knows its lights would write it; with a
-    uniform loop count llvmpipe was ~1.4x slower here); colours and vectors are uniforms."""
+def glsl_light_terms(lights, specular, kd="u_kd"):
+    """The GLSL of the unrolled light loop (count and kinds compiled in): per light, L and
+    ndl = N.L, then where ndl > 0 the `specular` lines (setting float S from N, L, V, ndl)
+    and I += Id kd ndl + Is u_ks S."""
     terms = []
     for i, L in enumerate(lights):
         lvec = ("u_vec[%d]" % i if L["kind"] == "directional"
@@ -352,18 +366,41 @@ def fragment_shader(lights, zero_normals):
         vec3 L = %s;
         float ndl = dot(N, L);
         if (ndl > 0.0) {
-            vec3 R = 2.0 * N * ndl - L;
-            float S = u_n == 0.0 ? 1.0 : pow(max(dot(R, V), 0.0), u_n);
-            I += u_idiff[%d] * u_kd * ndl + u_ispec[%d] * u_ks * S;
+%s            I += u_idiff[%d] * %s * ndl + u_ispec[%d] * u_ks * S;
         }
     }
-""" % (lvec, i, i))
-    if zero_normals:   # illum: a zero vertex normal falls back to the face normal
-        normal = ("    vec3 fn = normalize(cross(dFdx(v_pos), dFdy(v_pos)));\n"
-                  "    float l = length(v_nrm);\n"
-                  "    vec3 N = l > 0.0 ? v_nrm / l : fn;\n")
-    else:
-        normal = "    vec3 N = normalize(v_nrm);\n"
+""" % (lvec, specular, i, kd, i))
+    return "".join(terms)
+
+
+def glsl_normal(zero_normals):
+    """GLSL setting vec3 N, the normalized interpolated normal; with zero_normals, the face
+    normal where it is zero (illum: a zero vertex normal falls back to the face normal)."""
+    if zero_normals:
+        return ("    vec3 fn = normalize(cross(dFdx(v_pos), dFdy(v_pos)));\n"
+                "    float l = length(v_nrm);\n"
+                "    vec3 N = l > 0.0 ? v_nrm / l : fn;\n")
+    return "    vec3 N = normalize(v_nrm);\n"
+
+
+# The end of both fragment shaders: clamp, the sRGB curve for encoding = "srgb", RGBA out.
+GLSL_OUT = """    I = clamp(I, 0.0, 1.0);
+    if (u_srgb) {
+        I = mix(12.92 * I, 1.055 * pow(I, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, I));
+    }
+    o_color = vec4(I, 1.0);
+}
+"""
+
+
+def fragment_shader(lights, zero_normals):
+    """GLSL 3.30 fragment shader for these lights: the light count and kinds are compiled
+    in (the loop unrolled, as an application that knows its lights would write it; with a
+    uniform loop count llvmpipe was ~1.4x slower here); colours and vectors are uniforms."""
+    normal = glsl_normal(zero_normals)
+    terms = glsl_light_terms(lights, (
+        "            vec3 R = 2.0 * N * ndl - L;\n"
+        "            float S = u_n == 0.0 ? 1.0 : pow(max(dot(R, V), 0.0), u_n);\n"))
     return """#version 330 core
 in vec3 v_pos;
 in vec3 v_nrm;
@@ -381,13 +418,7 @@ void main() {
 %s    if (!gl_FrontFacing) N = -N;                   // illum shades the side the ray sees
     vec3 V = normalize(u_eye - v_pos);             // local viewer
     vec3 I = u_ambient;
-%s    I = clamp(I, 0.0, 1.0);
-    if (u_srgb) {
-        I = mix(12.92 * I, 1.055 * pow(I, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, I));
-    }
-    o_color = vec4(I, 1.0);
-}
-""" % (normal, "".join(terms))
+%s""" % (normal, terms) + GLSL_OUT
 
 
 def _sub(a, b):
@@ -456,23 +487,13 @@ def thread_cpu_s():
     return out
 
 
-def run_child(args):
-    """One process: set up, draw, time, read back, optionally write the PNG; returns dict."""
-    t_start = time.perf_counter()
-    os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
-    import OpenGL
-    OpenGL.ERROR_CHECKING = False          # keep PyOpenGL's per-call glGetError out of timings
+def gl_context(compat_fallback=True):
+    """An OSMesa 3.3 core context (with compat_fallback, else a compatibility one), made
+    current on a 16x16 dummy window-system buffer: frames go to an FBO (gl_target), so
+    glFinish does not also copy each frame into the OSMesa user buffer.
+    -> (ctx, dummy, info); keep `dummy` alive while the context is current."""
     import numpy as np
     from OpenGL import GL, osmesa
-    t_import = time.perf_counter()
-
-    sc = load_scene(args.scene)
-    pos, nrm, tris, tri_n = load_obj(sc["mesh"])
-    t_parse = time.perf_counter()
-    verts, idx = build_buffers(pos, nrm, tris, tri_n)
-    t_normals = time.perf_counter()
-    W, H = sc["width"], sc["height"]
-
     attribs = np.array([osmesa.OSMESA_FORMAT, osmesa.OSMESA_RGBA,
                         osmesa.OSMESA_DEPTH_BITS, 24,
                         osmesa.OSMESA_PROFILE, osmesa.OSMESA_CORE_PROFILE,
@@ -480,13 +501,12 @@ def run_child(args):
                         osmesa.OSMESA_CONTEXT_MINOR_VERSION, 3, 0], dtype=np.int32)
     ctx = osmesa.OSMesaCreateContextAttribs(attribs, None)
     profile = "3.3 core (OSMesaCreateContextAttribs)"
-    if not ctx:
+    if not ctx and compat_fallback:
         ctx = osmesa.OSMesaCreateContextExt(osmesa.OSMESA_RGBA, 24, 0, 0, None)
         profile = "compatibility (OSMesaCreateContextExt)"
     if not ctx:
-        raise RuntimeError("OSMesa context creation failed")
-    # The window-system buffer is only a small dummy: frames go to an FBO, so glFinish does
-    # not also copy the frame into the OSMesa user buffer.
+        raise RuntimeError("OSMesa context creation failed" if compat_fallback
+                           else "OSMesa 3.3 core context creation failed")
     dummy = np.zeros((16, 16, 4), dtype=np.uint8)
     if not osmesa.OSMesaMakeCurrent(ctx, dummy, GL.GL_UNSIGNED_BYTE, 16, 16):
         raise RuntimeError("OSMesaMakeCurrent failed")
@@ -497,12 +517,13 @@ def run_child(args):
             GL.glGetString(GL.GL_SHADING_LANGUAGE_VERSION).decode(),
         "context": profile,
     }
-    zero_normals = bool((np.abs(verts[:, 3:]).sum(axis=1) == 0).any())
-    vs, fs = VS, fragment_shader(sc["lights"], zero_normals)
-    if "core" not in profile:
-        vs = vs.replace("#version 330 core", "#version 130").replace(
-            "layout(location = 0) in", "in").replace("layout(location = 1) in", "in")
-        fs = fs.replace("#version 330 core", "#version 130")
+    return ctx, dummy, info
+
+
+def gl_program(vs, fs, attrib_names=()):
+    """Compile, link and use a vertex + fragment shader program; attrib_names[i] is bound to
+    location i before linking (for GLSL without layout qualifiers)."""
+    from OpenGL import GL
 
     def shader(kind, src):
         s = GL.glCreateShader(kind)
@@ -514,27 +535,39 @@ def run_child(args):
     prog = GL.glCreateProgram()
     GL.glAttachShader(prog, shader(GL.GL_VERTEX_SHADER, vs))
     GL.glAttachShader(prog, shader(GL.GL_FRAGMENT_SHADER, fs))
-    GL.glBindAttribLocation(prog, 0, "a_pos")
-    GL.glBindAttribLocation(prog, 1, "a_nrm")
+    for i, name in enumerate(attrib_names):
+        GL.glBindAttribLocation(prog, i, name)
     GL.glLinkProgram(prog)
     if not GL.glGetProgramiv(prog, GL.GL_LINK_STATUS):
         raise RuntimeError(GL.glGetProgramInfoLog(prog).decode())
     GL.glUseProgram(prog)
+    return prog
 
-    mvp, near, far = view_proj(sc, verts)
+
+def set_uniforms(prog, sc, mvp, mat):
+    """The shaders' common uniforms: u_mvp, u_eye, u_srgb and the lights from scene `sc`;
+    u_ambient, u_kd, u_ks, u_n from mat["ambient"], ["diffuse"], ["specular"], ["n"].
+    -> U(name), the uniform location lookup."""
+    from OpenGL import GL
     U = lambda name: GL.glGetUniformLocation(prog, name)  # noqa: E731
     GL.glUniformMatrix4fv(U("u_mvp"), 1, GL.GL_TRUE, mvp)
     GL.glUniform3f(U("u_eye"), *sc["eye"])
-    GL.glUniform3f(U("u_ambient"), *sc["ambient"])
-    GL.glUniform3f(U("u_kd"), *sc["diffuse"])
-    GL.glUniform3f(U("u_ks"), *sc["specular"])
-    GL.glUniform1f(U("u_n"), sc["n"])
+    GL.glUniform3f(U("u_ambient"), *mat["ambient"])
+    GL.glUniform3f(U("u_kd"), *mat["diffuse"])
+    GL.glUniform3f(U("u_ks"), *mat["specular"])
+    GL.glUniform1f(U("u_n"), mat["n"])
     GL.glUniform1i(U("u_srgb"), 1 if sc["encoding"] == "srgb" else 0)
     for i, L in enumerate(sc["lights"]):
         GL.glUniform3f(U("u_vec[%d]" % i), *L["vec"])
         GL.glUniform3f(U("u_idiff[%d]" % i), *L["diffuse"])
         GL.glUniform3f(U("u_ispec[%d]" % i), *L["specular"])
+    return U
 
+
+def gl_target(W, H, background):
+    """Bind a W x H RGBA8 + depth24 FBO; depth test LESS, no culling, clear colour
+    `background` (clamped to 1)."""
+    from OpenGL import GL
     fbo = GL.glGenFramebuffers(1)
     GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
     rb_c, rb_d = GL.glGenRenderbuffers(2)
@@ -552,9 +585,15 @@ def run_child(args):
     GL.glEnable(GL.GL_DEPTH_TEST)
     GL.glDepthFunc(GL.GL_LESS)
     GL.glDisable(GL.GL_CULL_FACE)
-    bg = sc["background"]
+    bg = background
     GL.glClearColor(min(bg[0], 1), min(bg[1], 1), min(bg[2], 1), 1.0)
 
+
+def gl_mesh(verts, idx, layout):
+    """Upload interleaved float32 rows `verts` as one VBO and uint32 `idx` as the index
+    buffer of a bound VAO; layout: (location, floats, byte offset) per attribute.  Then
+    glFinish and raise on any GL error of the setup so far."""
+    from OpenGL import GL
     vao = GL.glGenVertexArrays(1)
     GL.glBindVertexArray(vao)
     vbo, ibo = GL.glGenBuffers(2)
@@ -562,17 +601,23 @@ def run_child(args):
     GL.glBufferData(GL.GL_ARRAY_BUFFER, verts.nbytes, verts, GL.GL_STATIC_DRAW)
     GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, ibo)
     GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, idx.nbytes, idx, GL.GL_STATIC_DRAW)
-    GL.glEnableVertexAttribArray(0)
-    GL.glVertexAttribPointer(0, 3, GL.GL_FLOAT, GL.GL_FALSE, 24, GL.GLvoidp(0))
-    GL.glEnableVertexAttribArray(1)
-    GL.glVertexAttribPointer(1, 3, GL.GL_FLOAT, GL.GL_FALSE, 24, GL.GLvoidp(12))
+    stride = int(verts.shape[1]) * verts.itemsize
+    for loc, n, off in layout:
+        GL.glEnableVertexAttribArray(loc)
+        GL.glVertexAttribPointer(loc, n, GL.GL_FLOAT, GL.GL_FALSE, stride, GL.GLvoidp(off))
     GL.glFinish()
     err = GL.glGetError()
     if err != GL.GL_NO_ERROR:
         raise RuntimeError("GL error 0x%04x during setup" % err)
-    t_setup = time.perf_counter()
 
-    count = int(idx.size)
+
+def run_frames(W, H, count, frames):
+    """Draw `count` indices (glClear + glDrawElements + glFinish) and read the W x H RGBA8
+    frame back.  frames == 1: once.  Otherwise 2 warm-ups, then `frames` interleaved
+    measurements of the draw, the readback alone and draw + readback, with the CPU time
+    per frame of each thread.  -> (pixels, {timing keys}; empty for frames == 1)."""
+    import numpy as np
+    from OpenGL import GL
     pixels = np.empty((H, W, 4), dtype=np.uint8)
     null = GL.GLvoidp(0)
 
@@ -584,52 +629,96 @@ def run_child(args):
     def readback():
         GL.glReadPixels(0, 0, W, H, GL.GL_RGBA, GL.GL_UNSIGNED_BYTE, pixels)
 
-    res = {"info": info, "near": near, "far": far, "triangles": len(tris),
-           "vertices": int(verts.shape[0]), "LP_NUM_THREADS": os.environ.get("LP_NUM_THREADS")}
-    if args.frames == 1:
+    res = {}
+    if frames == 1:
         draw()
         readback()
-        t_frame = time.perf_counter()
-    else:
-        for _ in range(2):
-            draw()
-            readback()
-        d, dr, rb = [], [], []
-        cpu0, w0 = thread_cpu_s(), time.perf_counter()
-        for _ in range(args.frames):   # interleave the measurements
-            t0 = time.perf_counter()
-            draw()
-            t1 = time.perf_counter()
-            readback()                 # the readback alone, of the finished frame
-            t2 = time.perf_counter()
-            d.append(t1 - t0)
-            rb.append(t2 - t1)
-            t0 = time.perf_counter()
-            draw()
-            readback()
-            dr.append(time.perf_counter() - t0)
-        cpu1, w1 = thread_cpu_s(), time.perf_counter()
-        # CPU time per drawn frame of each thread: the main thread ("python3") runs Mesa's
-        # vertex shading, clipping, triangle setup and binning; "llvmpipe-N" rasterize + shade.
-        nf = 2 * args.frames
-        res["cpu_ms_per_frame_by_thread"] = {
-            k: round(1e3 * (cpu1.get(k, 0.0) - cpu0.get(k, 0.0)) / nf, 1) for k in cpu1}
-        res["wall_ms_per_frame_in_loop"] = round(1e3 * (w1 - w0) / nf, 1)
-        for k, v in (("draw", d), ("draw_readback", dr), ("readback", rb)):
-            v.sort()
-            res[k + "_s"] = v[len(v) // 2]
-            res[k + "_all_s"] = v
-        t_frame = time.perf_counter()
+        return pixels, res
+    for _ in range(2):
+        draw()
+        readback()
+    d, dr, rb = [], [], []
+    cpu0, w0 = thread_cpu_s(), time.perf_counter()
+    for _ in range(frames):   # interleave the measurements
+        t0 = time.perf_counter()
+        draw()
+        t1 = time.perf_counter()
+        readback()                 # the readback alone, of the finished frame
+        t2 = time.perf_counter()
+        d.append(t1 - t0)
+        rb.append(t2 - t1)
+        t0 = time.perf_counter()
+        draw()
+        readback()
+        dr.append(time.perf_counter() - t0)
+    cpu1, w1 = thread_cpu_s(), time.perf_counter()
+    # CPU time per drawn frame of each thread: the main thread ("python3") runs Mesa's
+    # vertex shading, clipping, triangle setup and binning; "llvmpipe-N" rasterize + shade.
+    nf = 2 * frames
+    res["cpu_ms_per_frame_by_thread"] = {
+        k: round(1e3 * (cpu1.get(k, 0.0) - cpu0.get(k, 0.0)) / nf, 1) for k in cpu1}
+    res["wall_ms_per_frame_in_loop"] = round(1e3 * (w1 - w0) / nf, 1)
+    for k, v in (("draw", d), ("draw_readback", dr), ("readback", rb)):
+        v.sort()
+        res[k + "_s"] = v[len(v) // 2]
+        res[k + "_all_s"] = v
+    return pixels, res
+
+
+def write_frame(path, pixels, W, H, srgb):
+    """Write the RGBA8 frame read back from GL (rows bottom first) as an RGB PNG."""
+    import numpy as np
+    rgb = np.ascontiguousarray(pixels[::-1, :, :3])   # GL rows are bottom first
+    write_png(path, rgb.tobytes(), W, H, srgb=srgb)
+
+
+def run_child(args):
+    """One process: set up, draw, time, read back, optionally write the PNG; returns dict."""
+    t_start = time.perf_counter()
+    os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+    import OpenGL
+    OpenGL.ERROR_CHECKING = False          # keep PyOpenGL's per-call glGetError out of timings
+    import numpy as np
+    from OpenGL import osmesa
+    t_import = time.perf_counter()
+
+    sc = load_scene(args.scene)
+    pos, nrm, tris, tri_n = load_obj(sc["mesh"])
+    t_parse = time.perf_counter()
+    verts, idx = build_buffers(pos, nrm, tris, tri_n)
+    t_normals = time.perf_counter()
+    W, H = sc["width"], sc["height"]
+
+    ctx, dummy, info = gl_context()
+    profile = info["context"]
+    zero_normals = bool((np.abs(verts[:, 3:]).sum(axis=1) == 0).any())
+    vs, fs = VS, fragment_shader(sc["lights"], zero_normals)
+    if "core" not in profile:
+        vs = vs.replace("#version 330 core", "#version 130").replace(
+            "layout(location = 0) in", "in").replace("layout(location = 1) in", "in")
+        fs = fs.replace("#version 330 core", "#version 130")
+    prog = gl_program(vs, fs, ("a_pos", "a_nrm"))
+    mvp, near, far = view_proj(sc, verts)
+    set_uniforms(prog, sc, mvp, sc)
+    gl_target(W, H, sc["background"])
+    gl_mesh(verts, idx, ((0, 3, 0), (1, 3, 12)))
+    t_setup = time.perf_counter()
+
+    res = {"info": info, "near": near, "far": far, "triangles": len(tris),
+           "vertices": int(verts.shape[0]), "LP_NUM_THREADS": os.environ.get("LP_NUM_THREADS")}
+    pixels, timings = run_frames(W, H, int(idx.size), args.frames)
+    res.update(timings)
+    t_frame = time.perf_counter()
     res["threads_in_process"] = llvmpipe_thread_names()
     if args.output:
-        rgb = np.ascontiguousarray(pixels[::-1, :, :3])   # GL rows are bottom first
-        write_png(args.output, rgb.tobytes(), W, H, srgb=sc["encoding"] == "srgb")
+        write_frame(args.output, pixels, W, H, sc["encoding"] == "srgb")
     t_end = time.perf_counter()
     res["stages_s"] = {"imports": t_import - t_start, "obj_parse": t_parse - t_import,
                        "normals": t_normals - t_parse, "context_shaders_upload":
                        t_setup - t_normals, "frames": t_frame - t_setup,
                        "png": t_end - t_frame, "in_python_total": t_end - t_start}
     osmesa.OSMesaDestroyContext(ctx)
+    del dummy
     return res
 
 
@@ -670,11 +759,14 @@ def wait_for_quiet():
             return idle
 
 
-def _spawn(scene, threads, frames, output=None):
+def spawn_child(script, scene, threads, frames, output=None, child_args=()):
+    """Run `script --child scene --frames N [child_args] [-o output]` with LP_NUM_THREADS =
+    threads (after wait_for_quiet) -> (its JSON result, wall seconds of the process)."""
     idle = wait_for_quiet()
     if idle is not None:
         sys.stderr.write("[idle %.0f%%] " % (100 * idle))
-    cmd = [sys.executable, HERE, "--child", scene, "--frames", str(frames)]
+    cmd = [sys.executable, script, "--child", scene, "--frames", str(frames)]
+    cmd += list(child_args)
     if output:
         cmd += ["-o", output]
     t0 = time.perf_counter()
@@ -685,23 +777,24 @@ def _spawn(scene, threads, frames, output=None):
     return json.loads(p.stdout.strip().splitlines()[-1]), wall
 
 
-def measure(scene_toml_path, runs=11, threads=2, wall_runs=5, output=None):
-    """Medians, in seconds, for one llvmpipe thread count:
-    {"draw_s", "draw_readback_s", "whole_process_s", "threads", "renderer", "version", ...}.
-    Spawns one child for the frame timings and `wall_runs` one-frame children for the
-    whole-process time (the last one writes `output` when given)."""
+def measure_script(script, tmp_tag, scene_toml_path, runs, threads, wall_runs, output,
+                   child_args=(), extra_keys=()):
+    """measure() for any script with this one's --child protocol: one child for the frame
+    timings, `wall_runs` one-frame children for the whole-process time (the last writes
+    `output` when given, the others /tmp/<tmp_tag>-<pid>-<threads>.png, removed);
+    extra_keys: more keys copied from the timing child's result."""
     scene = os.path.abspath(scene_toml_path)
-    r, _ = _spawn(scene, threads, runs)
+    r, _ = spawn_child(script, scene, threads, runs, None, child_args)
     walls, last = [], None
     for i in range(wall_runs):
         out = output if (output and i == wall_runs - 1) else (
-            "/tmp/llvmpipe-bunny-%d-%d.png" % (os.getpid(), threads))
-        last, w = _spawn(scene, threads, 1, out)
+            "/tmp/%s-%d-%d.png" % (tmp_tag, os.getpid(), threads))
+        last, w = spawn_child(script, scene, threads, 1, out, child_args)
         walls.append(w)
         if out != output:
             os.unlink(out)
     walls.sort()
-    return {
+    res = {
         "threads": threads,
         "draw_s": r["draw_s"],
         "draw_readback_s": r["draw_readback_s"],
@@ -719,8 +812,43 @@ def measure(scene_toml_path, runs=11, threads=2, wall_runs=5, output=None):
         "process_threads": r["threads_in_process"],
         "cpu_ms_per_frame_by_thread": r["cpu_ms_per_frame_by_thread"],
         "one_frame_stages_s": last["stages_s"] if last else None,
-        "runs": runs,
     }
+    for k in extra_keys:
+        res[k] = r[k]
+    res["runs"] = runs
+    return res
+
+
+def measure(scene_toml_path, runs=11, threads=2, wall_runs=5, output=None):
+    """Medians, in seconds, for one llvmpipe thread count:
+    {"draw_s", "draw_readback_s", "whole_process_s", "threads", "renderer", "version", ...}.
+    Spawns one child for the frame timings and `wall_runs` one-frame children for the
+    whole-process time (the last one writes `output` when given)."""
+    return measure_script(HERE, "llvmpipe-bunny", scene_toml_path, runs, threads, wall_runs,
+                          output)
+
+
+def print_rows(rows, output):
+    """The text report's table of medians, CPU per thread, one-frame stages and PNG path."""
+    print("medians (min in brackets)")
+    print("| LP_NUM_THREADS | draw | draw + readback | readback alone "
+          "| whole process (1 frame + PNG) | llvmpipe threads seen |")
+    print("|---|---|---|---|---|---|")
+    for r in rows:
+        lp = sum(1 for n in r["process_threads"] if n.startswith("llvmpipe"))
+        print("| %d | %.1f (%.1f) ms | %.1f (%.1f) ms | %.1f ms | %.0f (%.0f) ms | %d |"
+              % (r["threads"], 1e3 * r["draw_s"], 1e3 * r["draw_min_s"],
+                 1e3 * r["draw_readback_s"], 1e3 * r["draw_readback_min_s"],
+                 1e3 * r["readback_s"], 1e3 * r["whole_process_s"],
+                 1e3 * r["whole_process_min_s"], lp))
+    for r in rows:
+        print("LP_NUM_THREADS=%d: CPU ms per frame by thread %s"
+              % (r["threads"], r["cpu_ms_per_frame_by_thread"]))
+    st = rows[-1]["one_frame_stages_s"]
+    if st:
+        print("one-frame process stages (ms): " +
+              ", ".join("%s %.0f" % (k, 1e3 * v) for k, v in st.items()))
+    print("PNG: %s" % output)
 
 
 def main(argv=None):
@@ -757,25 +885,7 @@ def main(argv=None):
     print("%s | %s | %s" % (r0["renderer"], r0["version"], r0["context"]))
     print("scene %s, %d timed frames, whole process median of %d"
           % (args.scene, args.runs, args.wall_runs))
-    print("medians (min in brackets)")
-    print("| LP_NUM_THREADS | draw | draw + readback | readback alone "
-          "| whole process (1 frame + PNG) | llvmpipe threads seen |")
-    print("|---|---|---|---|---|---|")
-    for r in rows:
-        lp = sum(1 for n in r["process_threads"] if n.startswith("llvmpipe"))
-        print("| %d | %.1f (%.1f) ms | %.1f (%.1f) ms | %.1f ms | %.0f (%.0f) ms | %d |"
-              % (r["threads"], 1e3 * r["draw_s"], 1e3 * r["draw_min_s"],
-                 1e3 * r["draw_readback_s"], 1e3 * r["draw_readback_min_s"],
-                 1e3 * r["readback_s"], 1e3 * r["whole_process_s"],
-                 1e3 * r["whole_process_min_s"], lp))
-    for r in rows:
-        print("LP_NUM_THREADS=%d: CPU ms per frame by thread %s"
-              % (r["threads"], r["cpu_ms_per_frame_by_thread"]))
-    st = rows[-1]["one_frame_stages_s"]
-    if st:
-        print("one-frame process stages (ms): " +
-              ", ".join("%s %.0f" % (k, 1e3 * v) for k, v in st.items()))
-    print("PNG: %s" % args.output)
+    print_rows(rows, args.output)
     if cmp_:
         print("vs %s: %.4f of all pixels within %d/255 (%.4f of the %d covered), "
               "%.4f equal, max diff %d, coverage mismatch %d px"

@@ -62,15 +62,16 @@ compare_png (from llvmpipe_bunny) for the image agreement.
 import argparse
 import json
 import os
-import subprocess
 import sys
 import time
 import tomllib
 
 HERE = os.path.abspath(__file__)
 sys.path.insert(0, os.path.dirname(HERE))
-import llvmpipe_bunny as lb  # noqa: E402  (normals, camera, PNG I/O, compare, thread stats)
-from llvmpipe_bunny import SceneError, _col, _norm  # noqa: E402
+# llvmpipe_bunny: scene view + lights, normals, camera, GL setup, frame timing, PNG I/O,
+# compare, child spawning and measure() plumbing
+import llvmpipe_bunny as lb  # noqa: E402
+from llvmpipe_bunny import SceneError, _col  # noqa: E402
 
 # ---------------------------------------------------------------------------- scene
 
@@ -167,15 +168,7 @@ def load_scene(path, without_unsupported=False):
     dropped = []
     if without_unsupported:
         s, dropped = reduced_scene(s)
-    img = s.get("image", {})
-    if img.get("samples", 1) != 1:
-        raise SceneError("image.samples != 1 is not supported")
-    enc = img.get("encoding", "linear")
-    if enc not in ("linear", "srgb"):
-        raise SceneError("image.encoding %r" % enc)
-    cam = s.get("camera", {})
-    if cam.get("projection", "perspective") != "perspective":
-        raise SceneError("only perspective cameras are supported")
+    view = lb.load_view(s)
     sh = s.get("shading", {})
     if sh.get("model", "phong") != "blinn-phong":
         raise SceneError("only shading.model = blinn-phong is supported "
@@ -196,25 +189,7 @@ def load_scene(path, without_unsupported=False):
         raise SceneError("shading.textures %r is not supported" % tex_mode)
     if "depth_cue" in s or "fog" in s:
         raise SceneError("depth cue / fog are not supported")
-    lights = []
-    for L in s.get("light", []):
-        kind = L["kind"]
-        if kind not in ("directional", "point"):
-            raise SceneError("light kind %r is not supported" % kind)
-        if L.get("attenuation", "none") != "none":
-            raise SceneError("light attenuation is not supported")
-        if any(_col(L.get("ambient"), 0.0)):
-            raise SceneError("light ambient is not supported")
-        inten = _col(L.get("intensity"), 1.0)
-        lights.append({
-            "kind": kind,
-            "vec": ([-x for x in _norm(L["direction"])] if kind == "directional"
-                    else [float(x) for x in L["position"]]),
-            "diffuse": _col(L.get("diffuse"), inten),
-            "specular": _col(L.get("specular"), inten),
-        })
-    if len(lights) > 8:
-        raise SceneError("at most 8 lights")
+    lights = lb.load_lights(s)
     objs = s.get("object", [])
     kinds = [o.get("kind") for o in objs]
     if "plane" in kinds:
@@ -231,15 +206,7 @@ def load_scene(path, without_unsupported=False):
         raise SceneError("MTL material patches are not supported")
     mesh = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(path)), obj["path"]))
     ia = _col(sh.get("ambient"), 1.0)
-    return {
-        "width": int(img.get("width", 512)),
-        "height": int(img.get("height", 512)),
-        "background": _col(img.get("background"), 0.0),
-        "encoding": enc,
-        "eye": [float(x) for x in cam.get("eye", [0, 0, 5])],
-        "look_at": [float(x) for x in cam.get("look_at", [0, 0, 0])],
-        "up": [float(x) for x in cam.get("up", [0, 1, 0])],
-        "fov_y": float(cam.get("fov_y", 45)),
+    return dict(view, **{
         "lights": lights,
         "ia": ia,
         "textures": tex_mode != "off",
@@ -247,7 +214,7 @@ def load_scene(path, without_unsupported=False):
         "dropped": dropped,
         "raw": s,
         "path": os.path.abspath(path),
-    }
+    })
 
 
 def material_of(sc, libs, used):
@@ -370,26 +337,10 @@ void main() {
 def fragment_shader(lights, zero_normals, textured):
     """GLSL 3.30 Blinn-Phong for these lights (count and kinds compiled in, the loop unrolled,
     as llvmpipe_bunny.fragment_shader); Od = the sRGB8 texture's filtered linear texel."""
-    terms = []
-    for i, L in enumerate(lights):
-        lvec = ("u_vec[%d]" % i if L["kind"] == "directional"
-                else "normalize(u_vec[%d] - v_pos)" % i)
-        terms.append("""    {
-        vec3 L = %s;
-        float ndl = dot(N, L);
-        if (ndl > 0.0) {
-            vec3 H = normalize(L + V);
-            float S = u_n == 0.0 ? 1.0 : pow(max(dot(N, H), 0.0), u_n);
-            I += u_idiff[%d] * kdOd * ndl + u_ispec[%d] * u_ks * S;
-        }
-    }
-""" % (lvec, i, i))
-    if zero_normals:
-        normal = ("    vec3 fn = normalize(cross(dFdx(v_pos), dFdy(v_pos)));\n"
-                  "    float l = length(v_nrm);\n"
-                  "    vec3 N = l > 0.0 ? v_nrm / l : fn;\n")
-    else:
-        normal = "    vec3 N = normalize(v_nrm);\n"
+    normal = lb.glsl_normal(zero_normals)
+    terms = lb.glsl_light_terms(lights, (
+        "            vec3 H = normalize(L + V);\n"
+        "            float S = u_n == 0.0 ? 1.0 : pow(max(dot(N, H), 0.0), u_n);\n"), "kdOd")
     od = "texture(u_tex, v_uv).rgb" if textured else "vec3(1.0)"
     return """#version 330 core
 in vec3 v_pos;
@@ -412,13 +363,7 @@ void main() {
     vec3 V = normalize(u_eye - v_pos);
     vec3 kdOd = u_kd * Od;
     vec3 I = u_ambient * Od;
-%s    I = clamp(I, 0.0, 1.0);
-    if (u_srgb) {
-        I = mix(12.92 * I, 1.055 * pow(I, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, I));
-    }
-    o_color = vec4(I, 1.0);
-}
-""" % (od, normal, "".join(terms))
+%s""" % (od, normal, terms) + lb.GLSL_OUT
 
 
 def _srgb_to_linear(b):
@@ -437,7 +382,6 @@ def _linear_to_srgb8(v):
 def numpy_mips(img8):
     """Levels 1.. as sRGB bytes: illum's box average of linear values, carried in float
     (even sides: 2x2; odd sides are not handled here, they are refused)."""
-    import numpy as np
     f = _srgb_to_linear(img8)
     out = []
     while f.shape[0] > 1 or f.shape[1] > 1:
@@ -472,53 +416,12 @@ def run_child(args):
     t_png = time.perf_counter()
     W, H = sc["width"], sc["height"]
 
-    attribs = np.array([osmesa.OSMESA_FORMAT, osmesa.OSMESA_RGBA,
-                        osmesa.OSMESA_DEPTH_BITS, 24,
-                        osmesa.OSMESA_PROFILE, osmesa.OSMESA_CORE_PROFILE,
-                        osmesa.OSMESA_CONTEXT_MAJOR_VERSION, 3,
-                        osmesa.OSMESA_CONTEXT_MINOR_VERSION, 3, 0], dtype=np.int32)
-    ctx = osmesa.OSMesaCreateContextAttribs(attribs, None)
-    if not ctx:
-        raise RuntimeError("OSMesa 3.3 core context creation failed")
-    dummy = np.zeros((16, 16, 4), dtype=np.uint8)
-    if not osmesa.OSMesaMakeCurrent(ctx, dummy, GL.GL_UNSIGNED_BYTE, 16, 16):
-        raise RuntimeError("OSMesaMakeCurrent failed")
-    info = {
-        "GL_RENDERER": GL.glGetString(GL.GL_RENDERER).decode(),
-        "GL_VERSION": GL.glGetString(GL.GL_VERSION).decode(),
-        "context": "3.3 core (OSMesaCreateContextAttribs)",
-    }
+    ctx, dummy, info = lb.gl_context(compat_fallback=False)
     zero_normals = bool((np.abs(verts[:, 3:6]).sum(axis=1) == 0).any())
     fs = fragment_shader(sc["lights"], zero_normals, tex is not None)
-
-    def shader(kind, src):
-        s = GL.glCreateShader(kind)
-        GL.glShaderSource(s, src)
-        GL.glCompileShader(s)
-        if not GL.glGetShaderiv(s, GL.GL_COMPILE_STATUS):
-            raise RuntimeError(GL.glGetShaderInfoLog(s).decode())
-        return s
-    prog = GL.glCreateProgram()
-    GL.glAttachShader(prog, shader(GL.GL_VERTEX_SHADER, VS))
-    GL.glAttachShader(prog, shader(GL.GL_FRAGMENT_SHADER, fs))
-    GL.glLinkProgram(prog)
-    if not GL.glGetProgramiv(prog, GL.GL_LINK_STATUS):
-        raise RuntimeError(GL.glGetProgramInfoLog(prog).decode())
-    GL.glUseProgram(prog)
-
+    prog = lb.gl_program(VS, fs)
     mvp, near, far = lb.view_proj(sc, verts)
-    U = lambda name: GL.glGetUniformLocation(prog, name)  # noqa: E731
-    GL.glUniformMatrix4fv(U("u_mvp"), 1, GL.GL_TRUE, mvp)
-    GL.glUniform3f(U("u_eye"), *sc["eye"])
-    GL.glUniform3f(U("u_ambient"), *mat["ambient"])
-    GL.glUniform3f(U("u_kd"), *mat["diffuse"])
-    GL.glUniform3f(U("u_ks"), *mat["specular"])
-    GL.glUniform1f(U("u_n"), mat["n"])
-    GL.glUniform1i(U("u_srgb"), 1 if sc["encoding"] == "srgb" else 0)
-    for i, L in enumerate(sc["lights"]):
-        GL.glUniform3f(U("u_vec[%d]" % i), *L["vec"])
-        GL.glUniform3f(U("u_idiff[%d]" % i), *L["diffuse"])
-        GL.glUniform3f(U("u_ispec[%d]" % i), *L["specular"])
+    U = lb.set_uniforms(prog, sc, mvp, mat)
 
     if tex is not None:
         GL.glActiveTexture(GL.GL_TEXTURE0)
@@ -540,95 +443,21 @@ def run_child(args):
         GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MAG_FILTER, GL.GL_LINEAR)
         GL.glUniform1i(U("u_tex"), 0)
 
-    fbo = GL.glGenFramebuffers(1)
-    GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
-    rb_c, rb_d = GL.glGenRenderbuffers(2)
-    GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, rb_c)
-    GL.glRenderbufferStorage(GL.GL_RENDERBUFFER, GL.GL_RGBA8, W, H)
-    GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, GL.GL_COLOR_ATTACHMENT0,
-                                 GL.GL_RENDERBUFFER, rb_c)
-    GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, rb_d)
-    GL.glRenderbufferStorage(GL.GL_RENDERBUFFER, GL.GL_DEPTH_COMPONENT24, W, H)
-    GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, GL.GL_DEPTH_ATTACHMENT,
-                                 GL.GL_RENDERBUFFER, rb_d)
-    if GL.glCheckFramebufferStatus(GL.GL_FRAMEBUFFER) != GL.GL_FRAMEBUFFER_COMPLETE:
-        raise RuntimeError("FBO incomplete")
-    GL.glViewport(0, 0, W, H)
-    GL.glEnable(GL.GL_DEPTH_TEST)
-    GL.glDepthFunc(GL.GL_LESS)
-    GL.glDisable(GL.GL_CULL_FACE)
-    bg = sc["background"]
-    GL.glClearColor(min(bg[0], 1), min(bg[1], 1), min(bg[2], 1), 1.0)
-
-    vao = GL.glGenVertexArrays(1)
-    GL.glBindVertexArray(vao)
-    vbo, ibo = GL.glGenBuffers(2)
-    GL.glBindBuffer(GL.GL_ARRAY_BUFFER, vbo)
-    GL.glBufferData(GL.GL_ARRAY_BUFFER, verts.nbytes, verts, GL.GL_STATIC_DRAW)
-    GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, ibo)
-    GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, idx.nbytes, idx, GL.GL_STATIC_DRAW)
-    for loc, n, off in ((0, 3, 0), (1, 3, 12), (2, 2, 24)):
-        GL.glEnableVertexAttribArray(loc)
-        GL.glVertexAttribPointer(loc, n, GL.GL_FLOAT, GL.GL_FALSE, 32, GL.GLvoidp(off))
-    GL.glFinish()
-    err = GL.glGetError()
-    if err != GL.GL_NO_ERROR:
-        raise RuntimeError("GL error 0x%04x during setup" % err)
+    lb.gl_target(W, H, sc["background"])
+    lb.gl_mesh(verts, idx, ((0, 3, 0), (1, 3, 12), (2, 2, 24)))
     t_setup = time.perf_counter()
-
-    count = int(idx.size)
-    pixels = np.empty((H, W, 4), dtype=np.uint8)
-    null = GL.GLvoidp(0)
-
-    def draw():
-        GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
-        GL.glDrawElements(GL.GL_TRIANGLES, count, GL.GL_UNSIGNED_INT, null)
-        GL.glFinish()
-
-    def readback():
-        GL.glReadPixels(0, 0, W, H, GL.GL_RGBA, GL.GL_UNSIGNED_BYTE, pixels)
 
     res = {"info": info, "near": near, "far": far, "triangles": len(tris),
            "vertices": int(verts.shape[0]), "textured": tex is not None,
            "texture": mat["map_Kd"], "mips": args.mips if tex is not None else None,
            "material": {k: v for k, v in mat.items() if k != "map_Kd"},
            "dropped": sc["dropped"], "LP_NUM_THREADS": os.environ.get("LP_NUM_THREADS")}
-    if args.frames == 1:
-        draw()
-        readback()
-        t_frame = time.perf_counter()
-    else:
-        for _ in range(2):
-            draw()
-            readback()
-        d, dr, rb = [], [], []
-        cpu0, w0 = lb.thread_cpu_s(), time.perf_counter()
-        for _ in range(args.frames):
-            t0 = time.perf_counter()
-            draw()
-            t1 = time.perf_counter()
-            readback()
-            t2 = time.perf_counter()
-            d.append(t1 - t0)
-            rb.append(t2 - t1)
-            t0 = time.perf_counter()
-            draw()
-            readback()
-            dr.append(time.perf_counter() - t0)
-        cpu1, w1 = lb.thread_cpu_s(), time.perf_counter()
-        nf = 2 * args.frames
-        res["cpu_ms_per_frame_by_thread"] = {
-            k: round(1e3 * (cpu1.get(k, 0.0) - cpu0.get(k, 0.0)) / nf, 1) for k in cpu1}
-        res["wall_ms_per_frame_in_loop"] = round(1e3 * (w1 - w0) / nf, 1)
-        for k, v in (("draw", d), ("draw_readback", dr), ("readback", rb)):
-            v.sort()
-            res[k + "_s"] = v[len(v) // 2]
-            res[k + "_all_s"] = v
-        t_frame = time.perf_counter()
+    pixels, timings = lb.run_frames(W, H, int(idx.size), args.frames)
+    res.update(timings)
+    t_frame = time.perf_counter()
     res["threads_in_process"] = lb.llvmpipe_thread_names()
     if args.output:
-        rgb = np.ascontiguousarray(pixels[::-1, :, :3])
-        lb.write_png(args.output, rgb.tobytes(), W, H, srgb=sc["encoding"] == "srgb")
+        lb.write_frame(args.output, pixels, W, H, sc["encoding"] == "srgb")
     t_end = time.perf_counter()
     res["stages_s"] = {"imports": t_import - t_start, "obj_mtl_parse": t_parse - t_import,
                        "normals_vertices": t_normals - t_parse, "texture_png": t_png - t_normals,
@@ -636,69 +465,21 @@ def run_child(args):
                        "frames": t_frame - t_setup, "png": t_end - t_frame,
                        "in_python_total": t_end - t_start}
     osmesa.OSMesaDestroyContext(ctx)
+    del dummy
     return res
 
 
 # ---------------------------------------------------------------------------- driver
 
 
-def _spawn(scene, threads, frames, output=None, without_unsupported=False, mips="gl"):
-    idle = lb.wait_for_quiet()
-    if idle is not None:
-        sys.stderr.write("[idle %.0f%%] " % (100 * idle))
-    cmd = [sys.executable, HERE, "--child", scene, "--frames", str(frames), "--mips", mips]
-    if without_unsupported:
-        cmd.append("--without-unsupported")
-    if output:
-        cmd += ["-o", output]
-    t0 = time.perf_counter()
-    p = subprocess.run(cmd, env=lb._child_env(threads), capture_output=True, text=True)
-    wall = time.perf_counter() - t0
-    if p.returncode != 0:
-        raise RuntimeError("child failed (%d): %s" % (p.returncode, p.stderr.strip()))
-    return json.loads(p.stdout.strip().splitlines()[-1]), wall
-
-
 def measure(scene_toml_path, runs=11, threads=2, wall_runs=5, output=None,
             without_unsupported=False, mips="gl"):
     """Medians, in seconds, for one llvmpipe thread count (keys as llvmpipe_bunny.measure,
-    plus "dropped", "textured", "mips")."""
-    scene = os.path.abspath(scene_toml_path)
-    r, _ = _spawn(scene, threads, runs, None, without_unsupported, mips)
-    walls, last = [], None
-    for i in range(wall_runs):
-        out = output if (output and i == wall_runs - 1) else (
-            "/tmp/llvmpipe-spot-%d-%d.png" % (os.getpid(), threads))
-        last, w = _spawn(scene, threads, 1, out, without_unsupported, mips)
-        walls.append(w)
-        if out != output:
-            os.unlink(out)
-    walls.sort()
-    return {
-        "threads": threads,
-        "draw_s": r["draw_s"],
-        "draw_readback_s": r["draw_readback_s"],
-        "readback_s": r["readback_s"],
-        "draw_min_s": r["draw_all_s"][0],
-        "draw_readback_min_s": r["draw_readback_all_s"][0],
-        "whole_process_min_s": min(walls),
-        "whole_process_s": walls[len(walls) // 2],
-        "whole_process_all_s": walls,
-        "draw_all_s": r["draw_all_s"],
-        "draw_readback_all_s": r["draw_readback_all_s"],
-        "renderer": r["info"]["GL_RENDERER"],
-        "version": r["info"]["GL_VERSION"],
-        "context": r["info"]["context"],
-        "process_threads": r["threads_in_process"],
-        "cpu_ms_per_frame_by_thread": r["cpu_ms_per_frame_by_thread"],
-        "one_frame_stages_s": last["stages_s"] if last else None,
-        "triangles": r["triangles"],
-        "vertices": r["vertices"],
-        "textured": r["textured"],
-        "mips": r["mips"],
-        "dropped": r["dropped"],
-        "runs": runs,
-    }
+    plus "triangles", "vertices", "textured", "mips", "dropped")."""
+    child_args = ["--mips", mips] + (["--without-unsupported"] if without_unsupported else [])
+    return lb.measure_script(HERE, "llvmpipe-spot", scene_toml_path, runs, threads,
+                             wall_runs, output, child_args,
+                             ("triangles", "vertices", "textured", "mips", "dropped"))
 
 
 def main(argv=None):
@@ -757,25 +538,7 @@ def main(argv=None):
           % (args.scene, "textured (mips: %s)" % r0["mips"] if r0["textured"] else "untextured",
              r0["triangles"], r0["vertices"], ", ".join(r0["dropped"]) or "nothing",
              args.runs, args.wall_runs))
-    print("medians (min in brackets)")
-    print("| LP_NUM_THREADS | draw | draw + readback | readback alone "
-          "| whole process (1 frame + PNG) | llvmpipe threads seen |")
-    print("|---|---|---|---|---|---|")
-    for r in rows:
-        lp = sum(1 for n in r["process_threads"] if n.startswith("llvmpipe"))
-        print("| %d | %.1f (%.1f) ms | %.1f (%.1f) ms | %.1f ms | %.0f (%.0f) ms | %d |"
-              % (r["threads"], 1e3 * r["draw_s"], 1e3 * r["draw_min_s"],
-                 1e3 * r["draw_readback_s"], 1e3 * r["draw_readback_min_s"],
-                 1e3 * r["readback_s"], 1e3 * r["whole_process_s"],
-                 1e3 * r["whole_process_min_s"], lp))
-    for r in rows:
-        print("LP_NUM_THREADS=%d: CPU ms per frame by thread %s"
-              % (r["threads"], r["cpu_ms_per_frame_by_thread"]))
-    st = rows[-1]["one_frame_stages_s"]
-    if st:
-        print("one-frame process stages (ms): " +
-              ", ".join("%s %.0f" % (k, 1e3 * v) for k, v in st.items()))
-    print("PNG: %s" % args.output)
+    lb.print_rows(rows, args.output)
     if cmp_:
         print("vs %s: %.4f of all pixels within %d/255 (%.4f of the %d covered), "
               "%.4f equal, max diff %d, mean diff (covered) %.3f, coverage mismatch %d px"
