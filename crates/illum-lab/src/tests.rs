@@ -243,6 +243,15 @@ async fn frame(lab: &Arc<Lab>, body: &Json) -> (Vec<u8>, bool) {
     (bytes, headers["x-hits-cached"] == "1")
 }
 
+/// `GET /api/scene?id=ID`: the scene's description for the page.
+async fn describe(lab: &Arc<Lab>, id: &str) -> Json {
+    let uri = format!("/api/scene?id={id}");
+    let (status, _, bytes) =
+        send(lab, Request::get(uri.as_str()).body(Body::empty()).unwrap()).await;
+    assert_eq!(status, StatusCode::OK, "{id}");
+    serde_json::from_slice(&bytes).unwrap()
+}
+
 fn rgb_of(rgba: &[u8]) -> Vec<u8> {
     rgba.chunks_exact(4)
         .flat_map(|p| [p[0], p[1], p[2]])
@@ -442,14 +451,7 @@ async fn every_scene_is_described_and_its_description_sent_back_changes_nothing(
     assert!(ids.len() >= 20, "{ids:?}");
     assert!(ids.contains(&"scenes/colored.toml".to_owned()));
     for id in &ids {
-        let uri = format!("/api/scene?id={id}");
-        let (status, _, bytes) = send(
-            &lab,
-            Request::get(uri.as_str()).body(Body::empty()).unwrap(),
-        )
-        .await;
-        assert_eq!(status, StatusCode::OK, "{id}");
-        let d: Json = serde_json::from_slice(&bytes).unwrap();
+        let d = describe(&lab, id).await;
         let mut shading = d["shading"].clone();
         if d["material_models"] == json!(true) {
             shading.as_object_mut().unwrap().remove("model");
@@ -900,24 +902,11 @@ async fn the_grade_endpoint_grades_an_upload_against_the_pages_state() {
 #[tokio::test]
 async fn textures_can_be_switched_off_and_shown_alone() {
     let lab = lab();
-    let describe = |id: &'static str| {
-        let lab = lab.clone();
-        async move {
-            let uri = format!("/api/scene?id={id}");
-            let (status, _, bytes) = send(
-                &lab,
-                Request::get(uri.as_str()).body(Body::empty()).unwrap(),
-            )
-            .await;
-            assert_eq!(status, StatusCode::OK, "{id}");
-            serde_json::from_slice::<Json>(&bytes).unwrap()
-        }
-    };
-    let d = describe("scenes/textures-bump-normal.toml").await;
+    let d = describe(&lab, "scenes/textures-bump-normal.toml").await;
     assert_eq!(d["maps"], json!(["bump", "norm"]));
     assert_eq!(d["shading"]["textures"], json!("on"));
     assert_eq!(d["shading"]["texture_filter"], json!("trilinear"));
-    assert_eq!(describe(PHONG_GRID).await["maps"], json!([]));
+    assert_eq!(describe(&lab, PHONG_GRID).await["maps"], json!([]));
     let frame_with = |textures: &str| {
         let body = json!({"scene": "scenes/textures-bump-normal.toml",
                           "image": {"width": 96, "height": 36},

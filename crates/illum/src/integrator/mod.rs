@@ -27,7 +27,7 @@ use crate::camera::CameraFrame;
 use crate::geometry::{Ray, Shape, ShapeHit};
 use crate::scene::{Atmosphere, DepthDistance, Interpolation, Scene, ViewerMode};
 use crate::texture::footprint::{on_surface, Cone};
-use crate::texture::{perturb_normal, Lookups, Maps, Selection};
+use crate::texture::{perturb_normal, Lookups, Maps};
 use crate::visibility::shadows::{ShadowEntry, Shadows};
 use crate::visibility::{Hit, Tracer};
 use illum_shading::{
@@ -208,9 +208,10 @@ pub struct Integrator<'a, S: Shading = Lecture> {
     /// Whether some textured hit is lit per vertex or per face (flat or Gouraud on a mesh),
     /// its texels multiplying the interpolated terms.
     any_modulated: bool,
-    /// Per scene material with maps: the indices in `materials` of its variants without O_s
-    /// and without O_d (both without E), whose per-vertex or per-face terms the texels
-    /// multiply under flat and Gouraud interpolation.
+    /// Per scene material with maps that apply (`None` for the others: what says a material
+    /// is textured): the indices in `materials` of its variants without O_s and without O_d
+    /// (both without E), whose per-vertex or per-face terms the texels multiply under flat and
+    /// Gouraud interpolation.
     modulate: Vec<Option<[u32; 2]>>,
     /// The ray cone of a camera sample, for the texture footprint.
     cone: Cone,
@@ -372,14 +373,6 @@ impl<'a, S: Shading> Integrator<'a, S> {
                 [at, at + 1]
             }));
         }
-        // A cut-out can make a surface transmit where its material alone does not.
-        let alpha = |m: &crate::scene::NamedMaterial| {
-            m.maps.as_ref().is_some_and(|maps| {
-                maps.alpha
-                    && selection.applies(crate::texture::MapKind::D)
-                    && maps.get(crate::texture::MapKind::D).is_some()
-            })
-        };
         let cone = tracer.frame.sample_cone(scene.image.samples);
         Integrator {
             tracer,
@@ -388,7 +381,10 @@ impl<'a, S: Shading> Integrator<'a, S> {
             v_infinite,
             any_secondary: scene.shading.max_depth > 0
                 && scene.materials.iter().any(|m| {
-                    m.material.k_r != Vec3A::ZERO || m.material.k_t != Vec3A::ZERO || alpha(m)
+                    // A cut-out can make a surface transmit where its material alone does not.
+                    m.material.k_r != Vec3A::ZERO
+                        || m.material.k_t != Vec3A::ZERO
+                        || crate::visibility::cut_out(scene, m).is_some()
                 }),
             any_gouraud: scene.shading.interpolation == Interpolation::Gouraud && any_mesh,
             any_textured,
@@ -597,9 +593,14 @@ impl<'a, S: Shading> Integrator<'a, S> {
         }
         lv.next.clear();
         lv.next_widths.clear();
-        lv.materials.clear();
+        // The integrator's materials stay at the front of the level's list (they never
+        // change); the last call's per-point ones are dropped.
         if self.any_textured {
-            lv.materials.extend_from_slice(&self.materials);
+            if lv.materials.len() < self.materials.len() {
+                lv.materials.clear();
+                lv.materials.extend_from_slice(&self.materials);
+            }
+            lv.materials.truncate(self.materials.len());
         }
 
         // 1. The points each hit is evaluated at.
@@ -620,19 +621,25 @@ impl<'a, S: Shading> Integrator<'a, S> {
                 Shape::Mesh(_) => scene.shading.interpolation,
                 _ => Interpolation::Phong,
             };
-            // The texture look-ups at the hit, when its material has maps that apply.
-            let textured = if self.any_textured {
+            // The ray cone's width at the hit, and the texture look-ups there when its
+            // material has maps that apply.
+            let cone = self
+                .any_textured
+                .then(|| self.cone_width(widths.get(i).copied(), hit.t));
+            let textured = cone.and_then(|width| {
                 self.textured(
                     ray,
                     hit,
                     &sf,
-                    widths.get(i).copied().unwrap_or(self.cone.width),
+                    width,
                     interpolation,
                     RECORD.then(|| &mut records[i].texture),
                 )
-            } else {
-                None
-            };
+            });
+            // The material as shaded here (its maps applied).
+            let shaded = textured
+                .as_ref()
+                .map_or(&self.materials[sf.material], |t| &t.material);
             let mut material = sf.material;
             let mut lit = Vec3A::ZERO;
             let mut tints = None;
@@ -685,8 +692,10 @@ impl<'a, S: Shading> Integrator<'a, S> {
                     SurfacePoint::new(sf.p, n, self.view_at(sf.p, ray, primary))
                 }
                 (shape, _) => {
-                    let n = self.smooth_normal(shape, hit, sf.facing, sf.normal);
-                    let n = textured.as_ref().and_then(|t| t.normal).unwrap_or(n);
+                    let n = textured
+                        .as_ref()
+                        .and_then(|t| t.normal)
+                        .unwrap_or_else(|| self.smooth_normal(shape, hit, sf.facing, sf.normal));
                     add(
                         SurfacePoint::new(sf.p, n, self.view_at(sf.p, ray, primary)),
                         None,
@@ -705,29 +714,21 @@ impl<'a, S: Shading> Integrator<'a, S> {
                 records[i].point = Some(point);
                 records[i].normal = sf.normal;
                 records[i].local = lit;
-                records[i].material = Some(
-                    textured
-                        .as_ref()
-                        .map_or(self.materials[sf.material], |t| t.material),
-                );
+                records[i].material = Some(*shaded);
             }
             // The secondary rays this hit sends, if any.
             if !PLAIN && depth < scene.shading.max_depth && self.any_secondary {
-                let m = textured
-                    .as_ref()
-                    .map_or(&self.materials[sf.material], |t| &t.material);
                 self.secondary(
                     ray,
                     sf.p,
                     sf.side * sf.normal,
                     sf.normal,
-                    m,
+                    shaded,
                     scene.materials[sf.material].fresnel,
                     i,
                     &mut lv.next,
                 );
-                if self.any_textured {
-                    let w = self.cone_width(widths.get(i).copied(), hit.t);
+                if let Some(w) = cone {
                     lv.next_widths.resize(lv.next.len(), w);
                 }
             }
@@ -980,7 +981,7 @@ impl<S: Shading> Integrator<'_, S> {
     /// The textured material at a hit whose material has maps that apply, and the normal a
     /// bump or normal map tilts (shaded at its own point only: under flat and Gouraud
     /// interpolation the texels multiply the interpolated terms, and the normal stays).
-    /// `width` is the ray's cone width at its origin; `record` gets the look-ups.
+    /// `width` is the ray's cone width at the hit; `record` gets the look-ups.
     fn textured(
         &self,
         ray: &Ray,
@@ -990,13 +991,11 @@ impl<S: Shading> Integrator<'_, S> {
         interpolation: Interpolation,
         record: Option<&mut Option<Lookups>>,
     ) -> Option<Textured> {
+        // Only materials with a map the selection applies (those have modulated variants).
+        self.modulate[sf.material]?;
         let scene = self.scene();
-        let named = &scene.materials[sf.material];
-        let maps: &Maps = named.maps.as_deref()?;
+        let maps: &Maps = scene.materials[sf.material].maps.as_deref()?;
         let selection = scene.shading.textures;
-        if selection == Selection::None {
-            return None;
-        }
         let shape = &scene.objects[hit.object].shape;
         let own_point = interpolation == Interpolation::Phong;
         let tilt = own_point && maps.perturbs_normal(selection);
@@ -1007,7 +1006,7 @@ impl<S: Shading> Integrator<'_, S> {
             _ => sf.normal,
         };
         let at = shape.surface_uv(sf.p, &hit.shape, outward, tilt)?;
-        let footprint = on_surface(width + self.cone.spread * hit.t, sf.normal.dot(ray.dir));
+        let footprint = on_surface(width, sf.normal.dot(ray.dir));
         let filter = scene.shading.texture_filter;
         let mut lookups = record.is_some().then(|| Lookups {
             uv: at.uv,

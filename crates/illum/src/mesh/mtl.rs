@@ -43,8 +43,8 @@ pub struct MtlMaterial {
     /// contain spaces. The options of every map were checked when the file was read
     /// ([`parse_map_statement`](crate::texture::parse_map_statement)).
     pub maps: Vec<(String, String)>,
-    /// The line of each of [`maps`](Self::maps), 1-based.
-    pub map_lines: Vec<usize>,
+    /// Each of [`maps`](Self::maps) read: its line (1-based) and its options and file name.
+    pub map_statements: Vec<(usize, crate::texture::MapStatement)>,
     /// Every other statement, as (statement as written, rest of the line): the PBR extensions
     /// (`Pr`, `Pm`, `Ps`, `Pc`, `Pcr`, `aniso`, `anisor`, `map_Pr` and other `map_*`),
     /// `sharpness`, `map_aat`, the `spectral` form of a colour (e.g. `("Kd", "spectral
@@ -223,7 +223,7 @@ pub(crate) fn parse_mtl_with_warnings(
                     warnings.push(|| line.warning(&format!("`{}`: {message}", keyword.s)));
                 }
                 keep(&mut m.maps);
-                m.map_lines.push(line.number());
+                m.map_statements.push((line.number(), statement));
             }
             "pr" | "pm" | "ps" | "pc" | "pcr" | "aniso" | "anisor" | "map_aat" => {
                 keep(&mut m.other)

@@ -1209,24 +1209,26 @@ fn build_mesh(
         transform,
         name,
     );
+    let mtl: Vec<(String, crate::mesh::MtlShading)> = model
+        .materials
+        .iter()
+        .map(|m| (m.name.clone(), crate::mesh::mtl_material(m)))
+        .collect();
     // The MTL's maps, unless the object's own material replaces the MTL's.
     let mut warnings = Vec::new();
     let mtl_maps = model
         .materials
         .iter()
-        .map(|m| {
+        .zip(&mtl)
+        .map(|(m, (_, s))| {
             (!overrides)
-                .then(|| mtl_maps(cx, m, &mut warnings))
+                .then(|| mtl_maps(cx, m, s.transparent_by_d, &mut warnings))
                 .flatten()
         })
         .collect();
     Ok(super::BuiltMesh {
         mesh: Arc::new(mesh),
-        mtl: model
-            .materials
-            .iter()
-            .map(|m| (m.name.clone(), crate::mesh::mtl_material(m)))
-            .collect(),
+        mtl,
         mtl_maps,
         warnings,
     })
@@ -1239,14 +1241,14 @@ fn build_mesh(
 fn mtl_maps(
     cx: &Cx,
     m: &crate::mesh::mtl::MtlMaterial,
+    alpha: bool,
     warnings: &mut Vec<String>,
 ) -> Option<Arc<Maps>> {
-    let alpha = crate::mesh::mtl_material(m).transparent_by_d;
     let folder = std::path::Path::new(&m.file)
         .parent()
         .unwrap_or(std::path::Path::new(""));
     let mut maps = Maps::new(alpha);
-    for ((statement, text), line) in m.maps.iter().zip(&m.map_lines) {
+    for ((statement, _), (line, parsed)) in m.maps.iter().zip(&m.map_statements) {
         let at = format!("{}:{line}: `{statement}`", m.file);
         let Some(kind) = MapKind::from_name(statement) else {
             warnings.push(format!("{at}: not supported (illum reads map_Ka, map_Kd, map_Ks, map_Ns, map_d, map_Ke, bump and norm); ignored"));
@@ -1259,10 +1261,6 @@ fn mtl_maps(
             ));
             continue;
         }
-        // Checked when the MTL was read.
-        let Ok(parsed) = crate::texture::parse_map_statement(text) else {
-            continue;
-        };
         for (_, w) in &parsed.warnings {
             warnings.push(format!("{at}: {w}"));
         }
@@ -1377,29 +1375,17 @@ fn map_value(cx: &Cx, key: &str, value: &S<toml::Value>) -> Result<(String, MapO
                     as f32;
             }
             "channel" => {
-                options.channel = Some(match v.as_str() {
-                    Some("r") => Channel::R,
-                    Some("g") => Channel::G,
-                    Some("b") => Channel::B,
-                    Some("m") => Channel::M,
-                    Some("l") => Channel::L,
-                    _ => {
-                        return Err(err(format!(
-                            "`{key}.channel` expects \"r\", \"g\", \"b\", \"m\" (alpha) or \"l\" (luminance)"
-                        )))
-                    }
-                });
+                options.channel = Some(v.as_str().and_then(Channel::from_name).ok_or_else(|| {
+                    err(format!(
+                        "`{key}.channel` expects \"r\", \"g\", \"b\", \"m\" (alpha) or \"l\" (luminance)"
+                    ))
+                })?);
             }
             "colorspace" => {
-                options.color_space = Some(match v.as_str() {
-                    Some("srgb") => ColorSpace::Srgb,
-                    Some("linear") => ColorSpace::Linear,
-                    _ => {
-                        return Err(err(format!(
-                            "`{key}.colorspace` expects \"srgb\" or \"linear\""
-                        )))
-                    }
-                });
+                options.color_space =
+                    Some(v.as_str().and_then(ColorSpace::from_name).ok_or_else(|| {
+                        err(format!("`{key}.colorspace` expects \"srgb\" or \"linear\""))
+                    })?);
             }
             other => {
                 return Err(err(format!(

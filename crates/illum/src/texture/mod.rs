@@ -39,6 +39,9 @@ pub enum ColorSpace {
 }
 
 impl ColorSpace {
+    /// Both, for names.
+    const ALL: [ColorSpace; 2] = [ColorSpace::Srgb, ColorSpace::Linear];
+
     /// The scene format's and the MTL option's name: `"srgb"`, `"linear"`.
     #[must_use]
     pub fn name(self) -> &'static str {
@@ -46,6 +49,12 @@ impl ColorSpace {
             ColorSpace::Srgb => "srgb",
             ColorSpace::Linear => "linear",
         }
+    }
+
+    /// The colour space [`name`](Self::name) names.
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<ColorSpace> {
+        ColorSpace::ALL.into_iter().find(|c| c.name() == name)
     }
 }
 
@@ -190,6 +199,15 @@ pub enum Channel {
 }
 
 impl Channel {
+    /// Every channel, for names.
+    const ALL: [Channel; 5] = [Channel::R, Channel::G, Channel::B, Channel::M, Channel::L];
+
+    /// The channel [`name`](Self::name) names (the scene's `channel`, MTL's `-imfchan`).
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Channel> {
+        Channel::ALL.into_iter().find(|c| c.name() == name)
+    }
+
     /// The scene format's name: `"r"`, `"g"`, `"b"`, `"m"`, `"l"`.
     #[must_use]
     pub fn name(self) -> &'static str {
@@ -558,18 +576,6 @@ impl Selection {
             Selection::All => "on",
             Selection::None => "off",
             Selection::Only(k) => k.key(),
-        }
-    }
-
-    /// The selection a scene value names.
-    #[must_use]
-    pub fn parse(s: &str) -> Option<Selection> {
-        match s {
-            "on" => Some(Selection::All),
-            "off" => Some(Selection::None),
-            _ => MapKind::from_name(s)
-                .filter(|k| k.key() == s)
-                .map(Selection::Only),
         }
     }
 }

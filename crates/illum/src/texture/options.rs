@@ -163,20 +163,17 @@ pub fn parse_map_statement(text: &str) -> Result<MapStatement, (usize, String)> 
             }
             "-imfchan" => {
                 let (p, v) = word("a channel")?;
-                options.channel = Some(match v.to_ascii_lowercase().as_str() {
-                    "r" => Channel::R,
-                    "g" => Channel::G,
-                    "b" => Channel::B,
-                    "m" => Channel::M,
-                    "l" => Channel::L,
-                    "z" => {
+                let lower = v.to_ascii_lowercase();
+                options.channel = Some(match Channel::from_name(&lower) {
+                    Some(c) => c,
+                    None if lower == "z" => {
                         warnings.push((
                             p,
                             "`-imfchan z` (depth) is not supported; luminance is read".into(),
                         ));
                         Channel::L
                     }
-                    _ => {
+                    None => {
                         return Err((
                             p,
                             format!("`-imfchan` takes r, g, b, m, l or z; found `{v}`"),
@@ -193,16 +190,14 @@ pub fn parse_map_statement(text: &str) -> Result<MapStatement, (usize, String)> 
             }
             "-colorspace" => {
                 let (p, v) = word("`srgb` or `linear`")?;
-                options.color_space = Some(match v.to_ascii_lowercase().as_str() {
-                    "srgb" => ColorSpace::Srgb,
-                    "linear" => ColorSpace::Linear,
-                    _ => {
-                        return Err((
+                options.color_space = Some(
+                    ColorSpace::from_name(&v.to_ascii_lowercase()).ok_or_else(|| {
+                        (
                             p,
                             format!("`-colorspace` takes `srgb` or `linear`; found `{v}`"),
-                        ))
-                    }
-                });
+                        )
+                    })?,
+                );
             }
             _ => return Err((at, format!("unknown map option `{t}`"))),
         }

@@ -657,7 +657,7 @@ impl<'a> Tracer<'a> {
 
 /// A material's `map_d`, when it applies (its transparency comes from `d`, and
 /// `shading.textures` selects it).
-fn cut_out<'s>(
+pub(crate) fn cut_out<'s>(
     scene: &'s Scene,
     m: &'s crate::scene::NamedMaterial,
 ) -> Option<&'s crate::texture::TextureMap> {
