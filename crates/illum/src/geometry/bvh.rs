@@ -2,6 +2,7 @@
 
 use super::{Aabb, Ray};
 use glam::{Vec3A, Vec4};
+use rayon::prelude::*;
 use std::mem::MaybeUninit;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -71,9 +72,108 @@ impl Packed {
     }
 }
 
+/// A primitive as the build moves it: its box and the caller's index. The build partitions
+/// these in place, so every pass over a node reads memory in order (gathering boxes and
+/// centroids through an index array cost a cache miss per primitive per pass on a large mesh).
+#[derive(Clone, Copy)]
+struct Ref {
+    b: Aabb,
+    index: u32,
+}
+
+/// What a node's build knows of its primitives before it looks at them: their bounds and the
+/// range of their centroids. A split hands each child its own, found while binning and
+/// partitioning, so a node makes two passes over its primitives (bin, partition), not four.
+#[derive(Clone, Copy)]
+struct Extent {
+    bounds: Aabb,
+    lo: Vec3A,
+    hi: Vec3A,
+}
+
+impl Extent {
+    const EMPTY: Extent = Extent {
+        bounds: Aabb::EMPTY,
+        lo: Vec3A::splat(f32::INFINITY),
+        hi: Vec3A::splat(f32::NEG_INFINITY),
+    };
+
+    #[inline]
+    fn add(self, r: &Ref) -> Extent {
+        let c = r.b.center();
+        Extent {
+            bounds: self.bounds.union(r.b),
+            lo: self.lo.min(c),
+            hi: self.hi.max(c),
+        }
+    }
+
+    fn union(self, o: Extent) -> Extent {
+        Extent {
+            bounds: self.bounds.union(o.bounds),
+            lo: self.lo.min(o.lo),
+            hi: self.hi.max(o.hi),
+        }
+    }
+
+    /// The extent of `refs`, in parallel chunks when there are many (min and max are exact, so
+    /// any grouping gives the same numbers).
+    fn of(refs: &[Ref]) -> Extent {
+        if refs.len() < PARALLEL_PASS {
+            return refs.iter().fold(Extent::EMPTY, Extent::add);
+        }
+        refs.par_chunks(PARALLEL_PASS / 4)
+            .map(|c| c.iter().fold(Extent::EMPTY, Extent::add))
+            .reduce(|| Extent::EMPTY, Extent::union)
+    }
+}
+
+/// The boxes and counts of a node's primitives in each of the [`BINS`] bins of each axis.
+#[derive(Clone, Copy)]
+struct Bins {
+    bounds: [[Aabb; BINS]; 3],
+    count: [[u32; BINS]; 3],
+}
+
+impl Bins {
+    const EMPTY: Bins = Bins {
+        bounds: [[Aabb::EMPTY; BINS]; 3],
+        count: [[0; BINS]; 3],
+    };
+
+    fn merge(mut self, o: Bins) -> Bins {
+        for axis in 0..3 {
+            for bin in 0..BINS {
+                self.bounds[axis][bin] = self.bounds[axis][bin].union(o.bounds[axis][bin]);
+                self.count[axis][bin] += o.count[axis][bin];
+            }
+        }
+        self
+    }
+}
+
+/// A node's best split: along `axis`, the primitives whose centroid falls in a bin below `bin`
+/// go left; `lo` and `scale` place a centroid in its bin; `left` and `right` are the two
+/// children's bounds.
+struct Split {
+    axis: usize,
+    bin: usize,
+    lo: f32,
+    scale: f32,
+    left: Aabb,
+    right: Aabb,
+}
+
+/// Whether a centroid coordinate on the split's axis falls in a bin below the split's. A
+/// centroid's bin on an axis is `t = (c - lo) · scale` truncated, at most `BINS - 1` (see
+/// [`bin`]); on a usable axis `t` is in [0, BINS], so its bin is below `bin` (itself at most
+/// `BINS - 1`) exactly when `t < bin`, and no conversion is needed.
+#[inline(always)]
+fn goes_left(c: f32, split: &Split) -> bool {
+    (c - split.lo) * split.scale < split.bin as f32
+}
+
 struct Build<'a> {
-    bounds: &'a [Aabb],
-    centroids: Vec<Vec3A>,
     /// Set to stop: the rest of the tree is then leaves of [`MAX_LEAF`] (a valid tree that
     /// misses primitives, for a render that is being abandoned anyway).
     cancel: Option<&'a AtomicBool>,
@@ -83,8 +183,52 @@ struct Build<'a> {
 const CANCEL_CHECK: usize = 1024;
 
 /// Subtrees over at least this many primitives build their two children in parallel (each
-/// into a node list of its own, appended in depth-first order: the same tree as one thread's).
+/// into node lists of its own, appended in depth-first order: the same tree as one thread's).
 const PARALLEL_BUILD: usize = 4096;
+
+/// Nodes over at least this many primitives bin them (and find their extent) in parallel
+/// chunks; the partition stays serial, so the order it makes is one thread's.
+const PARALLEL_PASS: usize = 1 << 16;
+
+/// The nodes of a subtree as the build makes them: lists appended in depth-first order, so a
+/// parallel subtree's nodes join its parent's without being copied. An interior node's
+/// `offset` is here its right child's distance from it, which does not change when a subtree
+/// moves; [`Bvh::build_cancellable`] makes it absolute in its one pass over the nodes.
+#[derive(Default)]
+struct Nodes {
+    lists: Vec<Vec<Node>>,
+    len: usize,
+}
+
+impl Nodes {
+    fn push(&mut self, n: Node) -> u32 {
+        match self.lists.last_mut() {
+            Some(l) => l.push(n),
+            None => self.lists.push(vec![n]),
+        }
+        self.len += 1;
+        (self.len - 1) as u32
+    }
+
+    fn append(&mut self, o: Nodes) {
+        self.lists.extend(o.lists);
+        self.len += o.len;
+    }
+
+    fn get_mut(&mut self, index: u32) -> &mut Node {
+        // The node just pushed before its children is in the last list or, after a parallel
+        // append, an earlier one: count back from the end.
+        let mut end = self.len;
+        for l in self.lists.iter_mut().rev() {
+            let start = end - l.len();
+            if index as usize >= start {
+                return &mut l[index as usize - start];
+            }
+            end = start;
+        }
+        unreachable!("node {index} was pushed")
+    }
+}
 
 impl Bvh {
     /// Build over primitives with these bounds (SAH, binned). Empty input gives an empty tree.
@@ -98,20 +242,29 @@ impl Bvh {
     /// that misses primitives: only for work that is being abandoned.
     #[must_use]
     pub fn build_cancellable(bounds: &[Aabb], cancel: Option<&AtomicBool>) -> Bvh {
-        let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
         if bounds.is_empty() {
             return Bvh::default();
         }
-        let b = Build {
-            bounds,
-            centroids: bounds.iter().map(Aabb::center).collect(),
-            cancel,
-        };
-        let mut nodes = Vec::with_capacity(2 * bounds.len() / MAX_LEAF + 1);
-        b.node(&mut order, 0, 0, &mut nodes);
+        let mut refs: Vec<Ref> = bounds
+            .par_iter()
+            .enumerate()
+            .map(|(i, &b)| Ref { b, index: i as u32 })
+            .collect();
+        let b = Build { cancel };
+        let mut nodes = Nodes::default();
+        let extent = Extent::of(&refs);
+        b.node(&mut refs, 0, 0, extent, &mut nodes);
+        let mut packed = Vec::with_capacity(nodes.len);
+        for n in nodes.lists.iter().flatten() {
+            let mut n = *n;
+            if n.count == 0 {
+                n.offset += packed.len() as u32;
+            }
+            packed.push(Packed::new(&n));
+        }
         Bvh {
-            nodes: nodes.iter().map(Packed::new).collect(),
-            order,
+            nodes: packed,
+            order: refs.iter().map(|r| r.index).collect(),
         }
     }
 
@@ -119,6 +272,49 @@ impl Bvh {
     #[must_use]
     pub fn order(&self) -> &[u32] {
         &self.order
+    }
+
+    /// The tree's surface area heuristic cost (Goldsmith and Salmon, 1987; MacDonald and
+    /// Booth, 1990), in units of one primitive test: the expected work of a ray that crosses
+    /// the root's box, each node counted by the chance that such a ray crosses its box too
+    /// (its surface area over the root's):
+    /// `Σ_interior A(n)/A(root)·TRAVERSAL_COST + Σ_leaf A(n)/A(root)·count(n)`, with the
+    /// build's traversal cost of 1. It measures a build's quality (smaller is better); 0 for
+    /// an empty tree.
+    ///
+    /// ```
+    /// use glam::Vec3A;
+    /// use illum::geometry::{Aabb, Bvh};
+    /// let unit = |x: f32| Aabb { min: Vec3A::new(x, 0.0, 0.0), max: Vec3A::new(x + 1.0, 1.0, 1.0) };
+    /// // Three boxes fit one leaf (at most four): one node, crossed by every ray, three tests.
+    /// assert_eq!(Bvh::build(&[unit(0.0), unit(2.0), unit(4.0)]).sah_cost(), 3.0);
+    /// // Eight boxes in a row, 0..1, 2..3, …, 14..15: split in the middle into two leaves of
+    /// // four, each 7 long against the root's 15 (half areas 1 + 2·7 = 15 and 1 + 2·15 = 31):
+    /// // 1 + 2 · 4 · 15/31 = 4.870968.
+    /// let row: Vec<Aabb> = (0..8).map(|i| unit(2.0 * i as f32)).collect();
+    /// assert!((Bvh::build(&row).sah_cost() - (1.0 + 8.0 * 15.0 / 31.0)).abs() < 1e-9);
+    /// ```
+    #[must_use]
+    pub fn sah_cost(&self) -> f64 {
+        let half_area = |n: &Packed| {
+            let d = [0, 1, 2].map(|a| f64::from((n.hi[a] - n.lo[a]).max(0.0)));
+            d[0] * d[1] + d[1] * d[2] + d[2] * d[0]
+        };
+        let Some(root) = self.nodes.first() else {
+            return 0.0;
+        };
+        let root = half_area(root).max(f64::MIN_POSITIVE);
+        self.nodes
+            .iter()
+            .map(|n| {
+                let weight = if n.count() > 0 {
+                    f64::from(n.count())
+                } else {
+                    f64::from(TRAVERSAL_COST)
+                };
+                half_area(n) / root * weight
+            })
+            .sum()
     }
 
     /// Number of nodes.
@@ -270,174 +466,212 @@ impl Bvh {
     }
 }
 
-/// Node `n` of a subtree built on its own, moved to start at index `base`: an interior node's
-/// right child moves with it (a leaf's offset is a position in the primitive order, already
-/// absolute).
-fn moved(mut n: Node, base: u32) -> Node {
-    if n.count == 0 {
-        n.offset += base;
-    }
-    n
-}
-
 impl Build<'_> {
-    /// Build the subtree over `prims` (a slice of the order starting at `first`) at the end of
-    /// `nodes`; returns its index.
-    fn node(&self, prims: &mut [u32], first: usize, depth: usize, nodes: &mut Vec<Node>) -> u32 {
-        let index = nodes.len() as u32;
+    /// Build the subtree over `refs` (a slice of the order starting at `first`, whose extent
+    /// is `extent`) at the end of `nodes`; returns its index.
+    fn node(
+        &self,
+        refs: &mut [Ref],
+        first: usize,
+        depth: usize,
+        extent: Extent,
+        nodes: &mut Nodes,
+    ) -> u32 {
         // Abandoned (cancelled): a leaf of the first few, so the tree stays valid.
-        let prims = if prims.len() >= CANCEL_CHECK
+        let (refs, extent) = if refs.len() >= CANCEL_CHECK
             && self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
         {
-            &mut prims[..MAX_LEAF]
+            let few = &mut refs[..MAX_LEAF];
+            let e = Extent::of(few);
+            (few, e)
         } else {
-            prims
+            (refs, extent)
         };
-        let bounds = prims
-            .iter()
-            .fold(Aabb::EMPTY, |b, &p| b.union(self.bounds[p as usize]));
-        nodes.push(Node {
-            min: bounds.min.to_array(),
+        let index = nodes.push(Node {
+            min: extent.bounds.min.to_array(),
             offset: first as u32,
-            max: bounds.max.to_array(),
-            count: prims.len() as u16,
+            max: extent.bounds.max.to_array(),
+            count: refs.len() as u16,
             axis: 0,
         });
-        if prims.len() <= MAX_LEAF {
+        if refs.len() <= MAX_LEAF {
             return index;
         }
-        let fits_leaf = prims.len() <= u16::MAX as usize;
+        let fits_leaf = refs.len() <= u16::MAX as usize;
         let split = if depth >= MAX_BUILD_DEPTH {
             None
         } else {
-            self.best_split(prims, &bounds)
+            best_split(refs, &extent)
         };
-        let Some((axis, split, lo, hi)) = split else {
-            if fits_leaf && (prims.len() <= 4 * MAX_LEAF || depth >= MAX_BUILD_DEPTH) {
+        let Some(split) = split else {
+            if fits_leaf && (refs.len() <= 4 * MAX_LEAF || depth >= MAX_BUILD_DEPTH) {
                 return index;
             }
             // No useful SAH split (all centroids equal, say): split in the middle by count.
-            let mid = prims.len() / 2;
-            return self.interior(index, prims, first, (mid, 0), depth, nodes);
+            let mid = refs.len() / 2;
+            let extents = [Extent::of(&refs[..mid]), Extent::of(&refs[mid..])];
+            return self.interior(index, refs, first, (mid, 0), depth, extents, nodes);
         };
-        // Partition by bin.
-        let scale = BINS as f32 / (hi - lo);
-        let mut mid = 0;
-        for i in 0..prims.len() {
-            let c = self.centroids[prims[i] as usize][axis];
-            let bin = (((c - lo) * scale) as usize).min(BINS - 1);
-            if bin < split {
-                prims.swap(i, mid);
+        // Partition by bin, noting each side's centroid range.
+        let axis = split.axis;
+        let (mut mid, mut left, mut right) = (0, Extent::EMPTY, Extent::EMPTY);
+        for i in 0..refs.len() {
+            let c = refs[i].b.center();
+            if goes_left(c[axis], &split) {
+                refs.swap(i, mid);
                 mid += 1;
+                (left.lo, left.hi) = (left.lo.min(c), left.hi.max(c));
+            } else {
+                (right.lo, right.hi) = (right.lo.min(c), right.hi.max(c));
             }
         }
-        if mid == 0 || mid == prims.len() {
-            mid = prims.len() / 2;
-        }
-        self.interior(index, prims, first, (mid, axis), depth, nodes)
+        let extents = if mid == 0 || mid == refs.len() {
+            mid = refs.len() / 2;
+            [Extent::of(&refs[..mid]), Extent::of(&refs[mid..])]
+        } else {
+            left.bounds = split.left;
+            right.bounds = split.right;
+            [left, right]
+        };
+        self.interior(index, refs, first, (mid, axis), depth, extents, nodes)
     }
 
     /// Make node `index` an interior node split at `mid` along `axis`: its left child follows
     /// it, its right child follows the left subtree.
+    #[allow(clippy::too_many_arguments)]
     fn interior(
         &self,
         index: u32,
-        prims: &mut [u32],
+        refs: &mut [Ref],
         first: usize,
         (mid, axis): (usize, usize),
         depth: usize,
-        nodes: &mut Vec<Node>,
+        [le, re]: [Extent; 2],
+        nodes: &mut Nodes,
     ) -> u32 {
-        let parallel = prims.len() >= PARALLEL_BUILD;
-        let (l, r) = prims.split_at_mut(mid);
+        let parallel = refs.len() >= PARALLEL_BUILD;
+        let (l, r) = refs.split_at_mut(mid);
         let right = if parallel {
-            let subtree = |prims: &mut [u32], first: usize| {
-                let mut v = Vec::with_capacity(2 * prims.len() / MAX_LEAF + 1);
-                self.node(prims, first, depth + 1, &mut v);
+            let subtree = |refs: &mut [Ref], first: usize, e: Extent| {
+                let mut v = Nodes::default();
+                self.node(refs, first, depth + 1, e, &mut v);
                 v
             };
-            let (left, right) = rayon::join(|| subtree(l, first), || subtree(r, first + mid));
-            // Their node indices count from their own roots: move them to where they land.
-            let base = nodes.len() as u32;
-            nodes.extend(left.into_iter().map(|n| moved(n, base)));
-            let right_base = nodes.len() as u32;
-            nodes.extend(right.into_iter().map(|n| moved(n, right_base)));
-            right_base
+            let (left, right) =
+                rayon::join(|| subtree(l, first, le), || subtree(r, first + mid, re));
+            let right_index = (nodes.len + left.len) as u32;
+            nodes.append(left);
+            nodes.append(right);
+            right_index
         } else {
-            self.node(l, first, depth + 1, nodes);
-            self.node(r, first + mid, depth + 1, nodes)
+            self.node(l, first, depth + 1, le, nodes);
+            self.node(r, first + mid, depth + 1, re, nodes)
         };
-        let n = &mut nodes[index as usize];
+        let n = nodes.get_mut(index);
         n.count = 0;
-        n.offset = right;
+        n.offset = right - index;
         n.axis = axis as u16;
         index
     }
+}
 
-    /// The axis and bin boundary with the lowest SAH cost, if it beats a leaf, with that axis's
-    /// centroid range (which the partition bins by).
-    fn best_split(&self, prims: &[u32], bounds: &Aabb) -> Option<(usize, usize, f32, f32)> {
-        let leaf_cost = prims.len() as f32;
-        let parent_area = bounds.half_area().max(f32::MIN_POSITIVE);
-        // The centroid range on all three axes in one pass, then all three axes binned in
-        // another (the same numbers as a pass per axis, in a third of the passes).
-        let (lo, hi) = prims.iter().fold(
-            (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
-            |(lo, hi), &p| {
-                let c = self.centroids[p as usize];
-                (lo.min(c), hi.max(c))
-            },
-        );
-        let usable = [0, 1, 2].map(|a| hi[a] > lo[a] && (hi[a] - lo[a]).is_finite());
-        let scale = [0, 1, 2].map(|a| BINS as f32 / (hi[a] - lo[a]));
-        let mut bin_bounds = [[Aabb::EMPTY; BINS]; 3];
-        let mut bin_count = [[0u32; BINS]; 3];
-        for &p in prims {
-            let c = self.centroids[p as usize];
-            let b = self.bounds[p as usize];
-            for axis in 0..3 {
-                if usable[axis] {
-                    let bin = (((c[axis] - lo[axis]) * scale[axis]) as usize).min(BINS - 1);
-                    bin_bounds[axis][bin] = bin_bounds[axis][bin].union(b);
-                    bin_count[axis][bin] += 1;
-                }
+/// The boxes and counts of `refs` in the bins of the usable axes (in parallel chunks when
+/// there are many: unions and counts do not depend on the grouping).
+fn bin(refs: &[Ref], lo: Vec3A, scale: [f32; 3], usable: [bool; 3]) -> Bins {
+    // A centroid's bin on each axis: `t = (c - lo) · scale`, clamped to [0, BINS - 1] and
+    // truncated (on a usable axis `t` is in [0, BINS]; the clamp also makes a NaN of an
+    // unusable one 0, though those are not binned).
+    let scale_v = Vec3A::from_array(scale);
+    let add = |bins: &mut Bins, r: &Ref| {
+        let t = ((r.b.center() - lo) * scale_v)
+            .max(Vec3A::ZERO)
+            .min(Vec3A::splat((BINS - 1) as f32))
+            .to_array();
+        for axis in 0..3 {
+            if usable[axis] {
+                let bin = t[axis] as usize;
+                bins.bounds[axis][bin] = bins.bounds[axis][bin].union(r.b);
+                bins.count[axis][bin] += 1;
             }
         }
-        let mut best: Option<(f32, usize, usize)> = None;
-        for axis in (0..3).filter(|&a| usable[a]) {
-            let (bin_bounds, bin_count) = (&bin_bounds[axis], &bin_count[axis]);
-            // Sweep from the right, then from the left.
-            let mut right_area = [0f32; BINS];
-            let mut right_count = [0u32; BINS];
-            let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
-            for b in (1..BINS).rev() {
-                acc = acc.union(bin_bounds[b]);
-                cnt += bin_count[b];
-                right_area[b] = acc.half_area();
-                right_count[b] = cnt;
+    };
+    let chunk = |refs: &[Ref]| {
+        let mut bins = Bins::EMPTY;
+        for r in refs {
+            add(&mut bins, r);
+        }
+        bins
+    };
+    if refs.len() < PARALLEL_PASS {
+        return chunk(refs);
+    }
+    refs.par_chunks(PARALLEL_PASS / 4)
+        .map(chunk)
+        .reduce(|| Bins::EMPTY, Bins::merge)
+}
+
+/// The axis and bin boundary with the lowest SAH cost, if it beats a leaf.
+fn best_split(refs: &[Ref], extent: &Extent) -> Option<Split> {
+    let leaf_cost = refs.len() as f32;
+    let parent_area = extent.bounds.half_area().max(f32::MIN_POSITIVE);
+    let (lo, hi) = (extent.lo, extent.hi);
+    let usable = [0, 1, 2].map(|a| hi[a] > lo[a] && (hi[a] - lo[a]).is_finite());
+    let scale = [0, 1, 2].map(|a| BINS as f32 / (hi[a] - lo[a]));
+    let bins = bin(refs, lo, scale, usable);
+    struct Best {
+        cost: f32,
+        weighted: f32,
+        split: Split,
+    }
+    let mut best: Option<Best> = None;
+    for axis in (0..3).filter(|&a| usable[a]) {
+        let (bin_bounds, bin_count) = (&bins.bounds[axis], &bins.count[axis]);
+        // Sweep from the right, then from the left.
+        let mut right_box = [Aabb::EMPTY; BINS];
+        let mut right_count = [0u32; BINS];
+        let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
+        for b in (1..BINS).rev() {
+            acc = acc.union(bin_bounds[b]);
+            cnt += bin_count[b];
+            right_box[b] = acc;
+            right_count[b] = cnt;
+        }
+        let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
+        for split in 1..BINS {
+            acc = acc.union(bin_bounds[split - 1]);
+            cnt += bin_count[split - 1];
+            if cnt == 0 || right_count[split] == 0 {
+                continue;
             }
-            let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
-            for split in 1..BINS {
-                acc = acc.union(bin_bounds[split - 1]);
-                cnt += bin_count[split - 1];
-                if cnt == 0 || right_count[split] == 0 {
-                    continue;
-                }
-                let cost = TRAVERSAL_COST
-                    + (acc.half_area() * cnt as f32
-                        + right_area[split] * right_count[split] as f32)
-                        / parent_area;
-                if best.is_none_or(|(c, _, _)| cost < c) {
-                    best = Some((cost, axis, split));
-                }
+            let weighted = acc.half_area() * cnt as f32
+                + right_box[split].half_area() * right_count[split] as f32;
+            // The cost rises with `weighted` (a division by the same positive area, rounded),
+            // so a split that weighs no less than the best one cannot cost less: only the
+            // others pay for the division.
+            if best.as_ref().is_some_and(|b| weighted >= b.weighted) {
+                continue;
+            }
+            let cost = TRAVERSAL_COST + weighted / parent_area;
+            if best.as_ref().is_none_or(|b| cost < b.cost) {
+                let s = Split {
+                    axis,
+                    bin: split,
+                    lo: lo[axis],
+                    scale: scale[axis],
+                    left: acc,
+                    right: right_box[split],
+                };
+                best = Some(Best {
+                    cost,
+                    weighted,
+                    split: s,
+                });
             }
         }
-        match best {
-            Some((cost, axis, split)) if cost < leaf_cost || prims.len() > u16::MAX as usize => {
-                Some((axis, split, lo[axis], hi[axis]))
-            }
-            _ => None,
-        }
+    }
+    match best {
+        Some(b) if b.cost < leaf_cost || refs.len() > u16::MAX as usize => Some(b.split),
+        _ => None,
     }
 }
 
@@ -449,14 +683,13 @@ mod build_tests {
     /// order and node boxes hashed. The expected value is the tree the per-axis build (before
     /// the single-pass binning) made, so the faster build makes the very same tree — and so the
     /// same triangle order for meshes.
-    #[test]
-    fn the_build_makes_the_same_tree_as_before() {
+    fn boxes(n: usize) -> Vec<Aabb> {
         let mut s = 12345u32;
         let mut next = || {
             s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
             (s >> 8) as f32 / (1u32 << 24) as f32
         };
-        let boxes: Vec<Aabb> = (0..5000)
+        (0..n)
             .map(|i| {
                 let c = Vec3A::new(next() * 10.0, next() * (1.0 + (i % 7) as f32), next() * 3.0);
                 let h = Vec3A::new(next(), next(), next()) * 0.2;
@@ -465,8 +698,11 @@ mod build_tests {
                     max: c + h,
                 }
             })
-            .collect();
-        let bvh = Bvh::build(&boxes);
+            .collect()
+    }
+
+    /// The node count and an FNV-1a hash of the leaf order and every node's box and fields.
+    fn fingerprint(bvh: &Bvh) -> (usize, u64) {
         let mut hash = 0xcbf2_9ce4_8422_2325u64;
         let mut eat = |x: u32| {
             for b in x.to_le_bytes() {
@@ -481,6 +717,38 @@ mod build_tests {
                 eat(v.to_bits());
             }
         }
-        assert_eq!((bvh.node_count(), hash), (3321, 11_504_996_692_599_852_930));
+        (bvh.node_count(), hash)
+    }
+
+    #[test]
+    fn the_build_makes_the_same_tree_as_before() {
+        assert_eq!(
+            fingerprint(&Bvh::build(&boxes(5000))),
+            (3321, 11_504_996_692_599_852_930)
+        );
+    }
+
+    /// The tree does not depend on the number of threads that build it: on 200,000 boxes
+    /// (where the top nodes bin in parallel chunks and subtrees build in parallel) a pool of
+    /// one thread, of two and of three make the same nodes, order and SAH cost; and it is the
+    /// tree the first, index-gathering build made (its hash, computed with that build).
+    #[test]
+    fn the_tree_is_the_same_on_any_number_of_threads() {
+        let b = boxes(200_000);
+        let build = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| Bvh::build(&b))
+        };
+        let one = build(1);
+        let expected = (134_039, 3_915_229_843_006_064_583);
+        assert_eq!(fingerprint(&one), expected);
+        for threads in [2, 3] {
+            let many = build(threads);
+            assert_eq!(fingerprint(&many), expected, "{threads} threads");
+            assert_eq!(many.sah_cost().to_bits(), one.sah_cost().to_bits());
+        }
     }
 }

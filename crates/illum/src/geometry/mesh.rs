@@ -3,6 +3,7 @@
 use super::{Aabb, Bvh, Ray, RayShear};
 use crate::texture::SurfaceUv;
 use glam::{Mat3A, Vec2, Vec3A, Vec4};
+use rayon::prelude::*;
 use std::sync::OnceLock;
 
 /// One triangle: position indices, normal indices, and its material (an index into the scene's
@@ -195,12 +196,14 @@ impl Mesh {
         assert!(face_texcoords.is_empty() || face_texcoords.len() == triangles.len());
         let linear = transform.linear();
         let normal_matrix = linear.inverse().transpose();
+        // Every per-vertex and per-triangle step below is a parallel map whose elements do not
+        // depend on each other, so the mesh is the same on any number of threads.
         let positions: Vec<Vec3A> = positions
-            .iter()
+            .par_iter()
             .map(|&p| linear * p + transform.translate)
             .collect();
         let mut out_normals: Vec<Vec3A> = normals
-            .iter()
+            .par_iter()
             .map(|&n| (normal_matrix * n).normalize_or_zero())
             .collect();
         let face = |v: [u32; 3]| {
@@ -211,29 +214,39 @@ impl Mesh {
         let smooth_base = out_normals.len() as u32;
         let needs_smooth = triangles.iter().any(|t| t.n.is_none());
         if needs_smooth {
+            // Each face's weighted normal at its three corners, in parallel; then summed per
+            // vertex in face order, so the sums are those of one thread.
+            let weighted: Vec<Option<[Vec3A; 3]>> = triangles
+                .par_iter()
+                .map(|f| {
+                    let n = face(f.v);
+                    if n == Vec3A::ZERO {
+                        return None;
+                    }
+                    let p = f.v.map(|i| positions[i as usize]);
+                    Some([0, 1, 2].map(|k| {
+                        let e1 = (p[(k + 1) % 3] - p[k]).normalize_or_zero();
+                        let e2 = (p[(k + 2) % 3] - p[k]).normalize_or_zero();
+                        e1.dot(e2).clamp(-1.0, 1.0).acos() * n
+                    }))
+                })
+                .collect();
             let mut acc = vec![Vec3A::ZERO; positions.len()];
-            for f in triangles {
-                let v = &f.v;
-                let n = face(*v);
-                if n == Vec3A::ZERO {
-                    continue;
-                }
-                let p = v.map(|i| positions[i as usize]);
-                for k in 0..3 {
-                    let e1 = (p[(k + 1) % 3] - p[k]).normalize_or_zero();
-                    let e2 = (p[(k + 2) % 3] - p[k]).normalize_or_zero();
-                    let angle = e1.dot(e2).clamp(-1.0, 1.0).acos();
-                    acc[v[k] as usize] += angle * n;
+            for (f, w) in triangles.iter().zip(&weighted) {
+                if let Some(w) = w {
+                    for k in 0..3 {
+                        acc[f.v[k] as usize] += w[k];
+                    }
                 }
             }
-            out_normals.extend(acc.into_iter().map(Vec3A::normalize_or_zero));
+            out_normals.par_extend(acc.into_par_iter().map(Vec3A::normalize_or_zero));
         }
         // A mirroring transform (negative determinant) reverses the winding, which would turn
         // the face normals inwards; swapping two corners keeps them outward, matching the
         // vertex normals (which the inverse transpose already transforms correctly).
         let mirrored = linear.determinant() < 0.0;
-        let mut tris: Vec<MeshTriangle> = triangles
-            .iter()
+        let tris: Vec<MeshTriangle> = triangles
+            .par_iter()
             .map(|f| {
                 let mut v = f.v;
                 let mut n = f.n.unwrap_or_else(|| f.v.map(|i| smooth_base + i));
@@ -254,12 +267,12 @@ impl Mesh {
             t.v.iter()
                 .fold(Aabb::EMPTY, |b, &i| b.grow(positions[i as usize]))
         };
-        let tri_bounds: Vec<Aabb> = tris.iter().map(bounds_of).collect();
+        let tri_bounds: Vec<Aabb> = tris.par_iter().map(bounds_of).collect();
         let bvh = Bvh::build(&tri_bounds);
-        tris = bvh.order().iter().map(|&i| tris[i as usize]).collect();
+        let tris: Vec<MeshTriangle> = bvh.order().par_iter().map(|&i| tris[i as usize]).collect();
         let triangle_texcoords = if face_texcoords.iter().any(Option::is_some) {
             bvh.order()
-                .iter()
+                .par_iter()
                 .map(|&i| {
                     face_texcoords[i as usize].map(|mut t| {
                         if mirrored {
@@ -272,8 +285,11 @@ impl Mesh {
         } else {
             Vec::new()
         };
-        let face_normals = tris.iter().map(|t| face(t.v)).collect();
-        let bounds = positions.iter().fold(Aabb::EMPTY, |b, &p| b.grow(p));
+        let face_normals = tris.par_iter().map(|t| face(t.v)).collect();
+        let bounds = positions
+            .par_iter()
+            .fold(|| Aabb::EMPTY, |b, &p| b.grow(p))
+            .reduce(|| Aabb::EMPTY, Aabb::union);
         Mesh {
             positions,
             normals: out_normals,
