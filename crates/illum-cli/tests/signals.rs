@@ -203,7 +203,8 @@ fn sigkill_at_any_moment_leaves_the_previous_file_or_a_whole_png() {
 
 /// Glass between two mirrors at the deepest depth the limits allow: every glass hit sends a
 /// reflected and a refracted ray, and no ray leaves the hall, so the ray tree has 2^64
-/// leaves. Even 4 × 4 pixels never finish.
+/// leaves. Even 4 × 4 pixels never finish — with `bailout = 0`, which traces every ray to
+/// `max_depth` (the default 1/255 prunes the tree once a path's weight falls below it).
 const HALL: &str = r#"
 [image]
 width = 4
@@ -213,6 +214,7 @@ eye = [0, 0, 0]
 look_at = [1, 0.05, 0.02]
 [shading]
 max_depth = 64
+bailout = 0
 [[light]]
 kind = "point"
 position = [0, 3, 0]

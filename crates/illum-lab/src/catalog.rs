@@ -372,6 +372,7 @@ pub(crate) fn describe(entry: Option<&Entry>, scene: &Scene) -> Description {
         },
         "shadows": sh.shadows,
         "max_depth": sh.max_depth,
+        "bailout": num(sh.bailout),
         "textures": sh.textures.name(),
         "texture_filter": sh.texture_filter.name(),
     });

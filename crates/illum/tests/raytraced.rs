@@ -321,3 +321,64 @@ normal = [-0.9222198, -0.14327419, 0.55632824]
         assert!((p.z - 0.384844).abs() < 2e-5, "pixel {i}: {p}");
     }
 }
+
+/// Two facing mirrors with a glow of their own: plane A (z = 0) and plane B (z = 10), each
+/// emitting 0.25 and reflecting k_r = 0.5. A camera ray between them hits A, its reflection
+/// B, that one's A again, and so on: the ray of depth k carries the weight 0.5^k, so the pixel
+/// is 0.25 · Σ 0.5^k over the depths traced.
+fn facing_mirrors(max_depth: u32, bailout: Option<f32>) -> f32 {
+    let mut text = ortho(4, 4, 1.0, [0.0, 0.0, 5.0], [0.0, 0.0, 0.0]);
+    text = text.replace(
+        "ambient = 0\n",
+        &format!("ambient = 0\nmax_depth = {max_depth}\n"),
+    );
+    if let Some(b) = bailout {
+        text = text.replace("ambient = 0\n", &format!("ambient = 0\nbailout = {b}\n"));
+    }
+    text += "[material.glow]\nka = 0\nkd = 0\nemission = 0.25\nkr = 0.5\n";
+    text += "[[object]]\nkind = \"plane\"\npoint = [0, 0, 0]\nnormal = [0, 0, 1]\nmaterial = \"glow\"\n";
+    text += "[[object]]\nkind = \"plane\"\npoint = [0, 0, 10]\nnormal = [0, 0, -1]\nmaterial = \"glow\"\n";
+    render(&scene(&text)).get(1, 2).x
+}
+
+#[test]
+fn the_bailout_stops_rays_whose_accumulated_weight_is_below_it() {
+    // Default 1/255: depth 7 (0.5^7 = 1/128) is traced, depth 8 (1/256 < 1/255) is not, so
+    // with max_depth 8 the sum stops at k = 7: 0.25 · (2 − 2^−7) = 0.498046875.
+    assert_eq!(facing_mirrors(8, None), 0.498_046_875);
+    // 0 traces every ray to max_depth: 0.25 · (2 − 2^−8) = 0.4990234375.
+    assert_eq!(facing_mirrors(8, Some(0.0)), 0.499_023_437_5);
+    // max_depth still counts bounces: with max_depth 3 the bailout never acts,
+    // 0.25 · (2 − 2^−3) = 0.46875.
+    assert_eq!(facing_mirrors(3, None), 0.468_75);
+    assert_eq!(facing_mirrors(3, Some(0.0)), 0.468_75);
+    // A weight equal to the bailout is traced (≥): bailout 0.25 keeps depth 2 (0.25) and
+    // drops depth 3 (0.125): 0.25 · (1 + 0.5 + 0.25) = 0.4375.
+    assert_eq!(facing_mirrors(8, Some(0.25)), 0.4375);
+    // Above k_r itself, nothing is reflected: the glow alone.
+    assert_eq!(facing_mirrors(8, Some(0.6)), 0.25);
+}
+
+#[test]
+fn the_bailout_is_checked_and_written_back() {
+    let bad = ortho(4, 4, 1.0, [0.0, 0.0, 5.0], [0.0, 0.0, 0.0])
+        .replace("ambient = 0\n", "ambient = 0\nbailout = 1.5\n");
+    let e = Scene::from_toml("test.toml", &bad).unwrap_err().to_string();
+    assert!(
+        e.contains("`shading.bailout` is 1.5: expected a weight in [0, 1]"),
+        "{e}"
+    );
+    let negative = bad.replace("bailout = 1.5", "bailout = -0.1");
+    let e = Scene::from_toml("test.toml", &negative)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`shading.bailout` is -0.1: expected a number ≥ 0"),
+        "{e}"
+    );
+    // The default, and a value, survive the canonical settings text.
+    let s = scene(&ortho(4, 4, 1.0, [0.0, 0.0, 5.0], [0.0, 0.0, 0.0]));
+    assert_eq!(s.shading.bailout, 1.0 / 255.0);
+    let again = Scene::from_toml("again.toml", &s.settings_toml()).unwrap();
+    assert_eq!(again.shading.bailout, 1.0 / 255.0);
+}

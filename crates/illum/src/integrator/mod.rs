@@ -235,8 +235,10 @@ struct Level {
     /// Per sample of the level: what its colour is made of.
     samples: Vec<State>,
     /// The next level's rays, with the sample each belongs to and its weight.
-    next: Vec<(Ray, u32, Vec3A, Branch)>,
+    next: Vec<Next>,
     next_rays: Vec<Ray>,
+    /// The next level's rays' accumulated weights (see [`Next::throughput`]).
+    next_throughput: Vec<Vec3A>,
     /// The next level's rays' cone widths at their origins (with textures only).
     next_widths: Vec<f32>,
     next_hits: Vec<Option<Hit>>,
@@ -244,6 +246,22 @@ struct Level {
     shadows: Shadows,
     /// With textures: the integrator's materials, then one per textured point of the level.
     materials: Vec<Material>,
+}
+
+/// A ray of the next level.
+#[derive(Clone, Copy)]
+struct Next {
+    ray: Ray,
+    /// The sample of this level it belongs to.
+    sample: u32,
+    /// Its weight in that sample's colour: `k_r` or `k_t` (with Fresnel, F's share).
+    weight: Vec3A,
+    /// The term it feeds.
+    branch: Branch,
+    /// The product of the weights along its whole path from the camera: what one unit of
+    /// the radiance it brings back adds to the pixel. `shading.bailout` compares its
+    /// largest channel.
+    throughput: Vec3A,
 }
 
 /// Which secondary term a ray of the next level feeds.
@@ -482,9 +500,9 @@ impl<'a, S: Shading> Integrator<'a, S> {
         assert!(rays.len() == hits.len() && hits.len() == out.len());
         let levels = self.levels(scratch);
         if self.plain(0) {
-            self.level::<false, true>(0, rays, hits, &[], out, levels, &mut []);
+            self.level::<false, true>(0, rays, hits, &[], &[], out, levels, &mut []);
         } else {
-            self.level::<false, false>(0, rays, hits, &[], out, levels, &mut []);
+            self.level::<false, false>(0, rays, hits, &[], &[], out, levels, &mut []);
         }
     }
 
@@ -532,7 +550,7 @@ impl<'a, S: Shading> Integrator<'a, S> {
             })
             .collect();
         let levels = self.levels(scratch);
-        self.level::<true, false>(0, rays, hits, &[], out, levels, &mut samples);
+        self.level::<true, false>(0, rays, hits, &[], &[], out, levels, &mut samples);
         samples
     }
 
@@ -550,7 +568,8 @@ impl<'a, S: Shading> Integrator<'a, S> {
     /// (0: camera rays) into `out`. With `RECORD` (camera rays only), `records[i]` gets
     /// sample `i`'s numbers. `PLAIN` is [`Integrator::plain`]`(depth)`, as a constant so that
     /// its level compiles to the lighting alone. `widths[i]` is ray `i`'s cone width at its
-    /// origin (textures only; camera rays: empty, the camera's cone).
+    /// origin (textures only; camera rays: empty, the camera's cone). `throughput[i]` is ray
+    /// `i`'s accumulated weight ([`Next::throughput`]; camera rays: empty, 1).
     #[allow(clippy::too_many_arguments)]
     fn level<const RECORD: bool, const PLAIN: bool>(
         &self,
@@ -558,6 +577,7 @@ impl<'a, S: Shading> Integrator<'a, S> {
         rays: &[Ray],
         hits: &[Option<Hit>],
         widths: &[f32],
+        throughput: &[Vec3A],
         out: &mut [Vec3A],
         levels: &mut [Level],
         records: &mut [Sample],
@@ -725,7 +745,7 @@ impl<'a, S: Shading> Integrator<'a, S> {
                     sf.normal,
                     shaded,
                     scene.materials[sf.material].fresnel,
-                    i,
+                    (i, throughput.get(i).copied().unwrap_or(Vec3A::ONE)),
                     &mut lv.next,
                 );
                 if let Some(w) = cone {
@@ -806,7 +826,10 @@ impl<'a, S: Shading> Integrator<'a, S> {
                     break;
                 }
                 lv.next_rays.clear();
-                lv.next_rays.extend(chunk.iter().map(|n| n.0));
+                lv.next_rays.extend(chunk.iter().map(|n| n.ray));
+                lv.next_throughput.clear();
+                lv.next_throughput
+                    .extend(chunk.iter().map(|n| n.throughput));
                 let start = c * CHUNK;
                 let widths = lv
                     .next_widths
@@ -825,6 +848,7 @@ impl<'a, S: Shading> Integrator<'a, S> {
                         &lv.next_rays,
                         &lv.next_hits,
                         widths,
+                        &lv.next_throughput,
                         colors,
                         deeper,
                         &mut [],
@@ -835,16 +859,17 @@ impl<'a, S: Shading> Integrator<'a, S> {
                         &lv.next_rays,
                         &lv.next_hits,
                         widths,
+                        &lv.next_throughput,
                         colors,
                         deeper,
                         &mut [],
                     );
                 }
                 for (n, &c) in chunk.iter().zip(colors.iter()) {
-                    let s = &mut lv.samples[n.1 as usize];
-                    match n.3 {
-                        Branch::Reflected => s.reflected = n.2 * c,
-                        Branch::Transmitted => s.transmitted = n.2 * c,
+                    let s = &mut lv.samples[n.sample as usize];
+                    match n.branch {
+                        Branch::Reflected => s.reflected = n.weight * c,
+                        Branch::Transmitted => s.transmitted = n.weight * c,
                     }
                 }
             }
@@ -1062,7 +1087,9 @@ impl<S: Shading> Integrator<'_, S> {
     /// `outward·d`: entering, `η = 1/ior`; leaving, `η = ior`. Total internal reflection sends
     /// the transmitted share into the reflected ray. With Fresnel (MTL illum 5 and 7, or
     /// `shading.fresnel`), Schlick's F splits the energy: reflected `F (k_r + k_t)`,
-    /// transmitted `(1 − F) k_t`.
+    /// transmitted `(1 − F) k_t`. `throughput` is the hit's ray's accumulated weight; a ray
+    /// whose own (`throughput · w`, largest channel) is below `shading.bailout` is not traced:
+    /// its term is 0.
     #[allow(clippy::too_many_arguments)]
     fn secondary(
         &self,
@@ -1072,8 +1099,8 @@ impl<S: Shading> Integrator<'_, S> {
         outward: Vec3A,
         material: &Material,
         fresnel: bool,
-        sample: usize,
-        next: &mut Vec<(Ray, u32, Vec3A, Branch)>,
+        (sample, throughput): (usize, Vec3A),
+        next: &mut Vec<Next>,
     ) {
         let (k_r, k_t) = (material.k_r, material.k_t);
         if k_r == Vec3A::ZERO && k_t == Vec3A::ZERO {
@@ -1118,17 +1145,35 @@ impl<S: Shading> Integrator<'_, S> {
             w_t = Vec3A::ZERO;
         }
         let sample = sample as u32;
-        if w_r != Vec3A::ZERO {
+        let bailout = self.scene().shading.bailout;
+        // Traced: a non-zero weight whose accumulated weight reaches the bailout.
+        let traced = |w: Vec3A| {
+            let through = throughput * w;
+            (w != Vec3A::ZERO && through.max_element() >= bailout).then_some(through)
+        };
+        if let Some(throughput) = traced(w_r) {
             let r = Ray::new(
                 p + n * self.tracer.offset_at(p),
                 reflect_dir(ray.dir, n).normalize(),
             );
-            next.push((r, sample, w_r, Branch::Reflected));
+            next.push(Next {
+                ray: r,
+                sample,
+                weight: w_r,
+                branch: Branch::Reflected,
+                throughput,
+            });
         }
         if let Some(t) = refracted {
-            if w_t != Vec3A::ZERO {
+            if let Some(throughput) = traced(w_t) {
                 let r = Ray::new(p - n * self.tracer.offset_at(p), t);
-                next.push((r, sample, w_t, Branch::Transmitted));
+                next.push(Next {
+                    ray: r,
+                    sample,
+                    weight: w_t,
+                    branch: Branch::Transmitted,
+                    throughput,
+                });
             }
         }
     }

@@ -56,6 +56,7 @@ pub(super) fn phong_grid() -> Scene {
             interpolation: Interpolation::Phong,
             shadows: false,
             max_depth: 5,
+            bailout: super::DEFAULT_BAILOUT,
             fresnel: false,
             textures: crate::texture::Selection::All,
             texture_filter: crate::texture::Filter::Trilinear,

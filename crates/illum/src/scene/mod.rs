@@ -110,6 +110,12 @@ pub enum DepthDistance {
     Radial,
 }
 
+/// The default `shading.bailout`: 1/255, POV-Ray's `adc_bailout`. A secondary ray whose
+/// accumulated weight (the product of the `k_r`, `k_t` and Fresnel factors along its path,
+/// largest channel) is below it adds less than one 8-bit step per unit of the radiance it would
+/// bring back, so it is not traced.
+pub const DEFAULT_BAILOUT: f32 = 1.0 / 255.0;
+
 /// The `[shading]` table, checked.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShadingSettings {
@@ -123,6 +129,10 @@ pub struct ShadingSettings {
     pub shadows: bool,
     /// Reflection / refraction recursion limit.
     pub max_depth: u32,
+    /// `shading.bailout`: the smallest accumulated weight a secondary ray may have and still
+    /// be traced (its largest channel; 0 traces every ray to `max_depth`). Default
+    /// [`DEFAULT_BAILOUT`].
+    pub bailout: f32,
     /// Weight the ray-traced terms by Schlick's Fresnel for every material (off: `k_r` and
     /// `k_t` mean what the scene says).
     pub fresnel: bool,

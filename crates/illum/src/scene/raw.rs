@@ -83,6 +83,7 @@ pub struct RawShading {
     pub ambient: Option<S<Color>>,
     pub shadows: Option<S<bool>>,
     pub max_depth: Option<S<i64>>,
+    pub bailout: Option<S<f32>>,
     pub fresnel: Option<S<bool>>,
     pub textures: Option<S<String>>,
     pub texture_filter: Option<S<String>>,

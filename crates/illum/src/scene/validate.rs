@@ -471,6 +471,7 @@ fn shading(cx: &Cx, raw: &RawScene) -> Result<ShadingSettings> {
         interpolation: Interpolation::Phong,
         shadows: false,
         max_depth: 5,
+        bailout: super::DEFAULT_BAILOUT,
         fresnel: false,
         textures: crate::texture::Selection::All,
         texture_filter: crate::texture::Filter::Trilinear,
@@ -525,6 +526,19 @@ fn shading(cx: &Cx, raw: &RawScene) -> Result<ShadingSettings> {
     }
     if let Some(d) = &t.max_depth {
         out.max_depth = cx.int(d, "shading.max_depth", 0, MAX_DEPTH)?;
+    }
+    if let Some(b) = &t.bailout {
+        out.bailout = cx.at_least(b, "shading.bailout", 0.0)?;
+        if out.bailout > 1.0 {
+            return Err(cx.err(
+                b.span(),
+                format!(
+                    "`shading.bailout` is {}: expected a weight in [0, 1] (0 traces every \
+                     secondary ray; the default is 1/255)",
+                    out.bailout
+                ),
+            ));
+        }
     }
     if let Some(v) = &t.textures {
         use crate::texture::{MapKind, Selection};

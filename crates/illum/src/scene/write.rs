@@ -89,7 +89,7 @@ impl Scene {
         let _ = write!(
             t,
             "\n[shading]\nmodel = {}\nambient = {}\nspecular_weight = {}\nviewer = {}\n\
-             interpolation = {}\nshadows = {}\nmax_depth = {}\nfresnel = {}\ntextures = {}\n\
+             interpolation = {}\nshadows = {}\nmax_depth = {}\nbailout = {}\nfresnel = {}\ntextures = {}\n\
              texture_filter = {}\n",
             string(s.settings.model.name()),
             vec3(s.settings.ambient),
@@ -108,6 +108,7 @@ impl Scene {
             }),
             s.shadows,
             s.max_depth,
+            num(s.bailout),
             s.fresnel,
             string(s.textures.name()),
             string(s.texture_filter.name())
