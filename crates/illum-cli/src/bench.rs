@@ -233,6 +233,11 @@ fn table(rows: &[Row], threads: usize, runs: u32) -> String {
         if threads == 1 { "" } else { "s" },
         if runs == 1 { "" } else { "s" }
     );
+    let sets: Vec<String> = illum::render::instruction_sets()
+        .iter()
+        .map(|(kernel, set)| format!("{kernel} {set}"))
+        .collect();
+    let _ = writeln!(out, "# instructions: {}", sets.join(", "));
     let _ = writeln!(
         out,
         "{:<w$}  {:>11}  {:>9}  {:>9}  {:>12}  {:>9}  {:>8}",
@@ -286,6 +291,10 @@ fn json(rows: &[Row], threads: usize, runs: u32) -> String {
         "threads": threads,
         "runs": runs,
         "compression": "fast",
+        "instruction_sets": illum::render::instruction_sets()
+            .iter()
+            .map(|(kernel, set)| (kernel.to_string(), serde_json::json!(set)))
+            .collect::<serde_json::Map<_, _>>(),
         "scenes": scenes,
     })
     .to_string()

@@ -46,11 +46,28 @@ fn the_default_scenes_in_order_as_a_table() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let out = String::from_utf8(o.stdout).unwrap();
     let lines: Vec<&str> = out.lines().collect();
-    assert_eq!(lines.len(), 4, "{out}");
+    assert_eq!(lines.len(), 5, "{out}");
     assert!(
         lines[0].contains("1 thread,") && lines[0].contains("2 runs"),
         "{out}"
     );
+    // The instructions each kernel ran, as this CPU reports its features.
+    #[cfg(target_arch = "x86_64")]
+    let (shading, convert) = {
+        let avx2 = std::arch::is_x86_feature_detected!("avx2");
+        let fma = std::arch::is_x86_feature_detected!("fma");
+        (
+            if avx2 && fma { "avx2+fma" } else { "portable" },
+            if avx2 { "avx2" } else { "sse2" },
+        )
+    };
+    #[cfg(target_arch = "x86_64")]
+    assert_eq!(
+        lines[1],
+        format!("# instructions: shading {shading}, packets sse2, 8-bit conversion {convert}"),
+        "{out}"
+    );
+    let lines = [&lines[..1], &lines[2..]].concat();
     for word in [
         "scene",
         "size",
@@ -86,6 +103,11 @@ fn json_with_every_run_and_the_pngs_in_the_output_dir() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["runs"], 3);
+    let sets = v["instruction_sets"].as_object().unwrap();
+    assert_eq!(
+        sets.keys().collect::<Vec<_>>(),
+        ["8-bit conversion", "packets", "shading"]
+    );
     let scenes = v["scenes"].as_array().unwrap();
     assert_eq!(scenes.len(), 1);
     let s = &scenes[0];

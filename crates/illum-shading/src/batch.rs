@@ -464,6 +464,23 @@ pub fn shade_batch_fog<V: Visibility>(
     );
 }
 
+/// The instructions [`shade_batch`] and its kin run on this CPU: `"avx2+fma"` (eight `f32`
+/// lanes in AVX2 registers, multiply-adds fused) where the CPU has both, found at run time, or
+/// `"portable"` (the same eight lanes as an array, compiled for the baseline target: SSE2 on
+/// x86-64). `illum bench` prints it.
+///
+/// ```
+/// let set = illum_shading::kernel_instruction_set();
+/// assert!(set == "avx2+fma" || set == "portable");
+/// ```
+#[must_use]
+pub fn kernel_instruction_set() -> &'static str {
+    match Avx2Fma::detect() {
+        Some(_) => "avx2+fma",
+        None => "portable",
+    }
+}
+
 /// [`shade_batch`] with the kernel compiled for the baseline target whatever the CPU has: for
 /// tests that hold both copies of the kernel to the scalar path.
 #[doc(hidden)]

@@ -67,8 +67,8 @@ mod viewer;
 pub use ambient::ambient;
 pub use attenuation::{Attenuation, MIN_DENOMINATOR};
 pub use batch::{
-    shade_batch, shade_batch_fog, shade_batch_portable, shade_batch_recorded, NoRecord, PointBatch,
-    Record, Unshadowed, Visibility, LANES,
+    kernel_instruction_set, shade_batch, shade_batch_fog, shade_batch_portable,
+    shade_batch_recorded, NoRecord, PointBatch, Record, Unshadowed, Visibility, LANES,
 };
 pub use blinn_phong::{blinn_phong, halfway, n_dot_h};
 pub use depth_cue::{fade, DepthCue};

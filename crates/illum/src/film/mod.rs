@@ -126,6 +126,23 @@ fn zeroed(n: usize) -> Vec<Vec3A> {
     }
 }
 
+/// The instructions [`linear_rgb8_into`] runs on this CPU: `"avx2"` (eight pixels a step)
+/// where detected, `"sse2"` (four) on other x86-64, `"scalar"` elsewhere.
+pub(crate) fn rgb8_instruction_set() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            "avx2"
+        } else {
+            "sse2"
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        "scalar"
+    }
+}
+
 /// `Linear` bytes of `pixels`: [`linear_byte`] of each channel. On x86-64 in SIMD: eight
 /// pixels a step in AVX2 where the CPU has it, then four a step in SSE2 (which every x86-64
 /// has), the same steps on a pixel's four lanes at once, packed to bytes, the pad lane dropped;

@@ -21,6 +21,31 @@ pub use crate::control::{Cancelled, RenderOptions};
 use crate::film::Film;
 use crate::scene::Scene;
 
+/// Which instructions each of the renderer's vector kernels runs on this CPU, as
+/// `(kernel, instructions)`: the shading kernel
+/// ([`illum_shading::kernel_instruction_set`]: AVX2 with FMA or the portable copy, chosen at
+/// run time), the ray and shadow packets (four lanes of SSE2, the x86-64 baseline, or scalar
+/// lanes elsewhere) and the 8-bit conversion of the film (AVX2 or SSE2, chosen at run time).
+/// `illum bench` prints them. No kernel uses AVX-512 (BENCHMARKS.md says why).
+///
+/// ```
+/// let sets = illum::render::instruction_sets();
+/// assert_eq!(sets.map(|(k, _)| k), ["shading", "packets", "8-bit conversion"]);
+/// ```
+#[must_use]
+pub fn instruction_sets() -> [(&'static str, &'static str); 3] {
+    let packets = if cfg!(target_arch = "x86_64") {
+        "sse2"
+    } else {
+        "scalar"
+    };
+    [
+        ("shading", illum_shading::kernel_instruction_set()),
+        ("packets", packets),
+        ("8-bit conversion", crate::film::rgb8_instruction_set()),
+    ]
+}
+
 /// Render the whole image with the scene's backend (the ray caster unless `render.backend`
 /// says "raster").
 ///
