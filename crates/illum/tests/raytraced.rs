@@ -344,10 +344,10 @@ fn facing_mirrors(max_depth: u32, bailout: Option<f32>) -> f32 {
 #[test]
 fn the_bailout_stops_rays_whose_accumulated_weight_is_below_it() {
     // Default 1/255: depth 7 (0.5^7 = 1/128) is traced, depth 8 (1/256 < 1/255) is not, so
-    // with max_depth 8 the sum stops at k = 7: 0.25 · (2 − 2^−7) = 0.498046875.
-    assert_eq!(facing_mirrors(8, None), 0.498_046_875);
-    // 0 traces every ray to max_depth: 0.25 · (2 − 2^−8) = 0.4990234375.
-    assert_eq!(facing_mirrors(8, Some(0.0)), 0.499_023_437_5);
+    // with max_depth 8 the sum stops at k = 7: 0.25 · (2 − 2^−7) = 255/512 = 0.498046875.
+    assert_eq!(facing_mirrors(8, None), 255.0 / 512.0);
+    // 0 traces every ray to max_depth: 0.25 · (2 − 2^−8) = 511/1024 = 0.4990234375.
+    assert_eq!(facing_mirrors(8, Some(0.0)), 511.0 / 1024.0);
     // max_depth still counts bounces: with max_depth 3 the bailout never acts,
     // 0.25 · (2 − 2^−3) = 0.46875.
     assert_eq!(facing_mirrors(3, None), 0.468_75);

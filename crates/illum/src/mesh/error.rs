@@ -54,6 +54,11 @@ impl Warnings {
         }
     }
 
+    /// Whether no warning was pushed.
+    pub(crate) fn is_empty(&self) -> bool {
+        self.list.is_empty() && self.dropped == 0
+    }
+
     /// Adds warnings collected elsewhere (an MTL file's, say).
     pub(crate) fn extend(&mut self, other: Vec<String>) {
         for w in other {
@@ -106,6 +111,24 @@ impl<'a> Source<'a> {
             buf: String::new(),
             segments: Vec::with_capacity(1),
         }
+    }
+
+    /// A reader of `text`, a part of a file that starts at physical line `first_line` with a
+    /// whole logical line (no byte order mark is dropped: only a file's first byte may be one).
+    pub(crate) fn starting_at(file: &'a str, text: &'a str, first_line: usize) -> Self {
+        Source {
+            file,
+            rest: text,
+            next_line: first_line,
+            buf: String::new(),
+            segments: Vec::with_capacity(1),
+        }
+    }
+
+    /// Where the next line starts: its byte offset in the text given to the reader (`text`
+    /// of [`Source::starting_at`]) and its physical line number.
+    pub(crate) fn position(&self, text: &str) -> (usize, usize) {
+        (text.len() - self.rest.len(), self.next_line)
     }
 
     /// The next physical line without its line break and comment, and its number.

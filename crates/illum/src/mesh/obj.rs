@@ -212,22 +212,10 @@ pub fn parse_obj_with_limits(
             ),
         });
     }
-    let mut parser = Parser {
-        limits,
-        positions: Vec::new(),
-        normals: Vec::new(),
-        texcoords: Vec::new(),
-        triangles: Vec::new(),
-        materials: Vec::new(),
-        warnings: Warnings::default(),
-        usemtl_names: Vec::new(),
-        usemtl_ids: HashMap::new(),
-        current_material: None,
-        smoothing_group: 0,
-        libraries: HashMap::new(),
-        corners: Vec::new(),
-        loader: mtl_loader,
-    };
+    if let Some(model) = parallel::parse(file, text, mtl_loader, limits) {
+        return model;
+    }
+    let mut parser = Parser::new(limits, mtl_loader, None);
     let mut source = Source::new(file, text);
     while let Some(line) = source.next_line() {
         parser.statement(&line)?;
@@ -261,6 +249,23 @@ impl Kind {
     }
 }
 
+/// What a part of a file read on its own ([`parallel`]) does not know yet, and defers.
+#[derive(Debug, Default)]
+struct Deferred {
+    /// Per kind (vertex, texture coordinate, normal): how many elements of that kind the file
+    /// must define before this part for every positive index in it to be valid.
+    need: [usize; 3],
+    /// The `mtllib` statements: where each starts (byte offset in the part, physical line),
+    /// read in file order once the parts are joined.
+    mtllibs: Vec<(usize, usize)>,
+    /// How many triangles come before the part's first `usemtl` and first `s`: they have the
+    /// material and smoothing group the previous part ends with (`None`: all of them).
+    before_usemtl: Option<usize>,
+    before_s: Option<usize>,
+    /// Where the line being read starts (byte offset, physical line).
+    at: (usize, usize),
+}
+
 /// A `usemtl` name, and the line of its first use (for the warning if no library defines it).
 struct UsemtlName {
     name: String,
@@ -285,6 +290,8 @@ struct Parser<'l> {
     /// Scratch: the current face's (vertex, normal, texture coordinate) corners.
     corners: Vec<(u32, Option<u32>, Option<u32>)>,
     loader: &'l mut dyn FnMut(&str) -> Option<(String, String)>,
+    /// Reading a part of a file on its own ([`parallel`]): what it defers.
+    deferred: Option<Deferred>,
 }
 
 /// Statements of the OBJ spec that this reader does not use (free-form geometry, its
@@ -324,7 +331,63 @@ const UNSUPPORTED: &[&str] = &[
     "t",
 ];
 
-impl Parser<'_> {
+impl<'l> Parser<'l> {
+    fn new(
+        limits: &'l Limits,
+        loader: &'l mut dyn FnMut(&str) -> Option<(String, String)>,
+        deferred: Option<Deferred>,
+    ) -> Parser<'l> {
+        Parser {
+            limits,
+            positions: Vec::new(),
+            normals: Vec::new(),
+            texcoords: Vec::new(),
+            triangles: Vec::new(),
+            materials: Vec::new(),
+            warnings: Warnings::default(),
+            usemtl_names: Vec::new(),
+            usemtl_ids: HashMap::new(),
+            current_material: None,
+            smoothing_group: 0,
+            libraries: HashMap::new(),
+            corners: Vec::new(),
+            loader,
+            deferred,
+        }
+    }
+
+    /// The 0-based index that face index `text` (at byte `off`) refers to: [`resolve`] over
+    /// the elements of `kind` defined so far. Reading a part on its own, a positive index past
+    /// the part's own elements refers to an earlier part's (noted in [`Deferred::need`]), and
+    /// a negative one sends the file to be read whole.
+    fn index(
+        &mut self,
+        line: &Line<'_>,
+        off: usize,
+        text: &str,
+        kind: Kind,
+    ) -> Result<u32, MeshError> {
+        let (count, k) = match kind {
+            Kind::Vertex => (self.positions.len(), 0),
+            Kind::TexCoord => (self.texcoords.len(), 1),
+            Kind::Normal => (self.normals.len(), 2),
+        };
+        if let Some(d) = &mut self.deferred {
+            match parse_index(text) {
+                Some(v) if v > count as i64 && v <= i64::from(u32::MAX) => {
+                    d.need[k] = d.need[k].max(v as usize - count);
+                    return Ok((v - 1) as u32);
+                }
+                // A negative index counts back over earlier parts: the file is read whole.
+                Some(v) if v < 0 => {
+                    return Err(line.error(off, "a negative index: read the file whole"));
+                }
+                _ => {}
+            }
+        }
+        resolve(line, off, text, count, kind)
+    }
+
     fn statement(&mut self, line: &Line<'_>) -> Result<(), MeshError> {
         let mut tokens = line.tokens();
         let Some(keyword) = tokens.next() else {
@@ -445,26 +508,20 @@ impl Parser<'_> {
                     ),
                 ));
             }
-            let v = resolve(line, off, text, self.positions.len(), Kind::Vertex)?;
+            let v = self.index(line, off, text, Kind::Vertex)?;
             let (off, text) = fields[1];
             let t = if text.is_empty() {
                 all_texcoords = false;
                 None
             } else {
-                Some(resolve(
-                    line,
-                    off,
-                    text,
-                    self.texcoords.len(),
-                    Kind::TexCoord,
-                )?)
+                Some(self.index(line, off, text, Kind::TexCoord)?)
             };
             let (off, text) = fields[2];
             let n = if text.is_empty() {
                 all_normals = false;
                 None
             } else {
-                match resolve(line, off, text, self.normals.len(), Kind::Normal) {
+                match self.index(line, off, text, Kind::Normal) {
                     Ok(n) => Some(n),
                     // A well-formed index to a normal the file never defines (real files do
                     // this, and other loaders accept them): the face gets smooth normals.
@@ -528,6 +585,9 @@ impl Parser<'_> {
         mut tokens: Tokens<'_>,
     ) -> Result<(), MeshError> {
         const EXPECTED: &str = "`off` or a smoothing group number (0 = off)";
+        if let Some(d) = &mut self.deferred {
+            d.before_s.get_or_insert(self.triangles.len());
+        }
         let Some(token) = tokens.next() else {
             return Err(line.error(keyword.end(), format!("`s` expects {EXPECTED}")));
         };
@@ -554,6 +614,9 @@ impl Parser<'_> {
     }
 
     fn usemtl(&mut self, line: &Line<'_>, keyword: Token<'_>) {
+        if let Some(d) = &mut self.deferred {
+            d.before_usemtl.get_or_insert(self.triangles.len());
+        }
         let name = line.rest_after(keyword).s;
         if name.is_empty() {
             self.warnings.push(|| {
@@ -562,18 +625,27 @@ impl Parser<'_> {
             self.current_material = None;
             return;
         }
-        let next = self.usemtl_names.len() as u32;
-        let id = *self.usemtl_ids.entry(name.to_owned()).or_insert_with(|| {
-            self.usemtl_names.push(UsemtlName {
-                name: name.to_owned(),
-                first_use: format!("{}:{}", line.file(), line.number()),
-            });
-            next
-        });
+        let id = self.usemtl_id(name, || format!("{}:{}", line.file(), line.number()));
         self.current_material = Some(id);
     }
 
+    /// The id of `usemtl` name `name`, given on its first use (`first_use` names that line).
+    fn usemtl_id(&mut self, name: &str, first_use: impl FnOnce() -> String) -> u32 {
+        let next = self.usemtl_names.len() as u32;
+        *self.usemtl_ids.entry(name.to_owned()).or_insert_with(|| {
+            self.usemtl_names.push(UsemtlName {
+                name: name.to_owned(),
+                first_use: first_use(),
+            });
+            next
+        })
+    }
+
     fn mtllib(&mut self, line: &Line<'_>, keyword: Token<'_>) -> Result<(), MeshError> {
+        if let Some(d) = &mut self.deferred {
+            d.mtllibs.push(d.at);
+            return Ok(());
+        }
         let rest = line.rest_after(keyword);
         if rest.s.is_empty() {
             self.warnings
@@ -1192,5 +1264,391 @@ mod tests {
             "{e}"
         );
         assert!(matches!(e, MeshError::Io { .. }));
+    }
+}
+
+/// Reading a large OBJ file in parts, in parallel, with exactly the result of one reader of
+/// the whole file (the same model, warnings and errors), or not at all.
+///
+/// The text is cut after line breaks into parts of at least [`parallel::MIN_PART`] bytes
+/// (never after a line that holds a backslash, so no continued line is cut), whose first line
+/// numbers are counted first. Each part is read by the one [`Parser`] on its own, deferring
+/// what it cannot know ([`Deferred`]): how many elements earlier parts define (its positive
+/// indices past its own are checked once they are counted), the material and smoothing group
+/// it starts with, and its `mtllib` statements (read in order when the parts are joined, so
+/// material libraries are read once each and in file order). Whatever one reader of the whole
+/// file would report — an error, a warning, a negative index, an index past what is defined,
+/// more triangles than the limit — sends the file to that reader instead, which then reports
+/// it: so the parts only ever give the result of a file that reads cleanly.
+mod parallel {
+    use super::*;
+    use rayon::prelude::*;
+
+    /// Parts are at least this long (and a file shorter than two is read whole).
+    pub(super) const MIN_PART: usize = 1 << 20;
+
+    /// A part read on its own.
+    struct Part<'t> {
+        text: &'t str,
+        positions: Vec<Vec3A>,
+        normals: Vec<Vec3A>,
+        texcoords: Vec<Vec2>,
+        triangles: Vec<ObjTriangle>,
+        usemtl_names: Vec<UsemtlName>,
+        current_material: Option<u32>,
+        smoothing_group: u32,
+        deferred: Deferred,
+    }
+
+    /// Where the parts start: after a line break, never after a line holding a backslash.
+    fn cuts(text: &str, parts: usize) -> Vec<usize> {
+        let bytes = text.as_bytes();
+        let mut cuts = vec![0];
+        let step = (text.len() / parts).max(MIN_PART);
+        let mut at = step;
+        while at < bytes.len() {
+            // The end of the line `at` falls in, then of the next ones until one is plain.
+            let mut line_start = bytes[..at]
+                .iter()
+                .rposition(|&b| b == b'\n')
+                .map_or(0, |i| i + 1);
+            let cut = loop {
+                let Some(end) = bytes[at..].iter().position(|&b| b == b'\n') else {
+                    break None;
+                };
+                let end = at + end;
+                if !bytes[line_start..end].contains(&b'\\') {
+                    break Some(end + 1);
+                }
+                line_start = end + 1;
+                at = end + 1;
+            };
+            match cut {
+                Some(c) if c < bytes.len() && text.len() - c >= MIN_PART / 2 => {
+                    cuts.push(c);
+                    at = c + step;
+                }
+                _ => break,
+            }
+        }
+        cuts
+    }
+
+    /// Read `text` (a part starting at physical line `first_line`) on its own; `None` when
+    /// it has an error or a warning, or defers to one reader of the whole file.
+    fn read<'t>(
+        file: &'t str,
+        text: &'t str,
+        first_line: usize,
+        limits: &Limits,
+        first: bool,
+    ) -> Option<Part<'t>> {
+        let mut no_libraries = |_: &str| None;
+        let mut parser = Parser::new(limits, &mut no_libraries, Some(Deferred::default()));
+        let mut source = if first {
+            Source::new(file, text)
+        } else {
+            Source::starting_at(file, text, first_line)
+        };
+        loop {
+            let at = source.position(text);
+            let Some(line) = source.next_line() else {
+                break;
+            };
+            if let Some(d) = &mut parser.deferred {
+                d.at = at;
+            }
+            parser.statement(&line).ok()?;
+        }
+        if !parser.warnings.is_empty() {
+            return None;
+        }
+        let deferred = parser.deferred.take()?;
+        Some(Part {
+            text,
+            positions: parser.positions,
+            normals: parser.normals,
+            texcoords: parser.texcoords,
+            triangles: parser.triangles,
+            usemtl_names: parser.usemtl_names,
+            current_material: parser.current_material,
+            smoothing_group: parser.smoothing_group,
+            deferred,
+        })
+    }
+
+    /// The model of `text` read in parts, or `None` where one reader of the whole file must
+    /// read it (a small file, one thread, or anything [`read`] defers).
+    pub(super) fn parse(
+        file: &str,
+        text: &str,
+        loader: &mut dyn FnMut(&str) -> Option<(String, String)>,
+        limits: &Limits,
+    ) -> Option<Result<ObjModel, MeshError>> {
+        let threads = rayon::current_num_threads();
+        if threads < 2 || text.len() < 2 * MIN_PART {
+            return None;
+        }
+        let cuts = cuts(text, 2 * threads);
+        if cuts.len() < 2 {
+            return None;
+        }
+        let ranges: Vec<(usize, usize)> = cuts
+            .iter()
+            .zip(cuts.iter().skip(1).chain([&text.len()]))
+            .map(|(&a, &b)| (a, b))
+            .collect();
+        // Each part's first physical line: 1 + the line breaks before it.
+        let breaks: Vec<usize> = ranges
+            .par_iter()
+            .map(|&(a, b)| {
+                text.as_bytes()[a..b]
+                    .iter()
+                    .filter(|&&c| c == b'\n')
+                    .count()
+            })
+            .collect();
+        let firsts: Vec<usize> = breaks
+            .iter()
+            .scan(1, |line, &n| {
+                let first = *line;
+                *line += n;
+                Some(first)
+            })
+            .collect();
+        let parts: Vec<Part<'_>> = ranges
+            .par_iter()
+            .zip(&firsts)
+            .enumerate()
+            .map(|(i, (&(a, b), &first))| read(file, &text[a..b], first, limits, i == 0))
+            .collect::<Option<_>>()?;
+        // Every deferred index valid, and the triangle limit kept, before anything is joined.
+        let mut defined = [0usize; 3];
+        let mut triangles = 0usize;
+        for p in &parts {
+            if (0..3).any(|k| p.deferred.need[k] > defined[k]) {
+                return None;
+            }
+            defined[0] += p.positions.len();
+            defined[1] += p.texcoords.len();
+            defined[2] += p.normals.len();
+            triangles += p.triangles.len();
+        }
+        if triangles > limits.max_triangles {
+            return None;
+        }
+        let mut whole = Parser::new(limits, loader, None);
+        whole.positions.reserve(defined[0]);
+        whole.texcoords.reserve(defined[1]);
+        whole.normals.reserve(defined[2]);
+        whole.triangles.reserve(triangles);
+        for mut p in parts {
+            // The part's material libraries, in order: the only statements left that may warn
+            // or fail, so in file order the first failure is the file's first error.
+            for &(off, line) in &p.deferred.mtllibs {
+                let mut source = Source::starting_at(file, &p.text[off..], line);
+                let line = source.next_line().expect("the mtllib line read before");
+                let keyword = line.tokens().next().expect("its keyword");
+                if let Err(e) = whole.mtllib(&line, keyword) {
+                    return Some(Err(e));
+                }
+            }
+            let ids: Vec<u32> = std::mem::take(&mut p.usemtl_names)
+                .into_iter()
+                .map(|u| whole.usemtl_id(&u.name, || u.first_use))
+                .collect();
+            let before_usemtl = p.deferred.before_usemtl.unwrap_or(p.triangles.len());
+            let before_s = p.deferred.before_s.unwrap_or(p.triangles.len());
+            for (i, t) in p.triangles.iter_mut().enumerate() {
+                t.material = if i < before_usemtl {
+                    whole.current_material
+                } else {
+                    t.material.map(|l| ids[l as usize])
+                };
+                if i < before_s {
+                    t.smoothing_group = whole.smoothing_group;
+                }
+            }
+            if p.deferred.before_usemtl.is_some() {
+                whole.current_material = p.current_material.map(|l| ids[l as usize]);
+            }
+            if p.deferred.before_s.is_some() {
+                whole.smoothing_group = p.smoothing_group;
+            }
+            whole.positions.append(&mut p.positions);
+            whole.texcoords.append(&mut p.texcoords);
+            whole.normals.append(&mut p.normals);
+            whole.triangles.append(&mut p.triangles);
+        }
+        Some(Ok(whole.finish()))
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+
+        /// A file of about 3 MB that reads cleanly and uses every statement the parts defer: a
+        /// byte order mark, material libraries at the start and in the middle, `usemtl` and `s`
+        /// that carry over part boundaries, every corner form, comments, CRLF line ends and
+        /// continued lines.
+        fn big_obj() -> String {
+            let mut t = String::from("\u{feff}mtllib a.mtl\n# a comment\n");
+            let mut v = 0;
+            for i in 0..40_000 {
+                t += &format!(
+                    "v {} {}.5 -{i}e-3\r\nvt 0.{i} 0.5\nvn 0 0 1\n",
+                    i % 97,
+                    i % 13
+                );
+                v += 1;
+                if v >= 3 {
+                    match i % 5 {
+                        0 => t += &format!("f {} {} {}\n", v - 2, v - 1, v),
+                        1 => {
+                            t += &format!("f {}/{} {}/{} {}/{}\n", v - 2, v - 2, v - 1, v - 1, v, v)
+                        }
+                        2 => {
+                            t +=
+                                &format!("f {}//{} {}//{} \\\n  {}//{}\n", v - 2, v, v - 1, v, v, v)
+                        }
+                        3 => {
+                            t += &format!(
+                                "f {}/{}/{} {}/{}/{} {}/{}/{} 1/1/1\n",
+                                v - 2,
+                                1,
+                                2,
+                                v - 1,
+                                2,
+                                3,
+                                v,
+                                3,
+                                1
+                            )
+                        }
+                        _ => t += &format!("f 1 {} {} # back to the first vertex\n", v - 1, v),
+                    }
+                }
+                if i % 7_001 == 0 {
+                    t += &format!("usemtl m{}\n", i % 3);
+                }
+                if i % 9_001 == 0 {
+                    t += &format!("s {}\n", i % 4);
+                }
+                if i == 20_000 {
+                    t += "mtllib b.mtl\ng middle\n";
+                }
+            }
+            t
+        }
+
+        fn libraries(name: &str) -> Option<(String, String)> {
+            match name {
+                "a.mtl" => Some((
+                    name.into(),
+                    "newmtl m0\nKd 1 0 0\nnewmtl m1\nKd 0 1 0\n".into(),
+                )),
+                "b.mtl" => Some((
+                    name.into(),
+                    "newmtl m2\nKd 0 0 1\nnewmtl m0\nKd 1 1 1\n".into(),
+                )),
+                _ => None,
+            }
+        }
+
+        /// The file read by one reader (a pool of one thread) and in parts (four threads).
+        fn both(text: &str) -> [Result<ObjModel, MeshError>; 2] {
+            [1, 4].map(|threads| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let mut calls = Vec::new();
+                let model = pool.install(|| {
+                    parse_obj("big.obj", text, &mut |n| {
+                        calls.push(n.to_owned());
+                        libraries(n)
+                    })
+                });
+                // Each library is asked for once, in file order, whichever way the file is read.
+                assert_eq!(calls, ["a.mtl", "b.mtl"], "{threads} threads");
+                model
+            })
+        }
+
+        #[test]
+        fn a_large_file_read_in_parts_is_the_file_read_whole() {
+            let text = big_obj();
+            assert!(text.len() > 2 * parallel::MIN_PART);
+            // The parts are really used for it (not sent back to one reader).
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(4)
+                .build()
+                .unwrap();
+            let parts =
+                pool.install(|| parallel::parse("big.obj", &text, &mut libraries, &Limits::cli()));
+            assert!(matches!(parts, Some(Ok(_))));
+            let [one, four] = both(&text);
+            let (one, four) = (one.unwrap(), four.unwrap());
+            assert_eq!(one.triangles.len(), 39_998 + 8_000);
+            assert!(one.triangles.iter().any(|t| t.smoothing_group == 3));
+            // m0 is defined twice (a warning), m1 and m2 once.
+            assert_eq!(one.warnings.len(), 1, "{:?}", one.warnings);
+            assert_eq!(one, four);
+        }
+
+        #[test]
+        fn what_one_reader_would_report_it_reports_however_the_file_is_read() {
+            let text = big_obj();
+            let late = text.len() * 9 / 10;
+            let line_start = text[..late].rfind('\n').unwrap() + 1;
+            let cases = [
+                // An error late in the file: at its line and column.
+                format!("{}v 1 2 x\n{}", &text[..line_start], &text[line_start..]),
+                // A warning late in the file, and a negative index.
+                format!(
+                    "{}bevel on\nf -1 -2 -3\n{}",
+                    &text[..line_start],
+                    &text[line_start..]
+                ),
+                // An index past what is defined, late in the file.
+                format!("{}f 1 2 999999\n", text),
+                // A normal index past what is defined: a warning, the face without normals.
+                format!("{}f 1//99999 2//1 3//1\n", text),
+                // A library that is not a material library, in the middle.
+                text.replace("mtllib b.mtl", "mtllib c.mtl"),
+            ];
+            for (i, case) in cases.iter().enumerate() {
+                let [one, four] = [1, 4].map(|threads| {
+                    let pool = rayon::ThreadPoolBuilder::new()
+                        .num_threads(threads)
+                        .build()
+                        .unwrap();
+                    pool.install(|| {
+                        parse_obj("big.obj", case, &mut |n| match n {
+                            "c.mtl" => Some(("c.mtl".into(), "Kd 1 1 1\n".into())),
+                            _ => libraries(n),
+                        })
+                    })
+                });
+                match (one, four) {
+                    (Ok(a), Ok(b)) => assert_eq!(a, b, "case {i}"),
+                    (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string(), "case {i}"),
+                    (a, b) => panic!("case {i}: {:?} against {:?}", a.err(), b.err()),
+                }
+            }
+            // The limit on triangles, crossed in the last part.
+            let limits = Limits {
+                max_triangles: 45_000,
+                ..Limits::cli()
+            };
+            let [one, four] = [1, 4].map(|threads| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                pool.install(|| parse_obj_with_limits("big.obj", &text, &mut libraries, &limits))
+            });
+            assert_eq!(one.unwrap_err().to_string(), four.unwrap_err().to_string());
+        }
     }
 }
