@@ -291,7 +291,7 @@ impl Group {
         material: usize,
         sample: usize,
         weight: Option<f32>,
-        shadows: Option<(&Tracer, bool)>,
+        shadows: Option<(&Tracer, &Shape, bool)>,
     ) {
         self.batch.push(&point, material as u32);
         self.points.push(Point {
@@ -300,8 +300,11 @@ impl Group {
             tint: Vec3A::ONE,
         });
         match shadows {
-            Some((tracer, true)) => self.shadow.push(ShadowEntry::at(tracer, point.p, point.n)),
-            Some((_, false)) => self.shadow.push(ShadowEntry::on_surface(point.p, point.n)),
+            Some((tracer, shape, true)) => {
+                self.shadow
+                    .push(ShadowEntry::at(tracer, shape, point.p, point.n));
+            }
+            Some((_, _, false)) => self.shadow.push(ShadowEntry::on_surface(point.p, point.n)),
             None => {}
         }
     }
@@ -636,7 +639,7 @@ impl<'a, S: Shading> Integrator<'a, S> {
             let sf = self.surface(ray, hit);
             let shape = &scene.objects[hit.object].shape;
             let g = &mut lv.groups[model_index(sf.settings.model)];
-            let tracer = shadows.then_some((&self.tracer, self.shading.shadow_offset()));
+            let tracer = shadows.then_some((&self.tracer, shape, self.shading.shadow_offset()));
             let interpolation = match shape {
                 Shape::Mesh(_) => scene.shading.interpolation,
                 _ => Interpolation::Phong,
@@ -740,7 +743,7 @@ impl<'a, S: Shading> Integrator<'a, S> {
             if !PLAIN && depth < scene.shading.max_depth && self.any_secondary {
                 self.secondary(
                     ray,
-                    sf.p,
+                    (sf.p, self.tracer.offset_on(shape, sf.p)),
                     sf.side * sf.normal,
                     sf.normal,
                     shaded,
@@ -1081,7 +1084,8 @@ impl<S: Shading> Integrator<'_, S> {
         }
     }
 
-    /// The reflected and transmitted rays of a hit at `p` and their weights `k_r` and `k_t`,
+    /// The reflected and transmitted rays of a hit at `p` (starting `offset` off the surface,
+    /// [`Tracer::offset_on`]) and their weights `k_r` and `k_t`,
     /// onto `next` for sample `sample`; `n` is the geometric normal on the side the ray came
     /// from and `outward` the shape's outward normal. Inside/outside is the sign of
     /// `outward·d`: entering, `η = 1/ior`; leaving, `η = ior`. Total internal reflection sends
@@ -1094,7 +1098,7 @@ impl<S: Shading> Integrator<'_, S> {
     fn secondary(
         &self,
         ray: &Ray,
-        p: Vec3A,
+        (p, offset): (Vec3A, f32),
         n: Vec3A,
         outward: Vec3A,
         material: &Material,
@@ -1152,10 +1156,7 @@ impl<S: Shading> Integrator<'_, S> {
             (w != Vec3A::ZERO && through.max_element() >= bailout).then_some(through)
         };
         if let Some(throughput) = traced(w_r) {
-            let r = Ray::new(
-                p + n * self.tracer.offset_at(p),
-                reflect_dir(ray.dir, n).normalize(),
-            );
+            let r = Ray::new(p + n * offset, reflect_dir(ray.dir, n).normalize());
             next.push(Next {
                 ray: r,
                 sample,
@@ -1166,7 +1167,7 @@ impl<S: Shading> Integrator<'_, S> {
         }
         if let Some(t) = refracted {
             if let Some(throughput) = traced(w_t) {
-                let r = Ray::new(p - n * self.tracer.offset_at(p), t);
+                let r = Ray::new(p - n * offset, t);
                 next.push(Next {
                     ray: r,
                     sample,

@@ -166,6 +166,16 @@ pub struct Hit {
 /// shadow rays at P itself and skips hits closer than 1e-3.
 pub const EPSILON_SCALE: f32 = 1e-5;
 
+/// The offset of secondary-ray origins on spheres and planes, relative to the scene's extent:
+/// ε_exact = 1e-6 · max(1, extent), ten times less than on meshes. Their hit points are within
+/// a few units in the last place of the exact surface, which has no facets, so a shadow ray
+/// barely above it does not meet its own surface again, and a shadow edge on it moves by the
+/// offset only: with ε the 1,000-sphere benchmark disagreed with POV-Ray (which starts shadow
+/// rays on the surface) on 483 pixels of its shadow edges, with ε_exact on 63. A mesh keeps ε:
+/// its flat facets under interpolated normals shadow each other near the terminator when its
+/// shadow rays start closer than that.
+pub const EXACT_EPSILON_SCALE: f32 = 1e-6;
+
 /// The part of a secondary ray's offset that grows with the distance of its origin from the
 /// world's origin: 32 units in the last place of an f32 (2⁻²³ each), see [`Tracer::offset_at`].
 pub const OFFSET_PER_UNIT: f32 = 32.0 / 8_388_608.0;
@@ -176,6 +186,8 @@ pub struct Tracer<'a> {
     pub(crate) frame: CameraFrame,
     /// Offset of secondary-ray origins along the normal, scaled to the scene.
     pub(crate) epsilon: f32,
+    /// ε on spheres and planes ([`EXACT_EPSILON_SCALE`] · extent).
+    pub(crate) exact_epsilon: f32,
     /// Whether any material transmits light (then shadow rays pass through it, attenuated).
     pub(crate) transparent: bool,
     /// Objects without bounds (planes), tested one by one.
@@ -229,6 +241,7 @@ impl<'a> Tracer<'a> {
             scene,
             frame,
             epsilon: EPSILON_SCALE * extent.max(1.0),
+            exact_epsilon: EXACT_EPSILON_SCALE * extent.max(1.0),
             transparent: scene
                 .materials
                 .iter()
@@ -262,6 +275,19 @@ impl<'a> Tracer<'a> {
     #[inline]
     pub fn offset_at(&self, p: Vec3A) -> f32 {
         self.epsilon.max(p.abs().max_element() * OFFSET_PER_UNIT)
+    }
+
+    /// The offset of secondary-ray origins at `p` on `shape`: [`Tracer::offset_at`] on a
+    /// mesh; on a sphere or a plane the same with ε_exact ([`EXACT_EPSILON_SCALE`]) for ε.
+    #[must_use]
+    #[inline]
+    pub fn offset_on(&self, shape: &Shape, p: Vec3A) -> f32 {
+        match shape {
+            Shape::Mesh(_) => self.offset_at(p),
+            Shape::Sphere(_) | Shape::Plane(_) => self
+                .exact_epsilon
+                .max(p.abs().max_element() * OFFSET_PER_UNIT),
+        }
     }
 
     /// The closest hit along `ray` with `t` in (`t_min`, `t_max`).

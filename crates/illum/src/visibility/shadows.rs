@@ -6,7 +6,7 @@
 
 use super::packet::{PacketPoints, ShadowPacket, PACKET};
 use super::{Candidate, SphereQuad, Tracer};
-use crate::geometry::{Ray, Sphere};
+use crate::geometry::{Ray, Shape, Sphere};
 use illum_shading::{LightKind, LightSample, Vec3A, Visibility, LANES};
 
 /// The shadow rays of a group's hits, tested in packets: one per block of [`LANES`]
@@ -138,7 +138,7 @@ impl Capsule {
 pub(crate) struct ShadowEntry {
     /// The point.
     pub(crate) p: Vec3A,
-    /// The origin of its shadow rays: `p` moved ε (`Tracer::offset_at`) along the shading
+    /// The origin of its shadow rays: `p` moved ε (`Tracer::offset_on`) along the shading
     /// normal.
     pub(crate) origin: Vec3A,
     /// That offset.
@@ -148,10 +148,10 @@ pub(crate) struct ShadowEntry {
 }
 
 impl ShadowEntry {
-    /// The shadow rays of point `p` with shading normal `n`.
+    /// The shadow rays of point `p` on `shape` with shading normal `n`.
     #[inline]
-    pub(crate) fn at(tracer: &Tracer, p: Vec3A, n: Vec3A) -> ShadowEntry {
-        let offset = tracer.offset_at(p);
+    pub(crate) fn at(tracer: &Tracer, shape: &Shape, p: Vec3A, n: Vec3A) -> ShadowEntry {
+        let offset = tracer.offset_on(shape, p);
         ShadowEntry {
             p,
             origin: p + n * offset,
