@@ -212,6 +212,7 @@ class Scene:
         self.ambient = rgb(sh.get("ambient"), 1.0)
         self.shadows = bool(sh.get("shadows", False))
         self.max_depth = int(sh.get("max_depth", 5))
+        self.bailout = float(sh.get("bailout", 1.0 / 255.0))
         self.fresnel = bool(sh.get("fresnel", False))
 
         self.depth_cue = doc.get("depth_cue")
@@ -295,6 +296,10 @@ class Scene:
         for obj in self.objects:
             extent = max(extent, obj.extent())
         self.eps = 1e-5 * max(1.0, extent)
+        # Rays leave spheres and planes ε_exact off the surface, meshes ε (both at least 32
+        # units in the last place of the point's largest coordinate).
+        self.eps_exact = 1e-6 * max(1.0, extent)
+        self.exact = np.array([type(o).__name__ != "Mesh" for o in self.objects], dtype=bool)
         used = set()
         for mat in self.object_mats:
             used.update(np.atleast_1d(mat).tolist())
@@ -369,8 +374,9 @@ class Renderer:
 
     # -- the lighting equation --------------------------------------------------------------
 
-    def local(self, P, N, V, obj):
-        """I_local at points P with shading normal N (unit unless the normal mistake) and V."""
+    def local(self, P, N, V, obj, off):
+        """I_local at points P with shading normal N (unit unless the normal mistake) and V;
+        `off` is each point's ray-origin offset."""
         m, s = self.m, self.s
         ka, kd, ks = self.ka[obj], self.kd[obj], self.ks[obj]
         od, os_, em = self.od[obj], self.os[obj], self.em[obj]
@@ -393,8 +399,7 @@ class Renderer:
             glob = glob * 0.0
         if "attenuation-on-ambient" not in m:
             I += glob
-        Pmax = np.max(np.abs(P), axis=1)
-        off = np.maximum(s.eps, 3.8e-6 * Pmax)[:, None]
+        off = off[:, None]
         nunit = N / np.linalg.norm(N, axis=1)[:, None]
 
         for light in s.lights:
@@ -492,8 +497,12 @@ class Renderer:
 
     # -- rays -------------------------------------------------------------------------------
 
-    def trace(self, O, D, depth):
+    def trace(self, O, D, depth, weight=None):
+        """The colour along rays O + tD at depth `depth`; `weight` is each ray's accumulated
+        weight (1 for camera rays), which the bailout compares."""
         s = self.s
+        if weight is None:
+            weight = np.ones((len(O), 3))
         camera = depth == 0
         C = np.broadcast_to(s.background, O.shape).copy()
         t, obj, prim = self.closest(O, D, 0.0 if camera else s.eps)
@@ -502,7 +511,10 @@ class Renderer:
             return C
         hi = np.nonzero(hit)[0]
         O, D, t, obj, prim = O[hi], D[hi], t[hi], obj[hi], prim[hi]
+        weight = weight[hi]
         P = O + t[:, None] * D
+        eps = np.where(s.exact[obj], s.eps_exact, s.eps)
+        off = np.maximum(eps, 3.8e-6 * np.max(np.abs(P), axis=1))
         Ng = np.empty_like(P)
         Nsh = np.empty_like(P)
         mid = np.empty(len(P), dtype=int)
@@ -521,7 +533,7 @@ class Renderer:
             V = np.broadcast_to(self.v_inf, P.shape)
         else:
             V = -D
-        I = self.local(P, N, V, mid)
+        I = self.local(P, N, V, mid, off)
 
         if depth < s.max_depth:
             kr, kt = self.kr[mid], self.kt[mid]
@@ -529,17 +541,18 @@ class Renderer:
             if np.any(trace_mask):
                 I[trace_mask] += self.secondary(P[trace_mask], D[trace_mask],
                                                 side[trace_mask], back[trace_mask],
-                                                mid[trace_mask], depth)
+                                                mid[trace_mask], depth, off[trace_mask],
+                                                weight[trace_mask])
 
         if camera:
             I = self.atmosphere(I, P)
         C[hi] = I
         return C
 
-    def secondary(self, P, D, Ns, back, obj, depth):
+    def secondary(self, P, D, Ns, back, obj, depth, off, weight):
         s = self.s
         kr, kt, ior = self.kr[obj], self.kt[obj], self.ior[obj]
-        off = np.maximum(s.eps, 3.8e-6 * np.max(np.abs(P), axis=1))[:, None]
+        off = off[:, None]
         cos_i = -dot(D, Ns)
         eta = np.where(back, ior, 1.0 / ior)
         sin2t = eta * eta * (1.0 - cos_i * cos_i)
@@ -559,18 +572,20 @@ class Renderer:
             wr = np.where(tir[:, None], kr + kt, kr)
             wt = np.where(tir[:, None], 0.0, kt)
         out = np.zeros_like(P)
-        rsel = np.any(wr != 0, axis=1)
+        # Traced: a non-zero weight whose accumulated weight's largest channel reaches the
+        # bailout.
+        rsel = np.any(wr != 0, axis=1) & (np.max(weight * wr, axis=1) >= s.bailout)
         if np.any(rsel):
             Dr = D[rsel] - 2.0 * Ns[rsel] * dot(Ns[rsel], D[rsel])[:, None]
             Or = P[rsel] + off[rsel] * Ns[rsel]
-            out[rsel] += wr[rsel] * self.trace(Or, Dr, depth + 1)
-        tsel = np.any(wt != 0, axis=1)
+            out[rsel] += wr[rsel] * self.trace(Or, Dr, depth + 1, weight[rsel] * wr[rsel])
+        tsel = np.any(wt != 0, axis=1) & (np.max(weight * wt, axis=1) >= s.bailout)
         if np.any(tsel):
             e = eta[tsel][:, None]
             Dt = e * D[tsel] + (e * cos_i[tsel][:, None] - cos_t[tsel][:, None]) * Ns[tsel]
             Dt = Dt / np.linalg.norm(Dt, axis=1)[:, None]
             Ot = P[tsel] - off[tsel] * Ns[tsel]
-            out[tsel] += wt[tsel] * self.trace(Ot, Dt, depth + 1)
+            out[tsel] += wt[tsel] * self.trace(Ot, Dt, depth + 1, weight[tsel] * wt[tsel])
         return out
 
     def atmosphere(self, I, P):
