@@ -58,6 +58,13 @@ impl Packed {
             hi: [d, e, f, f32::from_bits(meta)],
         }
     }
+    /// The node's box.
+    fn bounds(&self) -> Aabb {
+        Aabb {
+            min: Vec3A::from_vec4(Vec4::from_array(self.lo)),
+            max: Vec3A::from_vec4(Vec4::from_array(self.hi)),
+        }
+    }
     #[inline(always)]
     fn offset(&self) -> u32 {
         self.lo[3].to_bits()
@@ -296,10 +303,7 @@ impl Bvh {
     /// ```
     #[must_use]
     pub fn sah_cost(&self) -> f64 {
-        let half_area = |n: &Packed| {
-            let d = [0, 1, 2].map(|a| f64::from((n.hi[a] - n.lo[a]).max(0.0)));
-            d[0] * d[1] + d[1] * d[2] + d[2] * d[0]
-        };
+        let half_area = |n: &Packed| f64::from(n.bounds().half_area());
         let Some(root) = self.nodes.first() else {
             return 0.0;
         };
@@ -410,11 +414,8 @@ impl Bvh {
     pub fn collect(&self, mut keep: impl FnMut(Vec3A, Vec3A) -> bool, mut leaf: impl FnMut(u32)) {
         self.walk(
             |at| {
-                let n = &self.nodes[at as usize];
-                keep(
-                    Vec3A::from_vec4(Vec4::from_array(n.lo)),
-                    Vec3A::from_vec4(Vec4::from_array(n.hi)),
-                )
+                let b = self.nodes[at as usize].bounds();
+                keep(b.min, b.max)
             },
             |i| {
                 leaf(i);

@@ -372,8 +372,9 @@ impl<'l> Parser<'l> {
             Kind::TexCoord => (self.texcoords.len(), 1),
             Kind::Normal => (self.normals.len(), 2),
         };
+        let value = parse_index(text);
         if let Some(d) = &mut self.deferred {
-            match parse_index(text) {
+            match value {
                 Some(v) if v > count as i64 && v <= i64::from(u32::MAX) => {
                     d.need[k] = d.need[k].max(v as usize - count);
                     return Ok((v - 1) as u32);
@@ -385,7 +386,7 @@ impl<'l> Parser<'l> {
                 _ => {}
             }
         }
-        resolve(line, off, text, count, kind)
+        resolve(line, off, text, value, count, kind)
     }
 
     fn statement(&mut self, line: &Line<'_>) -> Result<(), MeshError> {
@@ -813,16 +814,17 @@ fn parse_index(s: &str) -> Option<i64> {
     Some(if negative { -value } else { value })
 }
 
-/// The 0-based index that face index `text` (at byte `off`) refers to, given that `count`
-/// elements of `kind` are defined so far.
+/// The 0-based index that face index `text` (at byte `off`, read as `value` by
+/// [`parse_index`]) refers to, given that `count` elements of `kind` are defined so far.
 fn resolve(
     line: &Line<'_>,
     off: usize,
     text: &str,
+    value: Option<i64>,
     count: usize,
     kind: Kind,
 ) -> Result<u32, MeshError> {
-    let Some(value) = parse_index(text) else {
+    let Some(value) = value else {
         return Err(line.error(
             off,
             format!(
@@ -1555,15 +1557,20 @@ mod parallel {
             }
         }
 
+        /// `f` run in a pool of `threads` threads.
+        fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(f)
+        }
+
         /// The file read by one reader (a pool of one thread) and in parts (four threads).
         fn both(text: &str) -> [Result<ObjModel, MeshError>; 2] {
             [1, 4].map(|threads| {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .unwrap();
                 let mut calls = Vec::new();
-                let model = pool.install(|| {
+                let model = in_pool(threads, || {
                     parse_obj("big.obj", text, &mut |n| {
                         calls.push(n.to_owned());
                         libraries(n)
@@ -1580,12 +1587,9 @@ mod parallel {
             let text = big_obj();
             assert!(text.len() > 2 * parallel::MIN_PART);
             // The parts are really used for it (not sent back to one reader).
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(4)
-                .build()
-                .unwrap();
-            let parts =
-                pool.install(|| parallel::parse("big.obj", &text, &mut libraries, &Limits::cli()));
+            let parts = in_pool(4, || {
+                parallel::parse("big.obj", &text, &mut libraries, &Limits::cli())
+            });
             assert!(matches!(parts, Some(Ok(_))));
             let [one, four] = both(&text);
             let (one, four) = (one.unwrap(), four.unwrap());
@@ -1617,19 +1621,24 @@ mod parallel {
                 // A library that is not a material library, in the middle.
                 text.replace("mtllib b.mtl", "mtllib c.mtl"),
             ];
+            let mut loader = |n: &str| match n {
+                "c.mtl" => Some(("c.mtl".into(), "Kd 1 1 1\n".into())),
+                _ => libraries(n),
+            };
             for (i, case) in cases.iter().enumerate() {
-                let [one, four] = [1, 4].map(|threads| {
-                    let pool = rayon::ThreadPoolBuilder::new()
-                        .num_threads(threads)
-                        .build()
-                        .unwrap();
-                    pool.install(|| {
-                        parse_obj("big.obj", case, &mut |n| match n {
-                            "c.mtl" => Some(("c.mtl".into(), "Kd 1 1 1\n".into())),
-                            _ => libraries(n),
-                        })
-                    })
+                // The first four go back to one reader; the library fails at the join.
+                let parts = in_pool(4, || {
+                    parallel::parse("big.obj", case, &mut loader, &Limits::cli())
                 });
+                assert_eq!(parts.is_none(), i < 4, "case {i}");
+                let [one, four] = [1, 4]
+                    .map(|threads| in_pool(threads, || parse_obj("big.obj", case, &mut loader)));
+                if i == 0 {
+                    // At the bad number's line (counted here) and column.
+                    let line = text[..line_start].matches('\n').count() + 1;
+                    let e = one.as_ref().unwrap_err().to_string();
+                    assert!(e.starts_with(&format!("big.obj:{line}:7: ")), "{e}");
+                }
                 match (one, four) {
                     (Ok(a), Ok(b)) => assert_eq!(a, b, "case {i}"),
                     (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string(), "case {i}"),
@@ -1642,13 +1651,13 @@ mod parallel {
                 ..Limits::cli()
             };
             let [one, four] = [1, 4].map(|threads| {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .unwrap();
-                pool.install(|| parse_obj_with_limits("big.obj", &text, &mut libraries, &limits))
+                in_pool(threads, || {
+                    parse_obj_with_limits("big.obj", &text, &mut libraries, &limits)
+                })
             });
-            assert_eq!(one.unwrap_err().to_string(), four.unwrap_err().to_string());
+            let e = one.unwrap_err().to_string();
+            assert!(e.contains("more than 45000 triangles"), "{e}");
+            assert_eq!(e, four.unwrap_err().to_string());
         }
     }
 }

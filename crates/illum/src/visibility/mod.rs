@@ -176,6 +176,13 @@ pub const EPSILON_SCALE: f32 = 1e-5;
 /// shadow rays start closer than that.
 pub const EXACT_EPSILON_SCALE: f32 = 1e-6;
 
+/// An offset of `epsilon` at least, grown far from the origin to [`OFFSET_PER_UNIT`] · the
+/// largest coordinate of `p`.
+#[inline]
+fn grown(epsilon: f32, p: Vec3A) -> f32 {
+    epsilon.max(p.abs().max_element() * OFFSET_PER_UNIT)
+}
+
 /// The part of a secondary ray's offset that grows with the distance of its origin from the
 /// world's origin: 32 units in the last place of an f32 (2⁻²³ each), see [`Tracer::offset_at`].
 pub const OFFSET_PER_UNIT: f32 = 32.0 / 8_388_608.0;
@@ -274,7 +281,7 @@ impl<'a> Tracer<'a> {
     #[must_use]
     #[inline]
     pub fn offset_at(&self, p: Vec3A) -> f32 {
-        self.epsilon.max(p.abs().max_element() * OFFSET_PER_UNIT)
+        grown(self.epsilon, p)
     }
 
     /// The offset of secondary-ray origins at `p` on `shape`: [`Tracer::offset_at`] on a
@@ -284,9 +291,7 @@ impl<'a> Tracer<'a> {
     pub fn offset_on(&self, shape: &Shape, p: Vec3A) -> f32 {
         match shape {
             Shape::Mesh(_) => self.offset_at(p),
-            Shape::Sphere(_) | Shape::Plane(_) => self
-                .exact_epsilon
-                .max(p.abs().max_element() * OFFSET_PER_UNIT),
+            Shape::Sphere(_) | Shape::Plane(_) => grown(self.exact_epsilon, p),
         }
     }
 
