@@ -450,7 +450,13 @@ fn start_lab(args: &[&str]) -> Server {
     Server { child, addr }
 }
 
-/// The local addresses of listening TCP sockets on `port`, from /proc/net/tcp and tcp6.
+/// The local addresses of listening TCP sockets on `port`, from /proc/net/tcp and tcp6, each
+/// address once.
+///
+/// The kernel writes these tables a page per `read`, walking its socket hash afresh each time:
+/// when other sockets come and go between two reads (this binary's other tests start labs of
+/// their own, and CI machines run more than one job), a row can be printed twice. One CI run
+/// saw `["0100007F", "0100007F"]` that way, so the addresses are compared as a set.
 fn listening_on(port: u16) -> Vec<String> {
     let mut found = Vec::new();
     for table in ["/proc/net/tcp", "/proc/net/tcp6"] {
@@ -469,6 +475,8 @@ fn listening_on(port: u16) -> Vec<String> {
             }
         }
     }
+    found.sort();
+    found.dedup();
     found
 }
 
