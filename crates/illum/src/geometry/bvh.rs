@@ -30,6 +30,76 @@ struct Node {
     axis: u16,
 }
 
+/// Rays a packet traversal takes at once ([`Bvh::closest_packet`], [`Bvh::any_packet`]).
+pub(crate) const PACKET_LANES: usize = 16;
+/// Groups of four lanes in a packet.
+pub(crate) const PACKET_GROUPS: usize = PACKET_LANES / 4;
+
+/// Up to [`PACKET_LANES`] rays as the packet traversals read them: per group of four lanes,
+/// the origins' and the reciprocal directions' x, y and z (`1/d`, as [`Bvh::closest`] forms
+/// it), lanes past the rays zero.
+#[derive(Clone, Copy)]
+pub(crate) struct PacketRays {
+    o: [[Vec4; 3]; PACKET_GROUPS],
+    inv: [[Vec4; 3]; PACKET_GROUPS],
+}
+
+impl PacketRays {
+    /// The rays in lanes `0..rays.len()` (at most [`PACKET_LANES`]).
+    #[inline]
+    pub(crate) fn new(rays: &[Ray]) -> PacketRays {
+        debug_assert!(rays.len() <= PACKET_LANES);
+        let mut at = [[[0.0f32; 4]; PACKET_GROUPS]; 6];
+        for (i, r) in rays.iter().enumerate() {
+            let inv = r.dir.recip();
+            let (g, k) = (i / 4, i % 4);
+            for (c, v) in at
+                .iter_mut()
+                .zip([r.origin.x, r.origin.y, r.origin.z, inv.x, inv.y, inv.z])
+            {
+                c[g][k] = v;
+            }
+        }
+        let [ox, oy, oz, ix, iy, iz] = at.map(|c| c.map(Vec4::from_array));
+        PacketRays {
+            o: std::array::from_fn(|g| [ox[g], oy[g], oz[g]]),
+            inv: std::array::from_fn(|g| [ix[g], iy[g], iz[g]]),
+        }
+    }
+
+    /// Lane `k`'s direction signs per axis, as [`Bvh::closest`] orders children by them
+    /// (`1/d < 0`).
+    #[inline]
+    pub(crate) fn neg(&self, k: usize) -> [bool; 3] {
+        let inv = &self.inv[k / 4];
+        [0, 1, 2].map(|a| inv[a][k % 4] < 0.0)
+    }
+
+    /// The lanes of `lanes` split by their signs: each mask holds lanes of one sign pattern,
+    /// as [`Bvh::closest_packet`] asks.
+    #[inline]
+    pub(crate) fn signs(&self, lanes: u16) -> impl Iterator<Item = u16> + '_ {
+        let mut left = lanes;
+        std::iter::from_fn(move || {
+            if left == 0 {
+                return None;
+            }
+            let first = self.neg(left.trailing_zeros() as usize);
+            let mut same = 0u16;
+            let mut rest = left;
+            while rest != 0 {
+                let k = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
+                if self.neg(k) == first {
+                    same |= 1 << k;
+                }
+            }
+            left &= !same;
+            Some(same)
+        })
+    }
+}
+
 /// A BVH over primitives given by their bounds. It stores only the tree and the order of the
 /// primitives (`order[i]` is the caller's index of the i-th primitive in leaf order); the caller
 /// keeps the primitives, ideally reordered by [`Bvh::order`] so leaves are contiguous in memory.
@@ -454,6 +524,166 @@ impl Bvh {
             }
         }
         false
+    }
+
+    /// [`Bvh::closest`] for the rays of a packet at once: one traversal, visiting a node when
+    /// any lane of `lanes` would, and calling `test(i, mask, t_max)` for each primitive
+    /// position `i` of a leaf with the lanes that reach it (`test` shrinks `t_max` lane by
+    /// lane, as [`Bvh::closest`]'s `test` does).
+    ///
+    /// Each lane sees exactly what [`Bvh::closest`] shows its ray: the same primitives, in
+    /// the same order, each with the reach it would have there. A lane enters a node when it
+    /// entered the parent and its own slab test passes at that moment, with its own `t_max`
+    /// (a far child pushed on the stack is tested again when popped, as the scalar traversal
+    /// tests it again); children are visited near first by the sign of the direction on the
+    /// split axis, which is why all of `lanes` must share their signs ([`PacketRays::signs`]).
+    /// The slab test repeats [`Bvh::closest`]'s float operations lane by lane, NaN included
+    /// (a direction component of zero gives an infinite reciprocal and, on a box face through
+    /// the origin, a NaN that `min`/`max` must drop the same way).
+    #[inline]
+    pub(crate) fn closest_packet(
+        &self,
+        rays: &PacketRays,
+        lanes: u16,
+        t_min: f32,
+        t_max: &mut [Vec4; PACKET_GROUPS],
+        mut test: impl FnMut(u32, u16, &mut [Vec4; PACKET_GROUPS]),
+    ) {
+        if self.nodes.is_empty() || lanes == 0 {
+            return;
+        }
+        let neg = rays.neg(lanes.trailing_zeros() as usize);
+        debug_assert!(
+            (0..PACKET_LANES).all(|k| lanes & (1 << k) == 0 || rays.neg(k) == neg),
+            "lanes of different signs"
+        );
+        let t_min = Vec4::splat(t_min);
+        let mut stack = [MaybeUninit::<(u32, u16)>::uninit(); STACK];
+        let mut sp = 0usize;
+        let (mut at, mut mask) = (0u32, lanes);
+        loop {
+            let node = &self.nodes[at as usize];
+            if node.count() > 0 {
+                for i in node.offset()..node.offset() + node.count() {
+                    test(i, mask, t_max);
+                }
+            } else {
+                let left = at + 1;
+                let right = node.offset();
+                let (near, far) = if neg[node.axis()] {
+                    (right, left)
+                } else {
+                    (left, right)
+                };
+                let hn = self.slab_packet(near, rays, mask, t_min, t_max);
+                let hf = self.slab_packet(far, rays, mask, t_min, t_max);
+                if hn != 0 {
+                    if hf != 0 {
+                        stack[sp].write((far, hf));
+                        sp += 1;
+                    }
+                    (at, mask) = (near, hn);
+                    continue;
+                }
+                if hf != 0 {
+                    (at, mask) = (far, hf);
+                    continue;
+                }
+            }
+            loop {
+                if sp == 0 {
+                    return;
+                }
+                sp -= 1;
+                // SAFETY: slot `sp` was written when `sp` last moved past it.
+                let (n, m) = unsafe { stack[sp].assume_init() };
+                let m = self.slab_packet(n, rays, m, t_min, t_max);
+                if m != 0 {
+                    (at, mask) = (n, m);
+                    break;
+                }
+            }
+        }
+    }
+
+    /// [`Bvh::any`] for the rays of a packet at once: the lanes of `lanes` for which
+    /// `test(i, mask)` (the lanes of `mask` primitive `i` stops) stops one, each lane seeing
+    /// the primitives [`Bvh::any`] would show its ray (the leaves it reaches within
+    /// (`t_min`, `t_max`); the order does not change which). Stops when every lane is stopped.
+    #[inline]
+    pub(crate) fn any_packet(
+        &self,
+        rays: &PacketRays,
+        lanes: u16,
+        t_min: f32,
+        t_max: &[Vec4; PACKET_GROUPS],
+        mut test: impl FnMut(u32, u16) -> u16,
+    ) -> u16 {
+        if self.nodes.is_empty() || lanes == 0 {
+            return 0;
+        }
+        let t_min = Vec4::splat(t_min);
+        let mut stack = [MaybeUninit::<(u32, u16)>::uninit(); STACK];
+        stack[0].write((0, lanes));
+        let mut sp = 1usize;
+        let mut stopped = 0u16;
+        while sp > 0 {
+            sp -= 1;
+            // SAFETY: slots below `sp` have been written (slot 0 above, the others below).
+            let (at, m) = unsafe { stack[sp].assume_init() };
+            let m = self.slab_packet(at, rays, m & !stopped, t_min, t_max);
+            if m == 0 {
+                continue;
+            }
+            let node = &self.nodes[at as usize];
+            if node.count() > 0 {
+                for i in node.offset()..node.offset() + node.count() {
+                    stopped |= test(i, m & !stopped);
+                    if stopped == lanes {
+                        return stopped;
+                    }
+                }
+            } else {
+                stack[sp].write((at + 1, m));
+                stack[sp + 1].write((node.offset(), m));
+                sp += 2;
+            }
+        }
+        stopped
+    }
+
+    /// The lanes of `mask` whose ray passes [`Bvh::slab`] on `node`: the same operations,
+    /// four lanes at a time. glam's `min_element` is min(min(x, z), min(y, z)) and
+    /// `max_element` max(max(x, z), max(y, z)), each `min`/`max` SSE's (the second operand when
+    /// either is NaN); `f32::max(near, t_min)` and `f32::min(far, t_max)` return the
+    /// non-NaN operand, as SSE's does with the bound second.
+    #[inline(always)]
+    fn slab_packet(
+        &self,
+        node: u32,
+        rays: &PacketRays,
+        mask: u16,
+        t_min: Vec4,
+        t_max: &[Vec4; PACKET_GROUPS],
+    ) -> u16 {
+        let n = &self.nodes[node as usize];
+        let lo = [0, 1, 2].map(|a| Vec4::splat(n.lo[a]));
+        let hi = [0, 1, 2].map(|a| Vec4::splat(n.hi[a]));
+        let mut hit = 0u16;
+        for (g, reach) in t_max.iter().enumerate() {
+            if (mask >> (4 * g)) & 0xF == 0 {
+                continue;
+            }
+            let (o, inv) = (&rays.o[g], &rays.inv[g]);
+            let t0 = [0, 1, 2].map(|a| (lo[a] - o[a]) * inv[a]);
+            let t1 = [0, 1, 2].map(|a| (hi[a] - o[a]) * inv[a]);
+            let mn = [0, 1, 2].map(|a| t0[a].min(t1[a]));
+            let mx = [0, 1, 2].map(|a| t0[a].max(t1[a]));
+            let near = mn[0].max(mn[2]).max(mn[1].max(mn[2])).max(t_min);
+            let far = mx[0].min(mx[2]).min(mx[1].min(mx[2])).min(*reach);
+            hit |= (near.cmple(far).bitmask() as u16) << (4 * g);
+        }
+        hit & mask
     }
 
     #[inline]

@@ -1,8 +1,10 @@
 //! Triangle meshes with per-vertex normals and a BVH.
 
+use super::bvh::{PacketRays, PACKET_GROUPS, PACKET_LANES};
+use super::triangle::ShearLanes;
 use super::{Aabb, Bvh, Ray, RayShear};
 use crate::texture::SurfaceUv;
-use glam::{Mat3A, Vec2, Vec3A, Vec4};
+use glam::{BVec4A, Mat3A, Vec2, Vec3A, Vec4};
 use rayon::prelude::*;
 use std::sync::OnceLock;
 
@@ -415,6 +417,132 @@ impl Mesh {
         best
     }
 
+    /// [`Mesh::intersect`] for up to [`PACKET_LANES`] rays at once, `rays[k]` reaching to
+    /// `t_max[k]`: where lane `k` hits, `t_max[k]` becomes the hit's distance and `hits[k]` the
+    /// hit, both what `intersect(&rays[k], t_min, t_max[k])` gives, to the bit. The BVH is
+    /// walked once per sign pattern of the directions ([`Bvh::closest_packet`]), and each
+    /// triangle is tested on the lanes that reach it with [`RayShear::intersect`], in the
+    /// order the one-ray traversal would test it.
+    #[inline]
+    pub(crate) fn intersect_packet(
+        &self,
+        rays: &[Ray],
+        t_min: f32,
+        t_max: &mut [f32; PACKET_LANES],
+        hits: &mut [Option<MeshHit>; PACKET_LANES],
+    ) {
+        let Some(last) = rays.len().checked_sub(1) else {
+            return;
+        };
+        let packet = PacketRays::new(rays);
+        let shears: [RayShear; PACKET_LANES] =
+            std::array::from_fn(|k| RayShear::new(&rays[k.min(last)]));
+        let groups: [Option<ShearLanes>; PACKET_GROUPS] =
+            std::array::from_fn(|g| ShearLanes::new(std::array::from_fn(|k| &shears[4 * g + k])));
+        let mut reach: [Vec4; PACKET_GROUPS] =
+            std::array::from_fn(|g| Vec4::from_slice(&t_max[4 * g..4 * g + 4]));
+        let all = u16::MAX >> (PACKET_LANES - rays.len());
+        for lanes in packet.signs(all) {
+            self.bvh
+                .closest_packet(&packet, lanes, t_min, &mut reach, |i, mask, reach| {
+                    if self.face_normals[i as usize] == Vec3A::ZERO {
+                        return;
+                    }
+                    let [a, b, c] = self.corners(i);
+                    let one_by_one =
+                        |mut lanes: u16,
+                         reach: &mut [Vec4; PACKET_GROUPS],
+                         hits: &mut [Option<MeshHit>; PACKET_LANES]| {
+                            while lanes != 0 {
+                                let k = lanes.trailing_zeros() as usize;
+                                lanes &= lanes - 1;
+                                let far = &mut reach[k / 4][k % 4];
+                                if let Some(h) = shears[k].intersect(a, b, c, t_min, *far) {
+                                    *far = h.t;
+                                    hits[k] = Some(MeshHit {
+                                        t: h.t,
+                                        triangle: i,
+                                        u: h.u,
+                                        v: h.v,
+                                    });
+                                }
+                            }
+                        };
+                    for (g, group) in groups.iter().enumerate() {
+                        let m = u32::from(mask >> (4 * g)) & 0xF;
+                        if m == 0 {
+                            continue;
+                        }
+                        let Some(group) = group else {
+                            one_by_one((m as u16) << (4 * g), reach, hits);
+                            continue;
+                        };
+                        let r = group.intersect(a, b, c, t_min, reach[g]);
+                        let mut hit = r.hit & m;
+                        if hit != 0 {
+                            let take =
+                                BVec4A::new(hit & 1 != 0, hit & 2 != 0, hit & 4 != 0, hit & 8 != 0);
+                            reach[g] = Vec4::select(take, r.t, reach[g]);
+                            while hit != 0 {
+                                let k = hit.trailing_zeros() as usize;
+                                hit &= hit - 1;
+                                hits[4 * g + k] = Some(MeshHit {
+                                    t: r.t[k],
+                                    triangle: i,
+                                    u: r.u[k],
+                                    v: r.v[k],
+                                });
+                            }
+                        }
+                        if r.edge & m != 0 {
+                            one_by_one(((r.edge & m) as u16) << (4 * g), reach, hits);
+                        }
+                    }
+                });
+        }
+        for (k, t) in t_max.iter_mut().enumerate().take(rays.len()) {
+            *t = reach[k / 4][k % 4];
+        }
+    }
+
+    /// [`Mesh::occludes`] for the rays of `lanes` at once, `rays[k]` reaching to `t_max[k]`:
+    /// the lanes whose ray the mesh blocks, each as `occludes(&rays[k], t_min, t_max[k])`
+    /// answers ([`Bvh::any_packet`]).
+    #[inline]
+    pub(crate) fn occludes_packet(
+        &self,
+        rays: &[Ray],
+        lanes: u16,
+        t_min: f32,
+        t_max: &[f32; PACKET_LANES],
+    ) -> u16 {
+        let Some(last) = rays.len().checked_sub(1) else {
+            return 0;
+        };
+        let lanes = lanes & (u16::MAX >> (PACKET_LANES - rays.len()));
+        let packet = PacketRays::new(rays);
+        let shears: [RayShear; PACKET_LANES] =
+            std::array::from_fn(|k| RayShear::new(&rays[k.min(last)]));
+        let reach: [Vec4; PACKET_GROUPS] =
+            std::array::from_fn(|g| Vec4::from_slice(&t_max[4 * g..4 * g + 4]));
+        self.bvh
+            .any_packet(&packet, lanes, t_min, &reach, |i, mut mask| {
+                if self.face_normals[i as usize] == Vec3A::ZERO {
+                    return 0;
+                }
+                let [a, b, c] = self.corners(i);
+                let mut blocked = 0;
+                while mask != 0 {
+                    let k = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    if shears[k].intersect(a, b, c, t_min, t_max[k]).is_some() {
+                        blocked |= 1 << k;
+                    }
+                }
+                blocked
+            })
+    }
+
     /// Whether anything of the mesh lies along the ray within (`t_min`, `t_max`).
     #[must_use]
     #[inline]
@@ -463,5 +591,192 @@ impl Mesh {
         let n = (1.0 - u - v) * na + u * nb + v * nc;
         n.try_normalize()
             .unwrap_or(self.face_normals[triangle as usize])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{uv_sphere, Shape};
+    use std::path::Path;
+    use std::sync::Arc;
+
+    /// A small deterministic generator (xorshift), so the test needs no crate.
+    struct Rng(u64);
+
+    impl Rng {
+        fn f(&mut self) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+        }
+        fn v(&mut self, scale: f32) -> Vec3A {
+            Vec3A::new(self.f() - 0.5, self.f() - 0.5, self.f() - 0.5) * 2.0 * scale
+        }
+    }
+
+    /// A 16 × 16 grid of unit squares in z = 0, two triangles each: rays through its integer
+    /// points and along its lines land exactly on shared edges and vertices.
+    fn grid() -> Mesh {
+        let n = 16u32;
+        let positions: Vec<Vec3A> = (0..=n)
+            .flat_map(|y| (0..=n).map(move |x| Vec3A::new(x as f32, y as f32, 0.0)))
+            .collect();
+        let at = |x: u32, y: u32| y * (n + 1) + x;
+        let faces: Vec<Face> = (0..n)
+            .flat_map(|y| (0..n).map(move |x| (x, y)))
+            .flat_map(|(x, y)| {
+                let f = |v| Face {
+                    v,
+                    n: None,
+                    material: 0,
+                };
+                [
+                    f([at(x, y), at(x + 1, y), at(x + 1, y + 1)]),
+                    f([at(x, y), at(x + 1, y + 1), at(x, y + 1)]),
+                ]
+            })
+            .collect();
+        Mesh::new(
+            &positions,
+            &[],
+            &faces,
+            &Transform::default(),
+            "grid".into(),
+        )
+    }
+
+    fn bunny() -> Arc<Mesh> {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let scene = crate::Scene::load(&root.join("benches/scenes/bunny-4lights-1080p.toml"))
+            .unwrap_or_else(|e| panic!("{e}"));
+        scene
+            .objects
+            .iter()
+            .find_map(|o| match &o.shape {
+                Shape::Mesh(m) => Some(m.clone()),
+                _ => None,
+            })
+            .expect("the bunny")
+    }
+
+    /// Packets of up to 16 rays against the bunny, a grid (rays through shared edges and
+    /// vertices, and along the axes, whose zero direction components make the slab test's
+    /// NaNs) and a sphere: every lane's hit (triangle, t, u, v) and shortened reach are what
+    /// the one-ray `intersect` gives it, and every lane's shadow answer is `occludes`'s.
+    /// Coherent bundles (a camera's 4 × 4 block), mixed direction signs in one packet, and
+    /// random rays are all asked, with infinite, short and zero reaches.
+    #[test]
+    fn packets_find_the_one_ray_hits() {
+        let bunny = bunny();
+        let meshes = [
+            (bunny.clone(), bunny.bounds),
+            (Arc::new(grid()), grid().bounds),
+            (
+                Arc::new(uv_sphere(Vec3A::new(0.5, -0.25, 0.0), 1.5, 12, 24, 0)),
+                Aabb {
+                    min: Vec3A::splat(-2.0),
+                    max: Vec3A::splat(2.0),
+                },
+            ),
+        ];
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let (mut lanes_seen, mut hits, mut blocked, mut mixed, mut edges) = (0, 0, 0, 0, 0);
+        for round in 0..3000 {
+            let (mesh, bounds) = &meshes[round % 3];
+            let centre = bounds.center();
+            let size = (bounds.max - bounds.min).max_element();
+            let count = 1 + (round * 7) % PACKET_LANES;
+            let eye = centre + rng.v(size * 2.0);
+            let rays: Vec<Ray> = (0..count)
+                .map(|k| match round % 5 {
+                    // A camera's block: neighbouring directions from one eye.
+                    0 | 1 => {
+                        let aim = centre
+                            + rng.v(size * 0.01)
+                            + Vec3A::new(k as f32 % 4.0, (k / 4) as f32, 0.0) * size * 0.002;
+                        Ray::new(eye, (aim - eye).normalize())
+                    }
+                    // Straight down onto the grid's integer points and lines: shared edges
+                    // and vertices, and direction components of exactly zero.
+                    2 if round % 3 == 1 => {
+                        let x = (rng.f() * 16.0).floor() + [0.0, 0.5, 1.0][k % 3];
+                        let y = (rng.f() * 16.0).floor() + [0.0, 0.5][k % 2];
+                        let dir = if k % 4 == 3 {
+                            Vec3A::new(1.0, 1.0, -1.0).normalize()
+                        } else {
+                            -Vec3A::Z
+                        };
+                        Ray::new(Vec3A::new(x, y, 3.0) - dir * 3.0 + Vec3A::Z * 0.0, dir)
+                    }
+                    // Axis-aligned rays through the box, either sign.
+                    2 => {
+                        let axis = k % 3;
+                        let mut dir = Vec3A::ZERO;
+                        dir[axis] = if rng.f() < 0.5 { 1.0 } else { -1.0 };
+                        let o = centre + rng.v(size * 0.5) - dir * size * 2.0;
+                        Ray::new(o, dir)
+                    }
+                    // Anything: mixed signs in one packet.
+                    _ => Ray::new(
+                        centre + rng.v(size),
+                        (rng.v(1.0) + Vec3A::splat(0.01)).normalize(),
+                    ),
+                })
+                .collect();
+            let reach: [f32; PACKET_LANES] = std::array::from_fn(|k| match (round + k) % 7 {
+                0 => size * rng.f(),
+                1 => 0.0,
+                _ => f32::INFINITY,
+            });
+            let t_min = if round % 4 == 0 { size * 1e-3 } else { 0.0 };
+            let (mut t, mut got) = (reach, [None; PACKET_LANES]);
+            mesh.intersect_packet(&rays, t_min, &mut t, &mut got);
+            let live = (rng.f() * 65536.0) as u16 | 1;
+            let stopped = mesh.occludes_packet(&rays, live, t_min, &reach);
+            let signs = PacketRays::new(&rays)
+                .signs(u16::MAX >> (16 - count))
+                .count();
+            mixed += usize::from(signs > 1);
+            for (k, ray) in rays.iter().enumerate() {
+                let expected = mesh.intersect(ray, t_min, reach[k]);
+                assert_eq!(
+                    got[k], expected,
+                    "round {round} lane {k}: {ray:?} to {}",
+                    reach[k]
+                );
+                assert_eq!(
+                    t[k],
+                    expected.map_or(reach[k], |h| h.t),
+                    "round {round} lane {k}"
+                );
+                let occluded = live & (1 << k) != 0 && mesh.occludes(ray, t_min, reach[k]);
+                assert_eq!(
+                    stopped & (1 << k) != 0,
+                    occluded,
+                    "round {round} lane {k}: {ray:?}"
+                );
+                lanes_seen += 1;
+                hits += usize::from(expected.is_some());
+                blocked += usize::from(occluded);
+                // A hit on a shared edge: a barycentric weight of exactly zero.
+                edges += usize::from(
+                    expected.is_some_and(|h| h.u == 0.0 || h.v == 0.0 || h.u + h.v == 1.0),
+                );
+            }
+            for (k, &g) in got.iter().enumerate().skip(count) {
+                assert_eq!(g, None, "lane {k} past the rays");
+            }
+        }
+        // Each kind of case, in numbers: the test sees a lane that goes wrong either way.
+        assert!(lanes_seen > 20_000, "{lanes_seen}");
+        assert!(
+            hits > lanes_seen / 5 && hits < lanes_seen * 4 / 5,
+            "{hits} of {lanes_seen}"
+        );
+        assert!(blocked > lanes_seen / 10, "{blocked}");
+        assert!(mixed > 500, "{mixed} packets of mixed signs");
+        assert!(edges > 500, "{edges} hits on edges");
     }
 }

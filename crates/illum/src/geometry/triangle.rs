@@ -1,7 +1,7 @@
 //! Watertight ray–triangle intersection.
 
 use super::Ray;
-use glam::Vec3A;
+use glam::{Vec3A, Vec4};
 
 /// Where a ray meets a triangle: the ray parameter and the barycentric weights of the second
 /// and third vertices (`P = (1 − u − v)·a + u·b + v·c`).
@@ -131,5 +131,100 @@ impl RayShear {
             u: e1 * inv,
             v: e2 * inv,
         })
+    }
+}
+
+/// The shears of four rays that share one permutation, as structure of arrays: lane by lane
+/// the [`RayShear`] of each, so [`ShearLanes::intersect`] can test one triangle on the four.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ShearLanes {
+    origin: [Vec4; 3],
+    /// sx, sy, sz.
+    s: [Vec4; 3],
+    k: [usize; 3],
+}
+
+/// What [`ShearLanes::intersect`] finds on four lanes.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LaneHits {
+    /// Lanes (bits 0..4) whose ray hits within its reach.
+    pub hit: u32,
+    /// Lanes on an edge in single precision (an edge function is 0), which the one-ray test
+    /// decides in double: ask [`RayShear::intersect`] for them; `hit` leaves them out.
+    pub edge: u32,
+    /// Per lane, the hit's ray parameter and the weights of the second and third vertices.
+    pub t: Vec4,
+    /// Weight of vertex `b`.
+    pub u: Vec4,
+    /// Weight of vertex `c`.
+    pub v: Vec4,
+}
+
+impl ShearLanes {
+    /// The four shears as lanes, if they share their permutation (a ray's largest direction
+    /// component and its sign decide it: neighbouring camera rays nearly always share it).
+    #[inline]
+    pub(crate) fn new(shears: [&RayShear; 4]) -> Option<ShearLanes> {
+        let k = [shears[0].kx, shears[0].ky, shears[0].kz];
+        if shears.iter().any(|s| [s.kx, s.ky, s.kz] != k) {
+            return None;
+        }
+        let lanes = |f: fn(&RayShear) -> f32| Vec4::from_array(shears.map(f));
+        Some(ShearLanes {
+            origin: [
+                lanes(|s| s.origin.x),
+                lanes(|s| s.origin.y),
+                lanes(|s| s.origin.z),
+            ],
+            s: [lanes(|s| s.sx), lanes(|s| s.sy), lanes(|s| s.sz)],
+            k,
+        })
+    }
+
+    /// [`RayShear::intersect`] on the four lanes, each with its reach `t_max`: its float
+    /// operations in its order, lane by lane, so a lane's hit, `t`, `u` and `v` are the
+    /// one-ray test's to the bit. Lanes it decides in double are returned in `edge`.
+    #[inline(always)]
+    pub(crate) fn intersect(
+        &self,
+        a: Vec3A,
+        b: Vec3A,
+        c: Vec3A,
+        t_min: f32,
+        t_max: Vec4,
+    ) -> LaneHits {
+        let [kx, ky, kz] = self.k;
+        let rel = |p: Vec3A| [0, 1, 2].map(|axis| Vec4::splat(p[axis]) - self.origin[axis]);
+        let (a, b, c) = (rel(a), rel(b), rel(c));
+        let [sx, sy, sz] = self.s;
+        let ax = a[kx] - sx * a[kz];
+        let ay = a[ky] - sy * a[kz];
+        let bx = b[kx] - sx * b[kz];
+        let by = b[ky] - sy * b[kz];
+        let cx = c[kx] - sx * c[kz];
+        let cy = c[ky] - sy * c[kz];
+        let e0 = bx * cy - by * cx;
+        let e1 = cx * ay - cy * ax;
+        let e2 = ax * by - ay * bx;
+        let zero = Vec4::ZERO;
+        let edge = (e0.cmpeq(zero) | e1.cmpeq(zero) | e2.cmpeq(zero)).bitmask();
+        let negative = e0.cmplt(zero) | e1.cmplt(zero) | e2.cmplt(zero);
+        let positive = e0.cmpgt(zero) | e1.cmpgt(zero) | e2.cmpgt(zero);
+        let det = e0 + e1 + e2;
+        let az = sz * a[kz];
+        let bz = sz * b[kz];
+        let cz = sz * c[kz];
+        let t_scaled = e0 * az + e1 * bz + e2 * cz;
+        let inv = Vec4::ONE / det;
+        let t = t_scaled * inv;
+        let inside = !(negative & positive) & det.cmpne(zero);
+        let reach = t.cmpgt(Vec4::splat(t_min)) & t.cmplt(t_max);
+        LaneHits {
+            hit: (inside & reach).bitmask() & !edge,
+            edge,
+            t,
+            u: e1 * inv,
+            v: e2 * inv,
+        }
     }
 }

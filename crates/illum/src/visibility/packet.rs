@@ -5,14 +5,15 @@
 //! Every test gives, lane by lane, exactly the answer of the scalar test it replaces:
 //! the sphere and plane tests repeat [`Sphere::intersect`]'s and [`Plane::intersect`]'s float
 //! operations in the same order (IEEE operations give the same bits in a SIMD lane as in a
-//! scalar register), and meshes are asked ray by ray. A packet only saves the per-ray
-//! overhead and shares each object's loads among its rays.
+//! scalar register), and a mesh walks its BVH once for the packet (`Mesh::intersect_packet`,
+//! `Mesh::occludes_packet`), each lane seeing the triangles its one-ray walk would. A packet
+//! only saves the per-ray overhead and shares each object's loads among its rays.
 
 use crate::geometry::{Plane, Ray, Shape, ShapeHit, Sphere};
 use glam::{BVec4A, Vec3A, Vec4};
 
 /// Rays per packet.
-pub(crate) const PACKET: usize = 16;
+pub(crate) const PACKET: usize = crate::geometry::PACKET_LANES;
 
 const GROUPS: usize = PACKET / 4;
 
@@ -271,16 +272,14 @@ impl ShadowPacket {
         match shape {
             Shape::Sphere(s) => self.sphere(s),
             Shape::Plane(p) => self.plane(p),
-            Shape::Mesh(_) => {
-                let mut live = self.live;
-                while live != 0 {
-                    let lane = live.trailing_zeros() as usize;
-                    live &= live - 1;
-                    let (ray, t_max) = self.ray(lane);
-                    if shape.occludes(&ray, 0.0, t_max) {
-                        self.live &= !(1 << lane);
-                    }
+            Shape::Mesh(m) => {
+                if self.live == 0 {
+                    return;
                 }
+                let lanes: [(Ray, f32); PACKET] = std::array::from_fn(|k| self.ray(k));
+                let rays = lanes.map(|(ray, _)| ray);
+                let t_max = lanes.map(|(_, t)| t);
+                self.live &= !m.occludes_packet(&rays, self.live, 0.0, &t_max);
             }
         }
     }
@@ -325,7 +324,7 @@ impl ShadowPacket {
 /// lane the hit `Shape::intersect` gives when each object is tried in turn with the reach
 /// shrunk to the nearest hit so far (what `Tracer::closest_among` does ray by ray). Spheres
 /// and planes are tested four lanes at a time with their scalar tests' float steps; meshes
-/// ray by ray.
+/// by one walk of their BVH for the packet.
 pub(super) struct ClosestPacket {
     lanes: RayLanes,
     /// The nearest hit so far (∞: none).
@@ -394,24 +393,31 @@ impl ClosestPacket {
         self.shape_until(shape, object, || false);
     }
 
-    /// [`ClosestPacket::shape`], a mesh's rays one by one until `cancelled()` (a ray through
-    /// a dense mesh can take milliseconds; the hits of a cancelled packet are meaningless).
+    /// [`ClosestPacket::shape`], unless `cancelled()` before a mesh (a packet through a dense
+    /// mesh can take milliseconds; the hits of a cancelled packet are meaningless).
     #[inline]
     pub fn shape_until(&mut self, shape: &Shape, object: u32, cancelled: impl Fn() -> bool) {
         match shape {
             Shape::Sphere(s) => self.sphere(s, object),
             Shape::Plane(p) => self.plane(p, object),
-            Shape::Mesh(_) => {
-                for i in 0..self.count {
-                    if cancelled() {
-                        return;
-                    }
-                    let (g, k) = (i / 4, i % 4);
-                    let ray = self.lanes.ray(i);
-                    if let Some(h) = shape.intersect(&ray, 0.0, self.t[g][k]) {
-                        self.t[g][k] = h.t;
+            Shape::Mesh(m) => {
+                if cancelled() {
+                    return;
+                }
+                let rays: [Ray; PACKET] = std::array::from_fn(|i| self.lanes.ray(i));
+                let mut t: [f32; PACKET] = std::array::from_fn(|i| self.t[i / 4][i % 4]);
+                let mut hits = [None; PACKET];
+                m.intersect_packet(&rays[..self.count], 0.0, &mut t, &mut hits);
+                for (i, h) in hits.iter().enumerate() {
+                    if let Some(h) = h {
+                        self.t[i / 4][i % 4] = h.t;
                         self.object[i] = object;
-                        self.shape[i] = h;
+                        self.shape[i] = ShapeHit {
+                            t: h.t,
+                            triangle: h.triangle,
+                            u: h.u,
+                            v: h.v,
+                        };
                     }
                 }
             }
