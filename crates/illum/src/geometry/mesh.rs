@@ -417,9 +417,10 @@ impl Mesh {
         best
     }
 
-    /// [`Mesh::intersect`] for up to [`PACKET_LANES`] rays at once, `rays[k]` reaching to
-    /// `t_max[k]`: where lane `k` hits, `t_max[k]` becomes the hit's distance and `hits[k]` the
-    /// hit, both what `intersect(&rays[k], t_min, t_max[k])` gives, to the bit. The BVH is
+    /// [`Mesh::intersect`] for the rays of `lanes` at once (up to [`PACKET_LANES`]), `rays[k]`
+    /// reaching to `t_max[k]`: where lane `k` hits, `t_max[k]` becomes the hit's distance and
+    /// `hits[k]` the hit, both what `intersect(&rays[k], t_min, t_max[k])` gives, to the bit;
+    /// other lanes are left as they are. The BVH is
     /// walked once per sign pattern of the directions ([`Bvh::closest_packet`]), and each
     /// triangle is tested on the lanes that reach it with [`RayShear::intersect`], in the
     /// order the one-ray traversal would test it.
@@ -427,6 +428,7 @@ impl Mesh {
     pub(crate) fn intersect_packet(
         &self,
         rays: &[Ray],
+        lanes: u16,
         t_min: f32,
         t_max: &mut [f32; PACKET_LANES],
         hits: &mut [Option<MeshHit>; PACKET_LANES],
@@ -441,7 +443,7 @@ impl Mesh {
             std::array::from_fn(|g| ShearLanes::new(std::array::from_fn(|k| &shears[4 * g + k])));
         let mut reach: [Vec4; PACKET_GROUPS] =
             std::array::from_fn(|g| Vec4::from_slice(&t_max[4 * g..4 * g + 4]));
-        let all = u16::MAX >> (PACKET_LANES - rays.len());
+        let all = lanes & (u16::MAX >> (PACKET_LANES - rays.len()));
         for lanes in packet.signs(all) {
             self.bvh
                 .closest_packet(&packet, lanes, t_min, &mut reach, |i, mask, reach| {
@@ -500,8 +502,10 @@ impl Mesh {
                     }
                 });
         }
-        for (k, t) in t_max.iter_mut().enumerate().take(rays.len()) {
-            *t = reach[k / 4][k % 4];
+        for (k, t) in t_max.iter_mut().enumerate() {
+            if all & (1 << k) != 0 {
+                *t = reach[k / 4][k % 4];
+            }
         }
     }
 
@@ -732,15 +736,20 @@ mod tests {
             });
             let t_min = if round % 4 == 0 { size * 1e-3 } else { 0.0 };
             let (mut t, mut got) = (reach, [None; PACKET_LANES]);
-            mesh.intersect_packet(&rays, t_min, &mut t, &mut got);
             let live = (rng.f() * 65536.0) as u16 | 1;
+            let traced = if round % 2 == 0 { u16::MAX } else { live };
+            mesh.intersect_packet(&rays, traced, t_min, &mut t, &mut got);
             let stopped = mesh.occludes_packet(&rays, live, t_min, &reach);
             let signs = PacketRays::new(&rays)
                 .signs(u16::MAX >> (16 - count))
                 .count();
             mixed += usize::from(signs > 1);
             for (k, ray) in rays.iter().enumerate() {
-                let expected = mesh.intersect(ray, t_min, reach[k]);
+                let expected = if traced & (1 << k) != 0 {
+                    mesh.intersect(ray, t_min, reach[k])
+                } else {
+                    None
+                };
                 assert_eq!(
                     got[k], expected,
                     "round {round} lane {k}: {ray:?} to {}",

@@ -11,7 +11,7 @@ mod triangle;
 
 pub use aabb::Aabb;
 pub use bvh::Bvh;
-pub(crate) use bvh::PACKET_LANES;
+pub(crate) use bvh::{PacketRays, PACKET_LANES};
 pub use mesh::{Face, Mesh, MeshHit, MeshTriangle, Transform};
 pub use plane::Plane;
 pub use ray::Ray;

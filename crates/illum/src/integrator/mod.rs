@@ -839,10 +839,8 @@ impl<'a, S: Shading> Integrator<'a, S> {
                     .get(start..start + chunk.len())
                     .unwrap_or(&[]);
                 lv.next_hits.clear();
-                lv.next_hits.extend(lv.next_rays.iter().map(|r| {
-                    self.tracer
-                        .closest_hit(r, self.tracer.epsilon, f32::INFINITY)
-                }));
+                self.tracer
+                    .closest_hits(&lv.next_rays, self.tracer.epsilon, &mut lv.next_hits);
                 lv.next_colors.resize(chunk.len(), Vec3A::ZERO);
                 let colors = &mut lv.next_colors[..chunk.len()];
                 if self.plain(depth + 1) {

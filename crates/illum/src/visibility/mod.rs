@@ -754,4 +754,69 @@ mod tests {
             "{checked:?}"
         );
     }
+
+    /// The secondary rays' packets (`closest_hits`) find `closest_hit`'s hits, to the bit, on
+    /// scenes of spheres, planes and meshes: every camera hit's mirror ray, its ray through
+    /// the surface and the camera ray going on from the hit point, in the order a level lists
+    /// them, and the same rays shuffled (no
+    /// coherence, mixed signs in every packet), from ε as the integrator traces them.
+    #[test]
+    fn secondary_packets_find_the_one_ray_hits() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let (mut checked, mut hits) = (0usize, 0usize);
+        for name in [
+            "benches/scenes/spheres-1000-glass.toml",
+            "scenes/glass-sphere.toml",
+            "scenes/mirror-ball.toml",
+            "scenes/water-pane.toml",
+            "scenes/teapot.toml",
+            "scenes/cornell-box.toml",
+            "scenes/spot.toml",
+        ] {
+            let mut scene = Scene::load(&root.join(name)).unwrap_or_else(|e| panic!("{e}"));
+            (scene.image.width, scene.image.height) = (120, 68);
+            let tracer = Tracer::new(&scene);
+            let frame = tracer.frame;
+            let mut rays = Vec::new();
+            for y in 0..68 {
+                for x in 0..120 {
+                    let ray = frame.ray(x as f32 + 0.5, y as f32 + 0.5);
+                    let Some(hit) = tracer.closest_hit(&ray, 0.0, f32::INFINITY) else {
+                        continue;
+                    };
+                    let p = ray.at(hit.t);
+                    let shape = &scene.objects[hit.object].shape;
+                    let n = shape.normal_at(p, &hit.shape);
+                    let n = if n.dot(ray.dir) < 0.0 { n } else { -n };
+                    let off = tracer.offset_on(shape, p);
+                    let mirror = ray.dir - 2.0 * ray.dir.dot(n) * n;
+                    rays.push(crate::geometry::Ray::new(p + n * off, mirror.normalize()));
+                    rays.push(crate::geometry::Ray::new(p - n * off, ray.dir));
+                    // From the hit point itself: its own surface within rounding of t = 0,
+                    // which only t_min = ε keeps out.
+                    rays.push(crate::geometry::Ray::new(p, ray.dir));
+                }
+            }
+            // The same rays in a scrambled order (a fixed stride through them).
+            let stride = 7919 % rays.len().max(1);
+            let scrambled: Vec<_> = (0..rays.len())
+                .map(|i| rays[(i * stride.max(1)) % rays.len()])
+                .collect();
+            for set in [&rays, &scrambled] {
+                let mut packed = Vec::new();
+                tracer.closest_hits(set, tracer.epsilon, &mut packed);
+                assert_eq!(packed.len(), set.len());
+                for (ray, hit) in set.iter().zip(&packed) {
+                    let one = tracer.closest_hit(ray, tracer.epsilon, f32::INFINITY);
+                    assert_eq!(*hit, one, "{name}: {ray:?}");
+                    checked += 1;
+                    hits += usize::from(one.is_some());
+                }
+            }
+        }
+        assert!(
+            checked > 50_000 && hits > checked / 4 && hits < checked * 19 / 20,
+            "{hits} hits of {checked}"
+        );
+    }
 }

@@ -9,7 +9,8 @@
 //! `Mesh::occludes_packet`), each lane seeing the triangles its one-ray walk would. A packet
 //! only saves the per-ray overhead and shares each object's loads among its rays.
 
-use crate::geometry::{Plane, Ray, Shape, ShapeHit, Sphere};
+use super::{Hit, Tracer};
+use crate::geometry::{PacketRays, Plane, Ray, Shape, ShapeHit, Sphere};
 use glam::{BVec4A, Vec3A, Vec4};
 
 /// Rays per packet.
@@ -180,6 +181,29 @@ fn sphere_roots(
     let cc = (fx * fx + fy * fy + fz * fz) - r2;
     let q = b + sqrt4(disc).copysign(b);
     Some((maybe, cc / q, q))
+}
+
+/// [`Sphere::intersect`] on four rays with reaches (`t_min`, `t_max`), `t_min ≥ 0`: the lanes
+/// of `lanes` that hit and their `t`, the nearer root in reach, else the farther. Its roots
+/// are c/q and q in either order; q = 0 gives the scalar (0, 0), which misses for t_min ≥ 0.
+#[inline(always)]
+fn sphere_nearest(
+    o: [Vec4; 3],
+    d: [Vec4; 3],
+    s: &Sphere,
+    t_min: Vec4,
+    t_max: Vec4,
+    lanes: u32,
+) -> Option<(BVec4A, Vec4)> {
+    let (c, r2) = (splat3(s.center), Vec4::splat(s.radius * s.radius));
+    let (maybe, a, q) = sphere_roots(o, d, c, r2, lanes)?;
+    let first = a.cmplt(q);
+    let t0 = Vec4::select(first, a, q);
+    let t1 = Vec4::select(first, q, a);
+    let inside = |t: Vec4| t.cmpgt(t_min) & t.cmplt(t_max);
+    let (in0, in1) = (inside(t0), inside(t1));
+    let hit = maybe & q.cmpne(Vec4::ZERO) & (in0 | in1);
+    Some((hit, Vec4::select(in0, t0, t1)))
 }
 
 /// [`Plane::intersect`]'s steps on four rays and a plane (normal `n` through `q`): where
@@ -407,7 +431,7 @@ impl ClosestPacket {
                 let rays: [Ray; PACKET] = std::array::from_fn(|i| self.lanes.ray(i));
                 let mut t: [f32; PACKET] = std::array::from_fn(|i| self.t[i / 4][i % 4]);
                 let mut hits = [None; PACKET];
-                m.intersect_packet(&rays[..self.count], 0.0, &mut t, &mut hits);
+                m.intersect_packet(&rays[..self.count], u16::MAX, 0.0, &mut t, &mut hits);
                 for (i, h) in hits.iter().enumerate() {
                     if let Some(h) = h {
                         self.t[i / 4][i % 4] = h.t;
@@ -427,21 +451,11 @@ impl ClosestPacket {
     /// Try sphere `s`: `s.intersect(ray, 0, t)` lane by lane.
     #[inline]
     pub fn sphere(&mut self, s: &Sphere, object: u32) {
-        let (c, r2) = (splat3(s.center), Vec4::splat(s.radius * s.radius));
         for g in 0..self.count.div_ceil(4) {
             let (o, d) = (self.lanes.o[g], self.lanes.d[g]);
-            let Some((maybe, a, q)) = sphere_roots(o, d, c, r2, 0xF) else {
-                continue;
-            };
-            // (t0, t1) = (a, q) if a < q, else (q, a); (0, 0) when q = 0, which misses.
-            let first = a.cmplt(q);
-            let t0 = Vec4::select(first, a, q);
-            let t1 = Vec4::select(first, q, a);
-            let t_max = self.t[g];
-            let inside = |t: Vec4| t.cmpgt(Vec4::ZERO) & t.cmplt(t_max);
-            let (in0, in1) = (inside(t0), inside(t1));
-            let hit = maybe & q.cmpne(Vec4::ZERO) & (in0 | in1);
-            self.take(g, hit, Vec4::select(in0, t0, t1), object);
+            if let Some((hit, t)) = sphere_nearest(o, d, s, Vec4::ZERO, self.t[g], 0xF) {
+                self.take(g, hit, t, object);
+            }
         }
     }
 
@@ -463,6 +477,130 @@ impl ClosestPacket {
             None
         } else {
             Some((self.object[i], self.shape[i]))
+        }
+    }
+}
+
+impl Tracer<'_> {
+    /// [`Tracer::closest_hit`]`(rays[k], t_min, ∞)` for every ray, in packets of [`PACKET`]:
+    /// the planes lane by lane in the same order, then one walk of the objects' BVH per packet
+    /// and sign pattern ([`Bvh::closest_packet`]), each lane meeting the objects its one-ray
+    /// walk would, in its order, with its reach: spheres four lanes at a time
+    /// ([`Sphere::intersect`]'s steps), meshes with [`Mesh::intersect_packet`]. The hits are
+    /// `closest_hit`'s to the bit (a test holds them to it). The secondary rays of a level
+    /// go through here.
+    ///
+    /// [`Bvh::closest_packet`]: crate::geometry::Bvh
+    /// [`Mesh::intersect_packet`]: crate::geometry::Mesh
+    pub(crate) fn closest_hits(&self, rays: &[Ray], t_min: f32, out: &mut Vec<Option<Hit>>) {
+        debug_assert!(t_min >= 0.0);
+        for chunk in rays.chunks(PACKET) {
+            let start = out.len();
+            out.extend(chunk.iter().map(|_| None::<Hit>));
+            self.closest_packet_hits(chunk, t_min, &mut out[start..]);
+        }
+    }
+
+    fn closest_packet_hits(&self, rays: &[Ray], t_min: f32, best: &mut [Option<Hit>]) {
+        let objects = &self.scene.objects;
+        let mut reach = [Vec4::splat(f32::INFINITY); GROUPS];
+        for &object in &self.unbounded {
+            for (k, ray) in rays.iter().enumerate() {
+                let far = &mut reach[k / 4][k % 4];
+                if let Some(h) = objects[object].shape.intersect(ray, t_min, *far) {
+                    *far = h.t;
+                    best[k] = Some(Hit {
+                        t: h.t,
+                        object,
+                        shape: h,
+                    });
+                }
+            }
+        }
+        let packet = PacketRays::new(rays);
+        let lanes = RayLanes::of(rays);
+        let all = u16::MAX >> (PACKET - rays.len());
+        let t_low = Vec4::splat(t_min);
+        for signs in packet.signs(all) {
+            self.objects
+                .closest_packet(&packet, signs, t_min, &mut reach, |i, mask, reach| {
+                    let object = self.bounded[i as usize];
+                    match &objects[object].shape {
+                        Shape::Sphere(s) => {
+                            for (g, far) in reach.iter_mut().enumerate() {
+                                let m = group_bits(mask, g);
+                                if m == 0 {
+                                    continue;
+                                }
+                                let (o, d) = (lanes.o[g], lanes.d[g]);
+                                let Some((hit, t)) = sphere_nearest(o, d, s, t_low, *far, m) else {
+                                    continue;
+                                };
+                                let mut bits = hit.bitmask() & m;
+                                if bits == 0 {
+                                    continue;
+                                }
+                                let take = BVec4A::new(
+                                    bits & 1 != 0,
+                                    bits & 2 != 0,
+                                    bits & 4 != 0,
+                                    bits & 8 != 0,
+                                );
+                                *far = Vec4::select(take, t, *far);
+                                while bits != 0 {
+                                    let k = bits.trailing_zeros() as usize;
+                                    bits &= bits - 1;
+                                    best[4 * g + k] = Some(Hit {
+                                        t: t[k],
+                                        object,
+                                        shape: ShapeHit {
+                                            t: t[k],
+                                            triangle: 0,
+                                            u: 0.0,
+                                            v: 0.0,
+                                        },
+                                    });
+                                }
+                            }
+                        }
+                        Shape::Mesh(m) => {
+                            let mut t: [f32; PACKET] = std::array::from_fn(|k| reach[k / 4][k % 4]);
+                            let mut hits = [None; PACKET];
+                            m.intersect_packet(rays, mask, t_min, &mut t, &mut hits);
+                            for (k, h) in hits.iter().enumerate() {
+                                if let Some(h) = h {
+                                    reach[k / 4][k % 4] = h.t;
+                                    best[k] = Some(Hit {
+                                        t: h.t,
+                                        object,
+                                        shape: ShapeHit {
+                                            t: h.t,
+                                            triangle: h.triangle,
+                                            u: h.u,
+                                            v: h.v,
+                                        },
+                                    });
+                                }
+                            }
+                        }
+                        shape @ Shape::Plane(_) => {
+                            let mut bits = mask;
+                            while bits != 0 {
+                                let k = bits.trailing_zeros() as usize;
+                                bits &= bits - 1;
+                                let far = &mut reach[k / 4][k % 4];
+                                if let Some(h) = shape.intersect(&rays[k], t_min, *far) {
+                                    *far = h.t;
+                                    best[k] = Some(Hit {
+                                        t: h.t,
+                                        object,
+                                        shape: h,
+                                    });
+                                }
+                            }
+                        }
+                    }
+                });
         }
     }
 }
