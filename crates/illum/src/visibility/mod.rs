@@ -639,51 +639,80 @@ impl<'a> Tracer<'a> {
 
     /// The fraction of a light that reaches along a shadow ray: 1 if nothing is in the way, 0
     /// if an opaque surface is, and the product of the mean `k_t` of each transparent surface
-    /// crossed otherwise — attenuated, not bent, as POV-Ray does. At most 16 surfaces are
+    /// crossed otherwise — attenuated, not bent, as POV-Ray does. At most [`TRANSMITTANCE_SURFACES`] (16) surfaces are
     /// crossed; past that the ray counts as blocked.
     pub(crate) fn transmittance(&self, mut ray: Ray, mut t_max: f32) -> f32 {
         let mut fraction = 1.0;
-        for _ in 0..16 {
+        for _ in 0..TRANSMITTANCE_SURFACES {
             let Some(hit) = self.closest_hit(&ray, 0.0, t_max) else {
                 return fraction;
             };
-            let named = &self.scene.materials[self.material_index(&hit)];
-            let p = ray.at(hit.t);
-            let shape = &self.scene.objects[hit.object].shape;
-            let normal = shape.normal_at(p, &hit.shape);
-            let mut k_t = named.material.k_t;
-            // A cut-out: k_t = 1 − (1 − k_t)·α, α the map's texel at the full-size level (a
-            // shadow ray has no footprint), as the camera rays see it magnified.
-            if let Some(map) = cut_out(self.scene, named) {
-                if let Some(at) = shape.surface_uv(p, &hit.shape, normal, false) {
-                    let t = map.sample(at.uv, 0.0, self.scene.shading.texture_filter, &mut |_| {});
-                    let alpha = map.scalar(crate::texture::MapKind::D, t);
-                    k_t = Vec3A::ONE - (Vec3A::ONE - k_t) * alpha;
+            match self.cross(&mut ray, &mut t_max, &hit) {
+                Crossing::Blocked => return 0.0,
+                Crossing::Through { clear, beyond } => {
+                    fraction *= clear;
+                    if !beyond {
+                        return fraction;
+                    }
                 }
-            }
-            let mean = (k_t.x + k_t.y + k_t.z) / 3.0;
-            if mean <= 0.0 {
-                return 0.0;
-            }
-            fraction *= mean.min(1.0);
-            // Go on from ε beyond the surface along its normal. (A step of ε along the ray
-            // leaves a grazing ray within rounding of the surface, and it crossed the same
-            // surface twice.)
-            let beyond = if normal.dot(ray.dir) < 0.0 {
-                -normal
-            } else {
-                normal
-            };
-            let origin = p + beyond * self.offset_at(p);
-            let step = (origin - ray.origin).dot(ray.dir).max(hit.t);
-            ray.origin = origin;
-            t_max -= step;
-            if t_max <= 0.0 {
-                return fraction;
             }
         }
         0.0
     }
+
+    /// A shadow ray reaching to `t_max` crosses the surface at `hit` ([`Tracer::transmittance`]'s
+    /// step, also the packets'): how clear it is, and the ray going on from ε beyond it
+    /// (written into `ray` and `t_max`).
+    #[inline]
+    pub(crate) fn cross(&self, ray: &mut Ray, t_max: &mut f32, hit: &Hit) -> Crossing {
+        let named = &self.scene.materials[self.material_index(hit)];
+        let p = ray.at(hit.t);
+        let shape = &self.scene.objects[hit.object].shape;
+        let normal = shape.normal_at(p, &hit.shape);
+        let mut k_t = named.material.k_t;
+        // A cut-out: k_t = 1 − (1 − k_t)·α, α the map's texel at the full-size level (a
+        // shadow ray has no footprint), as the camera rays see it magnified.
+        if let Some(map) = cut_out(self.scene, named) {
+            if let Some(at) = shape.surface_uv(p, &hit.shape, normal, false) {
+                let t = map.sample(at.uv, 0.0, self.scene.shading.texture_filter, &mut |_| {});
+                let alpha = map.scalar(crate::texture::MapKind::D, t);
+                k_t = Vec3A::ONE - (Vec3A::ONE - k_t) * alpha;
+            }
+        }
+        let mean = (k_t.x + k_t.y + k_t.z) / 3.0;
+        if mean <= 0.0 {
+            return Crossing::Blocked;
+        }
+        // Go on from ε beyond the surface along its normal. (A step of ε along the ray
+        // leaves a grazing ray within rounding of the surface, and it crossed the same
+        // surface twice.)
+        let beyond = if normal.dot(ray.dir) < 0.0 {
+            -normal
+        } else {
+            normal
+        };
+        let origin = p + beyond * self.offset_at(p);
+        let step = (origin - ray.origin).dot(ray.dir).max(hit.t);
+        ray.origin = origin;
+        *t_max -= step;
+        Crossing::Through {
+            clear: mean.min(1.0),
+            beyond: *t_max > 0.0,
+        }
+    }
+}
+
+/// At most this many surfaces are crossed by one shadow ray ([`Tracer::transmittance`]); past
+/// that it counts as blocked.
+pub(crate) const TRANSMITTANCE_SURFACES: usize = 16;
+
+/// What a shadow ray meets at a surface it crosses ([`Tracer::cross`]).
+pub(crate) enum Crossing {
+    /// An opaque surface (mean k_t ≤ 0): no light.
+    Blocked,
+    /// A clear one, letting `clear` (its mean k_t, at most 1) through; `beyond`: the ray
+    /// still reaches on past it.
+    Through { clear: f32, beyond: bool },
 }
 
 /// A material's `map_d`, when it applies (its transparency comes from `d`, and
@@ -700,6 +729,7 @@ pub(crate) fn cut_out<'s>(
 
 #[cfg(test)]
 mod tests {
+    use super::packet::PACKET;
     use super::Tracer;
     use crate::Scene;
     use std::path::Path;
@@ -817,6 +847,77 @@ mod tests {
         assert!(
             checked > 50_000 && hits > checked / 4 && hits < checked * 19 / 20,
             "{hits} hits of {checked}"
+        );
+    }
+
+    /// Shadow rays through glass in packets (`transmittance_packet`) let through what
+    /// `transmittance` lets through, to the bit: from every camera hit of the glass scenes
+    /// towards every light, sixteen neighbouring rays a packet, some lanes left out.
+    #[test]
+    fn transmittance_packets_are_the_one_ray_fractions() {
+        use crate::geometry::Ray;
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let (mut checked, mut partial) = (0usize, 0usize);
+        for name in [
+            "benches/scenes/spheres-1000-glass.toml",
+            "scenes/glass-sphere.toml",
+            "scenes/water-pane.toml",
+        ] {
+            let mut scene = Scene::load(&root.join(name)).unwrap_or_else(|e| panic!("{e}"));
+            (scene.image.width, scene.image.height) = (160, 90);
+            let tracer = Tracer::new(&scene);
+            assert!(tracer.transparent, "{name}");
+            let frame = tracer.frame;
+            let mut rays: Vec<(Ray, f32)> = Vec::new();
+            for y in 0..90 {
+                for x in 0..160 {
+                    let ray = frame.ray(x as f32 + 0.5, y as f32 + 0.5);
+                    let Some(hit) = tracer.closest_hit(&ray, 0.0, f32::INFINITY) else {
+                        continue;
+                    };
+                    let p = ray.at(hit.t);
+                    let shape = &scene.objects[hit.object].shape;
+                    let n = shape.normal_at(p, &hit.shape);
+                    let n = if n.dot(ray.dir) < 0.0 { n } else { -n };
+                    let origin = p + n * tracer.offset_on(shape, p);
+                    for light in &scene.lights {
+                        let s = light.sample(p);
+                        let reach = if s.distance.is_finite() {
+                            (s.distance - tracer.epsilon).max(0.0)
+                        } else {
+                            f32::INFINITY
+                        };
+                        rays.push((Ray::new(origin, s.l), reach));
+                        // Stopping short: inside a pane or a sphere, or before it.
+                        let short = if reach.is_finite() { reach } else { 20.0 };
+                        rays.push((Ray::new(origin, s.l), short * 0.05 * (1 + x % 7) as f32));
+                    }
+                }
+            }
+            for (c, chunk) in rays.chunks(PACKET).enumerate() {
+                let lanes = (u16::MAX >> (PACKET - chunk.len())) & !(c as u16 % 5);
+                let all: [(Ray, f32); PACKET] =
+                    std::array::from_fn(|k| chunk.get(k).copied().unwrap_or(chunk[0]));
+                let got = tracer.transmittance_packet(&all.map(|r| r.0), &all.map(|r| r.1), lanes);
+                for (k, &(ray, reach)) in chunk.iter().enumerate() {
+                    if lanes & (1 << k) == 0 {
+                        continue;
+                    }
+                    let one = tracer.transmittance(ray, reach);
+                    assert_eq!(
+                        got[k].to_bits(),
+                        one.to_bits(),
+                        "{name}: {ray:?} to {reach}"
+                    );
+                    checked += 1;
+                    partial += usize::from(one > 0.0 && one < 1.0);
+                }
+            }
+        }
+        // Rays through glass (neither all light nor none), in numbers.
+        assert!(
+            checked > 30_000 && partial > 1_000,
+            "{partial} of {checked}"
         );
     }
 }

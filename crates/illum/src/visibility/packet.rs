@@ -9,7 +9,7 @@
 //! `Mesh::occludes_packet`), each lane seeing the triangles its one-ray walk would. A packet
 //! only saves the per-ray overhead and shares each object's loads among its rays.
 
-use super::{Hit, Tracer};
+use super::{Crossing, Hit, Tracer, TRANSMITTANCE_SURFACES};
 use crate::geometry::{PacketRays, Plane, Ray, Shape, ShapeHit, Sphere};
 use glam::{BVec4A, Vec3A, Vec4};
 
@@ -495,17 +495,82 @@ impl Tracer<'_> {
     pub(crate) fn closest_hits(&self, rays: &[Ray], t_min: f32, out: &mut Vec<Option<Hit>>) {
         debug_assert!(t_min >= 0.0);
         for chunk in rays.chunks(PACKET) {
-            let start = out.len();
-            out.extend(chunk.iter().map(|_| None::<Hit>));
-            self.closest_packet_hits(chunk, t_min, &mut out[start..]);
+            let mut best = [None; PACKET];
+            let mut reach = [Vec4::splat(f32::INFINITY); GROUPS];
+            self.closest_packet_hits(chunk, u16::MAX, t_min, &mut reach, &mut best);
+            out.extend_from_slice(&best[..chunk.len()]);
         }
     }
 
-    fn closest_packet_hits(&self, rays: &[Ray], t_min: f32, best: &mut [Option<Hit>]) {
+    /// [`Tracer::transmittance`] of the rays of `lanes`, `rays[k]` reaching to `t_max[k]`,
+    /// together: each step finds the next surface of every ray still going with one packet
+    /// walk ([`Tracer::closest_hits`]'s), and crosses it lane by lane with the one-ray
+    /// path's own step ([`Tracer::cross`]), so each fraction is `transmittance`'s.
+    pub(crate) fn transmittance_packet(
+        &self,
+        rays: &[Ray; PACKET],
+        t_max: &[f32; PACKET],
+        lanes: u16,
+    ) -> [f32; PACKET] {
+        let (mut rays, mut t_max) = (*rays, *t_max);
+        let mut fraction = [1.0f32; PACKET];
+        let mut going = lanes;
+        for _ in 0..TRANSMITTANCE_SURFACES {
+            if going == 0 {
+                return fraction;
+            }
+            let mut best = [None; PACKET];
+            let mut reach: [Vec4; GROUPS] =
+                std::array::from_fn(|g| Vec4::from_slice(&t_max[4 * g..4 * g + 4]));
+            self.closest_packet_hits(&rays, going, 0.0, &mut reach, &mut best);
+            let mut left = going;
+            while left != 0 {
+                let k = left.trailing_zeros() as usize;
+                left &= left - 1;
+                let Some(hit) = best[k] else {
+                    going &= !(1 << k);
+                    continue;
+                };
+                match self.cross(&mut rays[k], &mut t_max[k], &hit) {
+                    Crossing::Blocked => {
+                        fraction[k] = 0.0;
+                        going &= !(1 << k);
+                    }
+                    Crossing::Through { clear, beyond } => {
+                        fraction[k] *= clear;
+                        if !beyond {
+                            going &= !(1 << k);
+                        }
+                    }
+                }
+            }
+        }
+        // Still crossing surfaces past the limit: blocked.
+        for (k, f) in fraction.iter_mut().enumerate() {
+            if going & (1 << k) != 0 {
+                *f = 0.0;
+            }
+        }
+        fraction
+    }
+
+    /// The closest hits of the rays of `lanes` with `t` in (`t_min`, `reach[k]`), into
+    /// `best` (a lane's `reach` shrinks to its hit): [`Tracer::closest_hit`]'s steps.
+    fn closest_packet_hits(
+        &self,
+        rays: &[Ray],
+        lanes: u16,
+        t_min: f32,
+        reach: &mut [Vec4; GROUPS],
+        best: &mut [Option<Hit>; PACKET],
+    ) {
         let objects = &self.scene.objects;
-        let mut reach = [Vec4::splat(f32::INFINITY); GROUPS];
+        let lanes = lanes & (u16::MAX >> (PACKET - rays.len()));
         for &object in &self.unbounded {
             for (k, ray) in rays.iter().enumerate() {
+                if lanes & (1 << k) == 0 {
+                    continue;
+                }
                 let far = &mut reach[k / 4][k % 4];
                 if let Some(h) = objects[object].shape.intersect(ray, t_min, *far) {
                     *far = h.t;
@@ -518,12 +583,11 @@ impl Tracer<'_> {
             }
         }
         let packet = PacketRays::new(rays);
-        let lanes = RayLanes::of(rays);
-        let all = u16::MAX >> (PACKET - rays.len());
+        let soa = RayLanes::of(rays);
         let t_low = Vec4::splat(t_min);
-        for signs in packet.signs(all) {
+        for signs in packet.signs(lanes) {
             self.objects
-                .closest_packet(&packet, signs, t_min, &mut reach, |i, mask, reach| {
+                .closest_packet(&packet, signs, t_min, reach, |i, mask, reach| {
                     let object = self.bounded[i as usize];
                     match &objects[object].shape {
                         Shape::Sphere(s) => {
@@ -532,7 +596,7 @@ impl Tracer<'_> {
                                 if m == 0 {
                                     continue;
                                 }
-                                let (o, d) = (lanes.o[g], lanes.d[g]);
+                                let (o, d) = (soa.o[g], soa.d[g]);
                                 let Some((hit, t)) = sphere_nearest(o, d, s, t_low, *far, m) else {
                                     continue;
                                 };

@@ -15,6 +15,9 @@ use illum_shading::{LightKind, LightSample, Vec3A, Visibility, LANES};
 pub(crate) struct Shadows {
     /// Per (block, light): not tested yet, or which lanes were tested and which are blocked.
     state: Vec<Answer>,
+    /// Per (block, light), once a lane needs it: how much light each blocked lane's ray lets
+    /// through transparent surfaces (scenes with transparency only).
+    through: Vec<Option<[f32; PACKET]>>,
     /// Per light: the spans of `quads` and `others` holding every object the group's (a
     /// tile's) rays towards it can meet, once found (`Some(None)`: too many; then each block
     /// walks the BVH).
@@ -185,6 +188,10 @@ impl Shadows {
         let blocks = entries.len().div_ceil(LANES);
         self.state.clear();
         self.state.resize(blocks * lights, Answer::Untested);
+        self.through.clear();
+        if tracer.transparent {
+            self.through.resize(blocks * lights, None);
+        }
         self.quads.clear();
         self.others.clear();
         self.tile.clear();
@@ -424,15 +431,46 @@ impl PacketShadows<'_> {
         } else if blocked & bit == 0 {
             1.0
         } else if self.tracer.transparent {
-            // Something is in the way: which surfaces, and how clear (along the ray the
-            // packet cast).
-            let e = &self.entries[i];
-            let s = self.tracer.scene.lights[light].sample(e.p);
-            let (ray, t_max) = self.tracer.shadow_ray(e.origin, &s);
-            self.tracer.transmittance(ray, t_max)
+            // Something is in the way: which surfaces, and how clear (along the rays the
+            // packet cast, all the block's blocked lanes at once).
+            let (block, key) = (i / LANES, (i / LANES) * self.lights + light);
+            let through = match self.shadows.through[key] {
+                Some(f) => f,
+                None => {
+                    let f = self.through(block, light, blocked);
+                    self.shadows.through[key] = Some(f);
+                    f
+                }
+            };
+            through[i % LANES]
         } else {
             0.0
         }
+    }
+}
+
+impl PacketShadows<'_> {
+    /// The transmittance of the `blocked` lanes of block `block` towards `light`, along the
+    /// rays the packet cast ([`Tracer::transmittance_packet`]; the other lanes repeat a
+    /// blocked one's ray, so the packet's groups share their shear, and are not asked).
+    fn through(&self, block: usize, light: usize, blocked: u16) -> [f32; PACKET] {
+        let first = block * LANES;
+        let entries = &self.entries[first..(first + LANES).min(self.entries.len())];
+        let aim = |k: usize| {
+            let e = &entries[k];
+            let s = self.tracer.scene.lights[light].sample(e.p);
+            self.tracer.shadow_ray(e.origin, &s)
+        };
+        let fill = aim(blocked.trailing_zeros() as usize);
+        let lanes: [(Ray, f32); PACKET] = std::array::from_fn(|k| {
+            if blocked & (1 << k) != 0 {
+                aim(k)
+            } else {
+                fill
+            }
+        });
+        self.tracer
+            .transmittance_packet(&lanes.map(|l| l.0), &lanes.map(|l| l.1), blocked)
     }
 }
 
