@@ -639,8 +639,9 @@ impl<'a> Tracer<'a> {
 
     /// The fraction of a light that reaches along a shadow ray: 1 if nothing is in the way, 0
     /// if an opaque surface is, and the product of the mean `k_t` of each transparent surface
-    /// crossed otherwise — attenuated, not bent, as POV-Ray does. At most [`TRANSMITTANCE_SURFACES`] (16) surfaces are
-    /// crossed; past that the ray counts as blocked.
+    /// crossed otherwise — attenuated, not bent, as POV-Ray does. At most
+    /// [`TRANSMITTANCE_SURFACES`] (16) surfaces are crossed; past that the ray counts as
+    /// blocked.
     pub(crate) fn transmittance(&self, mut ray: Ray, mut t_max: f32) -> f32 {
         let mut fraction = 1.0;
         for _ in 0..TRANSMITTANCE_SURFACES {
