@@ -53,18 +53,23 @@ fn the_default_scenes_in_order_as_a_table() {
     );
     // The instructions each kernel ran, as this CPU reports its features.
     #[cfg(target_arch = "x86_64")]
-    let (shading, convert) = {
+    let (shading, mesh, convert) = {
         let avx2 = std::arch::is_x86_feature_detected!("avx2");
         let fma = std::arch::is_x86_feature_detected!("fma");
+        let avx512 = std::arch::is_x86_feature_detected!("avx512f");
         (
             if avx2 && fma { "avx2+fma" } else { "portable" },
+            if avx512 { "avx512f" } else { "sse2" },
             if avx2 { "avx2" } else { "sse2" },
         )
     };
     #[cfg(target_arch = "x86_64")]
     assert_eq!(
         lines[1],
-        format!("# instructions: shading {shading}, packets sse2, 8-bit conversion {convert}"),
+        format!(
+            "# instructions: shading {shading}, packets sse2, mesh packets {mesh}, \
+             8-bit conversion {convert}"
+        ),
         "{out}"
     );
     let lines = [&lines[..1], &lines[2..]].concat();
@@ -106,7 +111,7 @@ fn json_with_every_run_and_the_pngs_in_the_output_dir() {
     let sets = v["instruction_sets"].as_object().unwrap();
     assert_eq!(
         sets.keys().collect::<Vec<_>>(),
-        ["8-bit conversion", "packets", "shading"]
+        ["8-bit conversion", "mesh packets", "packets", "shading"]
     );
     let scenes = v["scenes"].as_array().unwrap();
     assert_eq!(scenes.len(), 1);

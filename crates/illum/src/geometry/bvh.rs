@@ -1,5 +1,6 @@
 //! A bounding volume hierarchy: binned SAH build, flattened depth-first nodes, ordered traversal.
 
+use super::wide::{Wide, F16};
 use super::{Aabb, Ray};
 use glam::{Vec3A, Vec4};
 use rayon::prelude::*;
@@ -32,16 +33,14 @@ struct Node {
 
 /// Rays a packet traversal takes at once ([`Bvh::closest_packet`], [`Bvh::any_packet`]).
 pub(crate) const PACKET_LANES: usize = 16;
-/// Groups of four lanes in a packet.
-pub(crate) const PACKET_GROUPS: usize = PACKET_LANES / 4;
 
-/// Up to [`PACKET_LANES`] rays as the packet traversals read them: per group of four lanes,
-/// the origins' and the reciprocal directions' x, y and z (`1/d`, as [`Bvh::closest`] forms
+/// Up to [`PACKET_LANES`] rays as the packet traversals read them: the origins' and the
+/// reciprocal directions' x, y and z, sixteen lanes each (`1/d`, as [`Bvh::closest`] forms
 /// it), lanes past the rays zero.
 #[derive(Clone, Copy)]
 pub(crate) struct PacketRays {
-    o: [[Vec4; 3]; PACKET_GROUPS],
-    inv: [[Vec4; 3]; PACKET_GROUPS],
+    o: [F16; 3],
+    inv: [F16; 3],
 }
 
 impl PacketRays {
@@ -49,30 +48,25 @@ impl PacketRays {
     #[inline]
     pub(crate) fn new(rays: &[Ray]) -> PacketRays {
         debug_assert!(rays.len() <= PACKET_LANES);
-        let mut at = [[[0.0f32; 4]; PACKET_GROUPS]; 6];
-        for (i, r) in rays.iter().enumerate() {
+        let mut p = PacketRays {
+            o: [F16::splat(0.0); 3],
+            inv: [F16::splat(0.0); 3],
+        };
+        for (k, r) in rays.iter().enumerate() {
             let inv = r.dir.recip();
-            let (g, k) = (i / 4, i % 4);
-            for (c, v) in at
-                .iter_mut()
-                .zip([r.origin.x, r.origin.y, r.origin.z, inv.x, inv.y, inv.z])
-            {
-                c[g][k] = v;
+            for a in 0..3 {
+                p.o[a].0[k] = r.origin[a];
+                p.inv[a].0[k] = inv[a];
             }
         }
-        let [ox, oy, oz, ix, iy, iz] = at.map(|c| c.map(Vec4::from_array));
-        PacketRays {
-            o: std::array::from_fn(|g| [ox[g], oy[g], oz[g]]),
-            inv: std::array::from_fn(|g| [ix[g], iy[g], iz[g]]),
-        }
+        p
     }
 
     /// Lane `k`'s direction signs per axis, as [`Bvh::closest`] orders children by them
     /// (`1/d < 0`).
     #[inline]
     pub(crate) fn neg(&self, k: usize) -> [bool; 3] {
-        let inv = &self.inv[k / 4];
-        [0, 1, 2].map(|a| inv[a][k % 4] < 0.0)
+        [0, 1, 2].map(|a| self.inv[a].0[k] < 0.0)
     }
 
     /// The lanes of `lanes` split by their signs: each mask holds lanes of one sign pattern,
@@ -97,6 +91,27 @@ impl PacketRays {
             left &= !same;
             Some(same)
         })
+    }
+}
+
+/// [`PacketRays`] in registers of lanes `W`, for one walk.
+#[derive(Clone, Copy)]
+struct Loaded<W> {
+    o: [W; 3],
+    inv: [W; 3],
+}
+
+impl<W: Wide> Loaded<W> {
+    // No closures or `array::map` here nor below in the walks: a closure is a function of
+    // its own, compiled without the caller's target features, so AVX-512's operations in it
+    // would be calls.
+    #[inline(always)]
+    fn of(rays: &PacketRays) -> Loaded<W> {
+        let (o, inv) = (&rays.o, &rays.inv);
+        Loaded {
+            o: [W::load(&o[0]), W::load(&o[1]), W::load(&o[2])],
+            inv: [W::load(&inv[0]), W::load(&inv[1]), W::load(&inv[2])],
+        }
     }
 }
 
@@ -526,10 +541,10 @@ impl Bvh {
         false
     }
 
-    /// [`Bvh::closest`] for the rays of a packet at once: one traversal, visiting a node when
-    /// any lane of `lanes` would, and calling `test(i, mask, t_max)` for each primitive
-    /// position `i` of a leaf with the lanes that reach it (`test` shrinks `t_max` lane by
-    /// lane, as [`Bvh::closest`]'s `test` does).
+    /// [`Bvh::closest`] for the rays of a packet at once, in lanes `W`: one traversal,
+    /// visiting a node when any lane of `lanes` would, and calling `test(i, mask, t_max)` for
+    /// each primitive position `i` of a leaf with the lanes that reach it (`test` shrinks
+    /// `t_max` lane by lane, as [`Bvh::closest`]'s `test` does).
     ///
     /// Each lane sees exactly what [`Bvh::closest`] shows its ray: the same primitives, in
     /// the same order, each with the reach it would have there. A lane enters a node when it
@@ -540,14 +555,14 @@ impl Bvh {
     /// The slab test repeats [`Bvh::closest`]'s float operations lane by lane, NaN included
     /// (a direction component of zero gives an infinite reciprocal and, on a box face through
     /// the origin, a NaN that `min`/`max` must drop the same way).
-    #[inline]
-    pub(crate) fn closest_packet(
+    #[inline(always)]
+    pub(crate) fn closest_packet<W: Wide>(
         &self,
         rays: &PacketRays,
         lanes: u16,
         t_min: f32,
-        t_max: &mut [Vec4; PACKET_GROUPS],
-        mut test: impl FnMut(u32, u16, &mut [Vec4; PACKET_GROUPS]),
+        t_max: &mut F16,
+        mut test: impl FnMut(u32, u16, &mut F16),
     ) {
         if self.nodes.is_empty() || lanes == 0 {
             return;
@@ -557,7 +572,8 @@ impl Bvh {
             (0..PACKET_LANES).all(|k| lanes & (1 << k) == 0 || rays.neg(k) == neg),
             "lanes of different signs"
         );
-        let t_min = Vec4::splat(t_min);
+        let r = Loaded::<W>::of(rays);
+        let t_min = W::splat(t_min);
         let mut stack = [MaybeUninit::<(u32, u16)>::uninit(); STACK];
         let mut sp = 0usize;
         let (mut at, mut mask) = (0u32, lanes);
@@ -575,8 +591,9 @@ impl Bvh {
                 } else {
                     (left, right)
                 };
-                let hn = self.slab_packet(near, rays, mask, t_min, t_max);
-                let hf = self.slab_packet(far, rays, mask, t_min, t_max);
+                let reach = W::load(t_max);
+                let hn = self.slab_packet(near, &r, mask, t_min, reach);
+                let hf = self.slab_packet(far, &r, mask, t_min, reach);
                 if hn != 0 {
                     if hf != 0 {
                         stack[sp].write((far, hf));
@@ -597,7 +614,7 @@ impl Bvh {
                 sp -= 1;
                 // SAFETY: slot `sp` was written when `sp` last moved past it.
                 let (n, m) = unsafe { stack[sp].assume_init() };
-                let m = self.slab_packet(n, rays, m, t_min, t_max);
+                let m = self.slab_packet(n, &r, m, t_min, W::load(t_max));
                 if m != 0 {
                     (at, mask) = (n, m);
                     break;
@@ -606,23 +623,24 @@ impl Bvh {
         }
     }
 
-    /// [`Bvh::any`] for the rays of a packet at once: the lanes of `lanes` for which
-    /// `test(i, mask)` (the lanes of `mask` primitive `i` stops) stops one, each lane seeing
-    /// the primitives [`Bvh::any`] would show its ray (the leaves it reaches within
+    /// [`Bvh::any`] for the rays of a packet at once, in lanes `W`: the lanes of `lanes` for
+    /// which `test(i, mask)` (the lanes of `mask` primitive `i` stops) stops one, each lane
+    /// seeing the primitives [`Bvh::any`] would show its ray (the leaves it reaches within
     /// (`t_min`, `t_max`); the order does not change which). Stops when every lane is stopped.
-    #[inline]
-    pub(crate) fn any_packet(
+    #[inline(always)]
+    pub(crate) fn any_packet<W: Wide>(
         &self,
         rays: &PacketRays,
         lanes: u16,
         t_min: f32,
-        t_max: &[Vec4; PACKET_GROUPS],
+        t_max: &F16,
         mut test: impl FnMut(u32, u16) -> u16,
     ) -> u16 {
         if self.nodes.is_empty() || lanes == 0 {
             return 0;
         }
-        let t_min = Vec4::splat(t_min);
+        let r = Loaded::<W>::of(rays);
+        let (t_min, reach) = (W::splat(t_min), W::load(t_max));
         let mut stack = [MaybeUninit::<(u32, u16)>::uninit(); STACK];
         stack[0].write((0, lanes));
         let mut sp = 1usize;
@@ -631,7 +649,7 @@ impl Bvh {
             sp -= 1;
             // SAFETY: slots below `sp` have been written (slot 0 above, the others below).
             let (at, m) = unsafe { stack[sp].assume_init() };
-            let m = self.slab_packet(at, rays, m & !stopped, t_min, t_max);
+            let m = self.slab_packet(at, &r, m & !stopped, t_min, reach);
             if m == 0 {
                 continue;
             }
@@ -653,37 +671,30 @@ impl Bvh {
     }
 
     /// The lanes of `mask` whose ray passes [`Bvh::slab`] on `node`: the same operations,
-    /// four lanes at a time. glam's `min_element` is min(min(x, z), min(y, z)) and
-    /// `max_element` max(max(x, z), max(y, z)), each `min`/`max` SSE's (the second operand when
-    /// either is NaN); `f32::max(near, t_min)` and `f32::min(far, t_max)` return the
+    /// sixteen lanes at a time. glam's `min_element` is min(min(x, z), min(y, z)) and
+    /// `max_element` max(max(x, z), max(y, z)), each `min`/`max` SSE's (the second operand
+    /// when either is NaN); `f32::max(near, t_min)` and `f32::min(far, t_max)` return the
     /// non-NaN operand, as SSE's does with the bound second.
     #[inline(always)]
-    fn slab_packet(
+    fn slab_packet<W: Wide>(
         &self,
         node: u32,
-        rays: &PacketRays,
+        rays: &Loaded<W>,
         mask: u16,
-        t_min: Vec4,
-        t_max: &[Vec4; PACKET_GROUPS],
+        t_min: W,
+        t_max: W,
     ) -> u16 {
         let n = &self.nodes[node as usize];
-        let lo = [0, 1, 2].map(|a| Vec4::splat(n.lo[a]));
-        let hi = [0, 1, 2].map(|a| Vec4::splat(n.hi[a]));
-        let mut hit = 0u16;
-        for (g, reach) in t_max.iter().enumerate() {
-            if (mask >> (4 * g)) & 0xF == 0 {
-                continue;
-            }
-            let (o, inv) = (&rays.o[g], &rays.inv[g]);
-            let t0 = [0, 1, 2].map(|a| (lo[a] - o[a]) * inv[a]);
-            let t1 = [0, 1, 2].map(|a| (hi[a] - o[a]) * inv[a]);
-            let mn = [0, 1, 2].map(|a| t0[a].min(t1[a]));
-            let mx = [0, 1, 2].map(|a| t0[a].max(t1[a]));
-            let near = mn[0].max(mn[2]).max(mn[1].max(mn[2])).max(t_min);
-            let far = mx[0].min(mx[2]).min(mx[1].min(mx[2])).min(*reach);
-            hit |= (near.cmple(far).bitmask() as u16) << (4 * g);
-        }
-        hit & mask
+        let [ox, oy, oz] = rays.o;
+        let [ix, iy, iz] = rays.inv;
+        let (x0, x1) = ((W::splat(n.lo[0]) - ox) * ix, (W::splat(n.hi[0]) - ox) * ix);
+        let (y0, y1) = ((W::splat(n.lo[1]) - oy) * iy, (W::splat(n.hi[1]) - oy) * iy);
+        let (z0, z1) = ((W::splat(n.lo[2]) - oz) * iz, (W::splat(n.hi[2]) - oz) * iz);
+        let (mnx, mny, mnz) = (x0.min(x1), y0.min(y1), z0.min(z1));
+        let (mxx, mxy, mxz) = (x0.max(x1), y0.max(y1), z0.max(z1));
+        let near = mnx.max(mnz).max(mny.max(mnz)).max(t_min);
+        let far = mxx.min(mxz).min(mxy.min(mxz)).min(t_max);
+        near.le(far) & mask
     }
 
     #[inline]

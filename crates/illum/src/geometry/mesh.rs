@@ -1,10 +1,11 @@
 //! Triangle meshes with per-vertex normals and a BVH.
 
-use super::bvh::{PacketRays, PACKET_GROUPS, PACKET_LANES};
-use super::triangle::ShearLanes;
+use super::bvh::{PacketRays, PACKET_LANES};
+use super::triangle::ShearWide;
+use super::wide::{self, Wide, WithWide, F16};
 use super::{Aabb, Bvh, Ray, RayShear};
 use crate::texture::SurfaceUv;
-use glam::{BVec4A, Mat3A, Vec2, Vec3A, Vec4};
+use glam::{Mat3A, Vec2, Vec3A, Vec4};
 use rayon::prelude::*;
 use std::sync::OnceLock;
 
@@ -420,10 +421,12 @@ impl Mesh {
     /// [`Mesh::intersect`] for the rays of `lanes` at once (up to [`PACKET_LANES`]), `rays[k]`
     /// reaching to `t_max[k]`: where lane `k` hits, `t_max[k]` becomes the hit's distance and
     /// `hits[k]` the hit, both what `intersect(&rays[k], t_min, t_max[k])` gives, to the bit;
-    /// other lanes are left as they are. The BVH is
-    /// walked once per sign pattern of the directions ([`Bvh::closest_packet`]), and each
-    /// triangle is tested on the lanes that reach it with [`RayShear::intersect`], in the
-    /// order the one-ray traversal would test it.
+    /// other lanes are left as they are. The BVH is walked once per sign pattern of the
+    /// directions ([`Bvh::closest_packet`]), and each triangle is tested on the lanes that
+    /// reach it, in the order the one-ray traversal would test it: all sixteen at once with
+    /// [`RayShear::intersect`]'s operations ([`ShearWide`]) when they share its permutation,
+    /// else (and for a lane on an edge, which that test decides in double) lane by lane. The
+    /// lanes are AVX-512's where the CPU has it, else SSE2's ([`wide::run`]).
     #[inline]
     pub(crate) fn intersect_packet(
         &self,
@@ -433,32 +436,69 @@ impl Mesh {
         t_max: &mut [f32; PACKET_LANES],
         hits: &mut [Option<MeshHit>; PACKET_LANES],
     ) {
-        let Some(last) = rays.len().checked_sub(1) else {
+        wide::run(ClosestWalk {
+            mesh: self,
+            rays,
+            lanes,
+            t_min,
+            t_max,
+            hits,
+        });
+    }
+
+    /// [`Mesh::occludes`] for the rays of `lanes` at once, `rays[k]` reaching to `t_max[k]`:
+    /// the lanes whose ray the mesh blocks, each as `occludes(&rays[k], t_min, t_max[k])`
+    /// answers ([`Bvh::any_packet`], triangles as in [`Mesh::intersect_packet`]).
+    #[inline]
+    pub(crate) fn occludes_packet(
+        &self,
+        rays: &[Ray],
+        lanes: u16,
+        t_min: f32,
+        t_max: &[f32; PACKET_LANES],
+    ) -> u16 {
+        wide::run(AnyWalk {
+            mesh: self,
+            rays,
+            lanes,
+            t_min,
+            t_max,
+        })
+    }
+
+    /// [`Mesh::intersect_packet`] in lanes `W`.
+    #[inline(always)]
+    fn closest_walk<W: Wide>(&self, w: ClosestWalk) {
+        let Some(last) = w.rays.len().checked_sub(1) else {
             return;
         };
-        let packet = PacketRays::new(rays);
+        let (t_min, hits) = (w.t_min, w.hits);
+        let packet = PacketRays::new(w.rays);
         let shears: [RayShear; PACKET_LANES] =
-            std::array::from_fn(|k| RayShear::new(&rays[k.min(last)]));
-        let groups: [Option<ShearLanes>; PACKET_GROUPS] =
-            std::array::from_fn(|g| ShearLanes::new(std::array::from_fn(|k| &shears[4 * g + k])));
-        let mut reach: [Vec4; PACKET_GROUPS] =
-            std::array::from_fn(|g| Vec4::from_slice(&t_max[4 * g..4 * g + 4]));
-        let all = lanes & (u16::MAX >> (PACKET_LANES - rays.len()));
+            std::array::from_fn(|k| RayShear::new(&w.rays[k.min(last)]));
+        let mut reach = F16(*w.t_max);
+        let all = w.lanes & (u16::MAX >> (PACKET_LANES - w.rays.len()));
         for lanes in packet.signs(all) {
-            self.bvh
-                .closest_packet(&packet, lanes, t_min, &mut reach, |i, mask, reach| {
+            let wide = ShearWide::<W>::new(&shears, lanes);
+            self.bvh.closest_packet::<W>(
+                &packet,
+                lanes,
+                t_min,
+                &mut reach,
+                #[inline(always)]
+                |i, mask, reach| {
                     if self.face_normals[i as usize] == Vec3A::ZERO {
                         return;
                     }
                     let [a, b, c] = self.corners(i);
                     let one_by_one =
                         |mut lanes: u16,
-                         reach: &mut [Vec4; PACKET_GROUPS],
+                         reach: &mut F16,
                          hits: &mut [Option<MeshHit>; PACKET_LANES]| {
                             while lanes != 0 {
                                 let k = lanes.trailing_zeros() as usize;
                                 lanes &= lanes - 1;
-                                let far = &mut reach[k / 4][k % 4];
+                                let far = &mut reach.0[k];
                                 if let Some(h) = shears[k].intersect(a, b, c, t_min, *far) {
                                     *far = h.t;
                                     hits[k] = Some(MeshHit {
@@ -470,81 +510,81 @@ impl Mesh {
                                 }
                             }
                         };
-                    for (g, group) in groups.iter().enumerate() {
-                        let m = u32::from(mask >> (4 * g)) & 0xF;
-                        if m == 0 {
-                            continue;
-                        }
-                        let Some(group) = group else {
-                            one_by_one((m as u16) << (4 * g), reach, hits);
-                            continue;
-                        };
-                        let r = group.intersect(a, b, c, t_min, reach[g]);
-                        let mut hit = r.hit & m;
-                        if hit != 0 {
-                            let take =
-                                BVec4A::new(hit & 1 != 0, hit & 2 != 0, hit & 4 != 0, hit & 8 != 0);
-                            reach[g] = Vec4::select(take, r.t, reach[g]);
-                            while hit != 0 {
-                                let k = hit.trailing_zeros() as usize;
-                                hit &= hit - 1;
-                                hits[4 * g + k] = Some(MeshHit {
-                                    t: r.t[k],
-                                    triangle: i,
-                                    u: r.u[k],
-                                    v: r.v[k],
-                                });
-                            }
-                        }
-                        if r.edge & m != 0 {
-                            one_by_one(((r.edge & m) as u16) << (4 * g), reach, hits);
+                    let Some(wide) = &wide else {
+                        one_by_one(mask, reach, hits);
+                        return;
+                    };
+                    let r = wide.intersect(a, b, c, t_min, W::load(reach));
+                    let mut hit = r.hit & mask;
+                    if hit != 0 {
+                        let (t, u, v) = (r.t.store(), r.u.store(), r.v.store());
+                        while hit != 0 {
+                            let k = hit.trailing_zeros() as usize;
+                            hit &= hit - 1;
+                            reach.0[k] = t.0[k];
+                            hits[k] = Some(MeshHit {
+                                t: t.0[k],
+                                triangle: i,
+                                u: u.0[k],
+                                v: v.0[k],
+                            });
                         }
                     }
-                });
+                    if r.edge & mask != 0 {
+                        one_by_one(r.edge & mask, reach, hits);
+                    }
+                },
+            );
         }
-        for (k, t) in t_max.iter_mut().enumerate() {
+        for (k, t) in w.t_max.iter_mut().enumerate() {
             if all & (1 << k) != 0 {
-                *t = reach[k / 4][k % 4];
+                *t = reach.0[k];
             }
         }
     }
 
-    /// [`Mesh::occludes`] for the rays of `lanes` at once, `rays[k]` reaching to `t_max[k]`:
-    /// the lanes whose ray the mesh blocks, each as `occludes(&rays[k], t_min, t_max[k])`
-    /// answers ([`Bvh::any_packet`]).
-    #[inline]
-    pub(crate) fn occludes_packet(
-        &self,
-        rays: &[Ray],
-        lanes: u16,
-        t_min: f32,
-        t_max: &[f32; PACKET_LANES],
-    ) -> u16 {
-        let Some(last) = rays.len().checked_sub(1) else {
+    /// [`Mesh::occludes_packet`] in lanes `W`.
+    #[inline(always)]
+    fn any_walk<W: Wide>(&self, w: AnyWalk) -> u16 {
+        let Some(last) = w.rays.len().checked_sub(1) else {
             return 0;
         };
-        let lanes = lanes & (u16::MAX >> (PACKET_LANES - rays.len()));
-        let packet = PacketRays::new(rays);
+        let (t_min, t_max) = (w.t_min, w.t_max);
+        let lanes = w.lanes & (u16::MAX >> (PACKET_LANES - w.rays.len()));
+        let packet = PacketRays::new(w.rays);
         let shears: [RayShear; PACKET_LANES] =
-            std::array::from_fn(|k| RayShear::new(&rays[k.min(last)]));
-        let reach: [Vec4; PACKET_GROUPS] =
-            std::array::from_fn(|g| Vec4::from_slice(&t_max[4 * g..4 * g + 4]));
-        self.bvh
-            .any_packet(&packet, lanes, t_min, &reach, |i, mut mask| {
+            std::array::from_fn(|k| RayShear::new(&w.rays[k.min(last)]));
+        let wide = ShearWide::<W>::new(&shears, lanes);
+        let reach = F16(*t_max);
+        let reach_w = W::load(&reach);
+        self.bvh.any_packet::<W>(
+            &packet,
+            lanes,
+            t_min,
+            &reach,
+            #[inline(always)]
+            |i, mask| {
                 if self.face_normals[i as usize] == Vec3A::ZERO {
                     return 0;
                 }
                 let [a, b, c] = self.corners(i);
-                let mut blocked = 0;
-                while mask != 0 {
-                    let k = mask.trailing_zeros() as usize;
-                    mask &= mask - 1;
+                let (mut blocked, mut one_by_one) = match &wide {
+                    Some(wide) => {
+                        let r = wide.intersect(a, b, c, t_min, reach_w);
+                        (r.hit & mask, r.edge & mask)
+                    }
+                    None => (0, mask),
+                };
+                while one_by_one != 0 {
+                    let k = one_by_one.trailing_zeros() as usize;
+                    one_by_one &= one_by_one - 1;
                     if shears[k].intersect(a, b, c, t_min, t_max[k]).is_some() {
                         blocked |= 1 << k;
                     }
                 }
                 blocked
-            })
+            },
+        )
     }
 
     /// Whether anything of the mesh lies along the ray within (`t_min`, `t_max`).
@@ -598,9 +638,45 @@ impl Mesh {
     }
 }
 
+/// [`Mesh::intersect_packet`]'s arguments, run in the widest lanes by [`wide::run`].
+struct ClosestWalk<'a> {
+    mesh: &'a Mesh,
+    rays: &'a [Ray],
+    lanes: u16,
+    t_min: f32,
+    t_max: &'a mut [f32; PACKET_LANES],
+    hits: &'a mut [Option<MeshHit>; PACKET_LANES],
+}
+
+impl WithWide for ClosestWalk<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with<W: Wide>(self) {
+        self.mesh.closest_walk::<W>(self);
+    }
+}
+
+/// [`Mesh::occludes_packet`]'s arguments, run in the widest lanes by [`wide::run`].
+struct AnyWalk<'a> {
+    mesh: &'a Mesh,
+    rays: &'a [Ray],
+    lanes: u16,
+    t_min: f32,
+    t_max: &'a [f32; PACKET_LANES],
+}
+
+impl WithWide for AnyWalk<'_> {
+    type Output = u16;
+    #[inline(always)]
+    fn with<W: Wide>(self) -> u16 {
+        self.mesh.any_walk::<W>(self)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::wide::Sse4;
     use crate::geometry::{uv_sphere, Shape};
     use std::path::Path;
     use std::sync::Arc;
@@ -740,6 +816,35 @@ mod tests {
             let traced = if round % 2 == 0 { u16::MAX } else { live };
             mesh.intersect_packet(&rays, traced, t_min, &mut t, &mut got);
             let stopped = mesh.occludes_packet(&rays, live, t_min, &reach);
+            // The baseline lanes too, whichever `wide::run` chose on this CPU.
+            let (mut t_sse, mut got_sse) = (reach, [None; PACKET_LANES]);
+            mesh.closest_walk::<Sse4>(ClosestWalk {
+                mesh: &mesh,
+                rays: &rays,
+                lanes: traced,
+                t_min,
+                t_max: &mut t_sse,
+                hits: &mut got_sse,
+            });
+            let stopped_sse = mesh.any_walk::<Sse4>(AnyWalk {
+                mesh: &mesh,
+                rays: &rays,
+                lanes: live,
+                t_min,
+                t_max: &reach,
+            });
+            assert_eq!(
+                (got_sse, t_sse),
+                (got, t),
+                "round {round}: SSE2 and {}",
+                wide::instruction_set()
+            );
+            assert_eq!(
+                stopped_sse,
+                stopped,
+                "round {round}: SSE2 and {}",
+                wide::instruction_set()
+            );
             let signs = PacketRays::new(&rays)
                 .signs(u16::MAX >> (16 - count))
                 .count();

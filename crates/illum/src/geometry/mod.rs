@@ -8,6 +8,7 @@ mod ray;
 mod sphere;
 mod tessellate;
 mod triangle;
+pub(crate) mod wide;
 
 pub use aabb::Aabb;
 pub use bvh::Bvh;

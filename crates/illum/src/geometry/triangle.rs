@@ -1,7 +1,8 @@
 //! Watertight ray–triangle intersection.
 
+use super::wide::{Wide, F16};
 use super::Ray;
-use glam::{Vec3A, Vec4};
+use glam::Vec3A;
 
 /// Where a ray meets a triangle: the ray parameter and the barycentric weights of the second
 /// and third vertices (`P = (1 − u − v)·a + u·b + v·c`).
@@ -134,54 +135,66 @@ impl RayShear {
     }
 }
 
-/// The shears of four rays that share one permutation, as structure of arrays: lane by lane
-/// the [`RayShear`] of each, so [`ShearLanes::intersect`] can test one triangle on the four.
+/// The shears of sixteen rays that share one permutation, in lanes `W`: lane by lane the
+/// [`RayShear`] of each, so [`ShearWide::intersect`] can test one triangle on all of them.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct ShearLanes {
-    origin: [Vec4; 3],
+pub(crate) struct ShearWide<W> {
+    origin: [W; 3],
     /// sx, sy, sz.
-    s: [Vec4; 3],
+    s: [W; 3],
     k: [usize; 3],
 }
 
-/// What [`ShearLanes::intersect`] finds on four lanes.
+/// What [`ShearWide::intersect`] finds on sixteen lanes.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct LaneHits {
-    /// Lanes (bits 0..4) whose ray hits within its reach.
-    pub hit: u32,
+pub(crate) struct LaneHits<W> {
+    /// Lanes whose ray hits within its reach.
+    pub hit: u16,
     /// Lanes on an edge in single precision (an edge function is 0), which the one-ray test
     /// decides in double: ask [`RayShear::intersect`] for them; `hit` leaves them out.
-    pub edge: u32,
-    /// Per lane, the hit's ray parameter and the weights of the second and third vertices.
-    pub t: Vec4,
+    pub edge: u16,
+    /// Per lane, the hit's ray parameter.
+    pub t: W,
     /// Weight of vertex `b`.
-    pub u: Vec4,
+    pub u: W,
     /// Weight of vertex `c`.
-    pub v: Vec4,
+    pub v: W,
 }
 
-impl ShearLanes {
-    /// The four shears as lanes, if they share their permutation (a ray's largest direction
-    /// component and its sign decide it: neighbouring camera rays nearly always share it).
-    #[inline]
-    pub(crate) fn new(shears: [&RayShear; 4]) -> Option<ShearLanes> {
-        let k = [shears[0].kx, shears[0].ky, shears[0].kz];
-        if shears.iter().any(|s| [s.kx, s.ky, s.kz] != k) {
-            return None;
+impl<W: Wide> ShearWide<W> {
+    /// The sixteen shears as lanes, if those of `lanes` share their permutation (a ray's
+    /// largest direction component and its sign decide it: neighbouring camera rays nearly
+    /// always share it). The other lanes are carried but must not be read.
+    #[inline(always)]
+    pub(crate) fn new(shears: &[RayShear; 16], lanes: u16) -> Option<ShearWide<W>> {
+        let first = &shears[lanes.trailing_zeros() as usize % 16];
+        let k = [first.kx, first.ky, first.kz];
+        let mut rest = lanes;
+        while rest != 0 {
+            let s = &shears[rest.trailing_zeros() as usize];
+            rest &= rest - 1;
+            if [s.kx, s.ky, s.kz] != k {
+                return None;
+            }
         }
-        let lanes = |f: fn(&RayShear) -> f32| Vec4::from_array(shears.map(f));
-        Some(ShearLanes {
-            origin: [
-                lanes(|s| s.origin.x),
-                lanes(|s| s.origin.y),
-                lanes(|s| s.origin.z),
-            ],
-            s: [lanes(|s| s.sx), lanes(|s| s.sy), lanes(|s| s.sz)],
+        // As memory first, then loaded outside any closure (see `intersect`).
+        let mut at = [F16::splat(0.0); 6];
+        for (i, s) in shears.iter().enumerate() {
+            for (c, v) in at
+                .iter_mut()
+                .zip([s.origin.x, s.origin.y, s.origin.z, s.sx, s.sy, s.sz])
+            {
+                c.0[i] = v;
+            }
+        }
+        Some(ShearWide {
+            origin: [W::load(&at[0]), W::load(&at[1]), W::load(&at[2])],
+            s: [W::load(&at[3]), W::load(&at[4]), W::load(&at[5])],
             k,
         })
     }
 
-    /// [`RayShear::intersect`] on the four lanes, each with its reach `t_max`: its float
+    /// [`RayShear::intersect`] on the sixteen lanes, each with its reach `t_max`: its float
     /// operations in its order, lane by lane, so a lane's hit, `t`, `u` and `v` are the
     /// one-ray test's to the bit. Lanes it decides in double are returned in `edge`.
     #[inline(always)]
@@ -191,11 +204,15 @@ impl ShearLanes {
         b: Vec3A,
         c: Vec3A,
         t_min: f32,
-        t_max: Vec4,
-    ) -> LaneHits {
+        t_max: W,
+    ) -> LaneHits<W> {
+        // No closures: a closure is compiled without the caller's target features, so
+        // AVX-512's operations in it would be calls.
         let [kx, ky, kz] = self.k;
-        let rel = |p: Vec3A| [0, 1, 2].map(|axis| Vec4::splat(p[axis]) - self.origin[axis]);
-        let (a, b, c) = (rel(a), rel(b), rel(c));
+        let [ox, oy, oz] = self.origin;
+        let a = [W::splat(a.x) - ox, W::splat(a.y) - oy, W::splat(a.z) - oz];
+        let b = [W::splat(b.x) - ox, W::splat(b.y) - oy, W::splat(b.z) - oz];
+        let c = [W::splat(c.x) - ox, W::splat(c.y) - oy, W::splat(c.z) - oz];
         let [sx, sy, sz] = self.s;
         let ax = a[kx] - sx * a[kz];
         let ay = a[ky] - sy * a[kz];
@@ -206,21 +223,21 @@ impl ShearLanes {
         let e0 = bx * cy - by * cx;
         let e1 = cx * ay - cy * ax;
         let e2 = ax * by - ay * bx;
-        let zero = Vec4::ZERO;
-        let edge = (e0.cmpeq(zero) | e1.cmpeq(zero) | e2.cmpeq(zero)).bitmask();
-        let negative = e0.cmplt(zero) | e1.cmplt(zero) | e2.cmplt(zero);
-        let positive = e0.cmpgt(zero) | e1.cmpgt(zero) | e2.cmpgt(zero);
+        let zero = W::splat(0.0);
+        let edge = e0.eq(zero) | e1.eq(zero) | e2.eq(zero);
+        let negative = e0.lt(zero) | e1.lt(zero) | e2.lt(zero);
+        let positive = e0.gt(zero) | e1.gt(zero) | e2.gt(zero);
         let det = e0 + e1 + e2;
         let az = sz * a[kz];
         let bz = sz * b[kz];
         let cz = sz * c[kz];
         let t_scaled = e0 * az + e1 * bz + e2 * cz;
-        let inv = Vec4::ONE / det;
+        let inv = W::splat(1.0) / det;
         let t = t_scaled * inv;
-        let inside = !(negative & positive) & det.cmpne(zero);
-        let reach = t.cmpgt(Vec4::splat(t_min)) & t.cmplt(t_max);
+        let inside = !(negative & positive) & det.ne(zero);
+        let reach = t.gt(W::splat(t_min)) & t.lt(t_max);
         LaneHits {
-            hit: (inside & reach).bitmask() & !edge,
+            hit: inside & reach & !edge,
             edge,
             t,
             u: e1 * inv,

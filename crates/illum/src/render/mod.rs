@@ -24,24 +24,29 @@ use crate::scene::Scene;
 /// Which instructions each of the renderer's vector kernels runs on this CPU, as
 /// `(kernel, instructions)`: the shading kernel
 /// ([`illum_shading::kernel_instruction_set`]: AVX2 with FMA or the portable copy, chosen at
-/// run time), the ray and shadow packets (four lanes of SSE2, the x86-64 baseline, or scalar
-/// lanes elsewhere) and the 8-bit conversion of the film (AVX2 or SSE2, chosen at run time).
-/// `illum bench` prints them. No kernel uses AVX-512 (BENCHMARKS.md says why).
+/// run time), the sphere and plane packets (four lanes of SSE2, the x86-64 baseline, or
+/// scalar lanes elsewhere), the mesh packets' BVH walks and triangle tests (sixteen lanes of
+/// AVX-512F where the CPU has it, else SSE2's four-lane groups, chosen at run time) and the
+/// 8-bit conversion of the film (AVX2 or SSE2, chosen at run time). `illum bench` prints them.
 ///
 /// ```
 /// let sets = illum::render::instruction_sets();
-/// assert_eq!(sets.map(|(k, _)| k), ["shading", "packets", "8-bit conversion"]);
+/// assert_eq!(
+///     sets.map(|(k, _)| k),
+///     ["shading", "packets", "mesh packets", "8-bit conversion"]
+/// );
 /// ```
 #[must_use]
-pub fn instruction_sets() -> [(&'static str, &'static str); 3] {
-    let packets = if cfg!(target_arch = "x86_64") {
-        "sse2"
+pub fn instruction_sets() -> [(&'static str, &'static str); 4] {
+    let (packets, mesh) = if cfg!(target_arch = "x86_64") {
+        ("sse2", crate::geometry::wide::instruction_set())
     } else {
-        "scalar"
+        ("scalar", "scalar")
     };
     [
         ("shading", illum_shading::kernel_instruction_set()),
         ("packets", packets),
+        ("mesh packets", mesh),
         ("8-bit conversion", crate::film::rgb8_instruction_set()),
     ]
 }

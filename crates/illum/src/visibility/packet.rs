@@ -10,6 +10,7 @@
 //! only saves the per-ray overhead and shares each object's loads among its rays.
 
 use super::{Crossing, Hit, Tracer, TRANSMITTANCE_SURFACES};
+use crate::geometry::wide::{Sse4, F16};
 use crate::geometry::{PacketRays, Plane, Ray, Shape, ShapeHit, Sphere};
 use glam::{BVec4A, Vec3A, Vec4};
 
@@ -496,7 +497,7 @@ impl Tracer<'_> {
         debug_assert!(t_min >= 0.0);
         for chunk in rays.chunks(PACKET) {
             let mut best = [None; PACKET];
-            let mut reach = [Vec4::splat(f32::INFINITY); GROUPS];
+            let mut reach = F16::splat(f32::INFINITY);
             self.closest_packet_hits(chunk, u16::MAX, t_min, &mut reach, &mut best);
             out.extend_from_slice(&best[..chunk.len()]);
         }
@@ -520,8 +521,7 @@ impl Tracer<'_> {
                 return fraction;
             }
             let mut best = [None; PACKET];
-            let mut reach: [Vec4; GROUPS] =
-                std::array::from_fn(|g| Vec4::from_slice(&t_max[4 * g..4 * g + 4]));
+            let mut reach = F16(t_max);
             self.closest_packet_hits(&rays, going, 0.0, &mut reach, &mut best);
             let mut left = going;
             while left != 0 {
@@ -561,7 +561,7 @@ impl Tracer<'_> {
         rays: &[Ray],
         lanes: u16,
         t_min: f32,
-        reach: &mut [Vec4; GROUPS],
+        reach: &mut F16,
         best: &mut [Option<Hit>; PACKET],
     ) {
         let objects = &self.scene.objects;
@@ -571,7 +571,7 @@ impl Tracer<'_> {
                 if lanes & (1 << k) == 0 {
                     continue;
                 }
-                let far = &mut reach[k / 4][k % 4];
+                let far = &mut reach.0[k];
                 if let Some(h) = objects[object].shape.intersect(ray, t_min, *far) {
                     *far = h.t;
                     best[k] = Some(Hit {
@@ -587,17 +587,18 @@ impl Tracer<'_> {
         let t_low = Vec4::splat(t_min);
         for signs in packet.signs(lanes) {
             self.objects
-                .closest_packet(&packet, signs, t_min, reach, |i, mask, reach| {
+                .closest_packet::<Sse4>(&packet, signs, t_min, reach, |i, mask, reach| {
                     let object = self.bounded[i as usize];
                     match &objects[object].shape {
                         Shape::Sphere(s) => {
-                            for (g, far) in reach.iter_mut().enumerate() {
+                            for g in 0..GROUPS {
                                 let m = group_bits(mask, g);
                                 if m == 0 {
                                     continue;
                                 }
                                 let (o, d) = (soa.o[g], soa.d[g]);
-                                let Some((hit, t)) = sphere_nearest(o, d, s, t_low, *far, m) else {
+                                let far = reach.group(g);
+                                let Some((hit, t)) = sphere_nearest(o, d, s, t_low, far, m) else {
                                     continue;
                                 };
                                 let mut bits = hit.bitmask() & m;
@@ -610,7 +611,7 @@ impl Tracer<'_> {
                                     bits & 4 != 0,
                                     bits & 8 != 0,
                                 );
-                                *far = Vec4::select(take, t, *far);
+                                reach.set_group(g, Vec4::select(take, t, far));
                                 while bits != 0 {
                                     let k = bits.trailing_zeros() as usize;
                                     bits &= bits - 1;
@@ -628,12 +629,12 @@ impl Tracer<'_> {
                             }
                         }
                         Shape::Mesh(m) => {
-                            let mut t: [f32; PACKET] = std::array::from_fn(|k| reach[k / 4][k % 4]);
+                            let mut t = reach.0;
                             let mut hits = [None; PACKET];
                             m.intersect_packet(rays, mask, t_min, &mut t, &mut hits);
                             for (k, h) in hits.iter().enumerate() {
                                 if let Some(h) = h {
-                                    reach[k / 4][k % 4] = h.t;
+                                    reach.0[k] = h.t;
                                     best[k] = Some(Hit {
                                         t: h.t,
                                         object,
@@ -652,7 +653,7 @@ impl Tracer<'_> {
                             while bits != 0 {
                                 let k = bits.trailing_zeros() as usize;
                                 bits &= bits - 1;
-                                let far = &mut reach[k / 4][k % 4];
+                                let far = &mut reach.0[k];
                                 if let Some(h) = shape.intersect(&rays[k], t_min, *far) {
                                     *far = h.t;
                                     best[k] = Some(Hit {
