@@ -67,7 +67,7 @@ fn the_default_scenes_in_order_as_a_table() {
     assert_eq!(
         lines[1],
         format!(
-            "# instructions: shading {shading}, packets sse2, mesh packets {mesh}, \
+            "# instructions: shading {shading}, packets sse2, BVH packets {mesh}, \
              8-bit conversion {convert}"
         ),
         "{out}"
@@ -111,7 +111,7 @@ fn json_with_every_run_and_the_pngs_in_the_output_dir() {
     let sets = v["instruction_sets"].as_object().unwrap();
     assert_eq!(
         sets.keys().collect::<Vec<_>>(),
-        ["8-bit conversion", "mesh packets", "packets", "shading"]
+        ["8-bit conversion", "BVH packets", "packets", "shading"]
     );
     let scenes = v["scenes"].as_array().unwrap();
     assert_eq!(scenes.len(), 1);

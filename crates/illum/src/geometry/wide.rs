@@ -64,6 +64,14 @@ pub(crate) trait Wide:
     fn eq(self, o: Self) -> u16;
     /// The lanes where `self ≠ o` (true with a NaN, as `!=`).
     fn ne(self, o: Self) -> u16;
+    /// `-self`: the sign bit flipped, as `f32`'s `-` (so −(+0) = −0).
+    fn neg(self) -> Self;
+    /// The IEEE square root of each lane, as `f32::sqrt`.
+    fn sqrt(self) -> Self;
+    /// `self`'s magnitude with `sign`'s sign bit, as `f32::copysign`.
+    fn copysign(self, sign: Self) -> Self;
+    /// `a` in the lanes of `mask`, `b` elsewhere.
+    fn select(mask: u16, a: Self, b: Self) -> Self;
 }
 
 /// The baseline: sixteen lanes as four SSE registers (x86-64's SSE2; glam's scalar fallback
@@ -142,6 +150,52 @@ impl Wide for Sse4 {
     #[inline(always)]
     fn ne(self, o: Sse4) -> u16 {
         self.mask(o, Vec4::cmpne)
+    }
+    #[inline(always)]
+    fn neg(self) -> Sse4 {
+        Sse4([-self.0[0], -self.0[1], -self.0[2], -self.0[3]])
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Sse4 {
+        Sse4([
+            sqrt4(self.0[0]),
+            sqrt4(self.0[1]),
+            sqrt4(self.0[2]),
+            sqrt4(self.0[3]),
+        ])
+    }
+    #[inline(always)]
+    fn copysign(self, sign: Sse4) -> Sse4 {
+        let [a, b, c, d] = self.0;
+        let [e, f, g, h] = sign.0;
+        Sse4([a.copysign(e), b.copysign(f), c.copysign(g), d.copysign(h)])
+    }
+    #[inline(always)]
+    fn select(mask: u16, a: Sse4, b: Sse4) -> Sse4 {
+        let group = |g: usize| {
+            let m = mask >> (4 * g);
+            BVec4A::new(m & 1 != 0, m & 2 != 0, m & 4 != 0, m & 8 != 0)
+        };
+        Sse4([
+            Vec4::select(group(0), a.0[0], b.0[0]),
+            Vec4::select(group(1), a.0[1], b.0[1]),
+            Vec4::select(group(2), a.0[2], b.0[2]),
+            Vec4::select(group(3), a.0[3], b.0[3]),
+        ])
+    }
+}
+
+/// The square root of each lane (IEEE, as `f32::sqrt`).
+#[inline(always)]
+pub(crate) fn sqrt4(v: Vec4) -> Vec4 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: SSE is part of the x86-64 baseline, so the instruction always exists.
+        Vec4::from(unsafe { std::arch::x86_64::_mm_sqrt_ps(v.into()) })
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        Vec4::new(v.x.sqrt(), v.y.sqrt(), v.z.sqrt(), v.w.sqrt())
     }
 }
 
@@ -295,6 +349,39 @@ pub(crate) mod avx512 {
         fn ne(self, o: Z16) -> u16 {
             // SAFETY: AVX-512F is present (see the module). Unordered: true with a NaN.
             unsafe { _mm512_cmp_ps_mask::<_CMP_NEQ_UQ>(self.0, o.0) }
+        }
+        #[inline(always)]
+        fn neg(self) -> Z16 {
+            // SAFETY: AVX-512F is present (see the module). The sign bit flipped, in the
+            // integer domain (AVX-512F has no float xor).
+            Z16(unsafe {
+                _mm512_castsi512_ps(_mm512_xor_si512(
+                    _mm512_castps_si512(self.0),
+                    _mm512_set1_epi32(i32::MIN),
+                ))
+            })
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Z16 {
+            // SAFETY: AVX-512F is present (see the module). IEEE square root.
+            Z16(unsafe { _mm512_sqrt_ps(self.0) })
+        }
+        #[inline(always)]
+        fn copysign(self, sign: Z16) -> Z16 {
+            // SAFETY: AVX-512F is present (see the module). Magnitude bits of `self`, the
+            // sign bit of `sign`.
+            Z16(unsafe {
+                let bits = _mm512_set1_epi32(i32::MIN);
+                _mm512_castsi512_ps(_mm512_or_si512(
+                    _mm512_andnot_si512(bits, _mm512_castps_si512(self.0)),
+                    _mm512_and_si512(bits, _mm512_castps_si512(sign.0)),
+                ))
+            })
+        }
+        #[inline(always)]
+        fn select(mask: u16, a: Z16, b: Z16) -> Z16 {
+            // SAFETY: AVX-512F is present (see the module). Lanes of `mask` from `a`.
+            Z16(unsafe { _mm512_mask_blend_ps(mask, b.0, a.0) })
         }
     }
 }

@@ -24,21 +24,23 @@ use crate::scene::Scene;
 /// Which instructions each of the renderer's vector kernels runs on this CPU, as
 /// `(kernel, instructions)`: the shading kernel
 /// ([`illum_shading::kernel_instruction_set`]: AVX2 with FMA or the portable copy, chosen at
-/// run time), the sphere and plane packets (four lanes of SSE2, the x86-64 baseline, or
-/// scalar lanes elsewhere), the mesh packets' BVH walks and triangle tests (sixteen lanes of
-/// AVX-512F where the CPU has it, else SSE2's four-lane groups, chosen at run time) and the
-/// 8-bit conversion of the film (AVX2 or SSE2, chosen at run time). `illum bench` prints them.
+/// run time), the camera and shadow packets' sphere and plane tests (four lanes of SSE2, the
+/// x86-64 baseline, or scalar lanes elsewhere), the packets that walk a BVH (a mesh's, with
+/// its triangle tests, and the objects' for secondary rays and shadow rays through glass,
+/// with their sphere tests: sixteen lanes of AVX-512F where the CPU has it, else SSE2's
+/// four-lane groups, chosen at run time) and the 8-bit conversion of the film (AVX2 or SSE2,
+/// chosen at run time). `illum bench` prints them.
 ///
 /// ```
 /// let sets = illum::render::instruction_sets();
 /// assert_eq!(
 ///     sets.map(|(k, _)| k),
-///     ["shading", "packets", "mesh packets", "8-bit conversion"]
+///     ["shading", "packets", "BVH packets", "8-bit conversion"]
 /// );
 /// ```
 #[must_use]
 pub fn instruction_sets() -> [(&'static str, &'static str); 4] {
-    let (packets, mesh) = if cfg!(target_arch = "x86_64") {
+    let (packets, walks) = if cfg!(target_arch = "x86_64") {
         ("sse2", crate::geometry::wide::instruction_set())
     } else {
         ("scalar", "scalar")
@@ -46,7 +48,7 @@ pub fn instruction_sets() -> [(&'static str, &'static str); 4] {
     [
         ("shading", illum_shading::kernel_instruction_set()),
         ("packets", packets),
-        ("mesh packets", mesh),
+        ("BVH packets", walks),
         ("8-bit conversion", crate::film::rgb8_instruction_set()),
     ]
 }

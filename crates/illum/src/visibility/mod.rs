@@ -730,8 +730,9 @@ pub(crate) fn cut_out<'s>(
 
 #[cfg(test)]
 mod tests {
-    use super::packet::PACKET;
+    use super::packet::{scene_walk, SceneWalk, PACKET};
     use super::Tracer;
+    use crate::geometry::wide::{Sse4, F16};
     use crate::Scene;
     use std::path::Path;
 
@@ -837,6 +838,24 @@ mod tests {
                 let mut packed = Vec::new();
                 tracer.closest_hits(set, tracer.epsilon, &mut packed);
                 assert_eq!(packed.len(), set.len());
+                // The baseline lanes too, whichever `wide::run` chose on this CPU.
+                for (c, chunk) in set.chunks(PACKET).enumerate() {
+                    let mut best = [None; PACKET];
+                    scene_walk::<Sse4>(SceneWalk {
+                        tracer: &tracer,
+                        rays: chunk,
+                        lanes: u16::MAX,
+                        t_min: tracer.epsilon,
+                        reach: &mut F16::splat(f32::INFINITY),
+                        best: &mut best,
+                    });
+                    assert_eq!(
+                        best[..chunk.len()],
+                        packed[c * PACKET..c * PACKET + chunk.len()],
+                        "{name}: SSE2 and {}",
+                        crate::geometry::wide::instruction_set()
+                    );
+                }
                 for (ray, hit) in set.iter().zip(&packed) {
                     let one = tracer.closest_hit(ray, tracer.epsilon, f32::INFINITY);
                     assert_eq!(*hit, one, "{name}: {ray:?}");

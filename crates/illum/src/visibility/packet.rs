@@ -10,7 +10,7 @@
 //! only saves the per-ray overhead and shares each object's loads among its rays.
 
 use super::{Crossing, Hit, Tracer, TRANSMITTANCE_SURFACES};
-use crate::geometry::wide::{Sse4, F16};
+use crate::geometry::wide::{self, sqrt4, Wide, WithWide, F16};
 use crate::geometry::{PacketRays, Plane, Ray, Shape, ShapeHit, Sphere};
 use glam::{BVec4A, Vec3A, Vec4};
 
@@ -103,20 +103,6 @@ impl RayLanes {
 #[inline(always)]
 fn splat3(v: Vec3A) -> [Vec4; 3] {
     [Vec4::splat(v.x), Vec4::splat(v.y), Vec4::splat(v.z)]
-}
-
-/// The square root of each lane (IEEE, as `f32::sqrt`).
-#[inline(always)]
-fn sqrt4(v: Vec4) -> Vec4 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        // SAFETY: SSE is part of the x86-64 baseline, so the instruction always exists.
-        Vec4::from(unsafe { std::arch::x86_64::_mm_sqrt_ps(v.into()) })
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        Vec4::new(v.x.sqrt(), v.y.sqrt(), v.z.sqrt(), v.w.sqrt())
-    }
 }
 
 /// Up to [`PACKET`] hit points as structure of arrays, with their shading normals and the
@@ -564,109 +550,184 @@ impl Tracer<'_> {
         reach: &mut F16,
         best: &mut [Option<Hit>; PACKET],
     ) {
-        let objects = &self.scene.objects;
-        let lanes = lanes & (u16::MAX >> (PACKET - rays.len()));
-        for &object in &self.unbounded {
-            for (k, ray) in rays.iter().enumerate() {
-                if lanes & (1 << k) == 0 {
-                    continue;
-                }
-                let far = &mut reach.0[k];
-                if let Some(h) = objects[object].shape.intersect(ray, t_min, *far) {
-                    *far = h.t;
-                    best[k] = Some(Hit {
-                        t: h.t,
-                        object,
-                        shape: h,
-                    });
-                }
+        wide::run(SceneWalk {
+            tracer: self,
+            rays,
+            lanes,
+            t_min,
+            reach,
+            best,
+        });
+    }
+}
+
+/// [`Tracer::closest_hits`]'s walk of the objects' BVH for one packet, run in the widest
+/// lanes by [`wide::run`].
+pub(super) struct SceneWalk<'a, 't> {
+    pub(super) tracer: &'a Tracer<'t>,
+    pub(super) rays: &'a [Ray],
+    pub(super) lanes: u16,
+    pub(super) t_min: f32,
+    pub(super) reach: &'a mut F16,
+    pub(super) best: &'a mut [Option<Hit>; PACKET],
+}
+
+impl WithWide for SceneWalk<'_, '_> {
+    type Output = ();
+    #[inline(always)]
+    fn with<W: Wide>(self) {
+        scene_walk::<W>(self);
+    }
+}
+
+/// [`Sphere::intersect`] on sixteen rays (origins `o`, unit directions `d`) with reaches
+/// (`t_min`, `t_max`), `t_min ≥ 0`, in lanes `W`: the lanes that hit and their `t`. Its steps
+/// in its order (those of [`sphere_roots`] and [`sphere_nearest`], lane by lane).
+#[inline(always)]
+fn sphere_wide<W: Wide>(o: &[W; 3], d: &[W; 3], s: &Sphere, t_min: W, t_max: W) -> (u16, W) {
+    let [dx, dy, dz] = *d;
+    let (fx, fy, fz) = (
+        o[0] - W::splat(s.center.x),
+        o[1] - W::splat(s.center.y),
+        o[2] - W::splat(s.center.z),
+    );
+    let r2 = W::splat(s.radius * s.radius);
+    let zero = W::splat(0.0);
+    let b = (fx * dx + fy * dy + fz * dz).neg();
+    let (px, py, pz) = (fx + b * dx, fy + b * dy, fz + b * dz);
+    let disc = r2 - (px * px + py * py + pz * pz);
+    let maybe = disc.gt(zero);
+    if maybe == 0 {
+        return (0, zero);
+    }
+    let cc = (fx * fx + fy * fy + fz * fz) - r2;
+    let q = b + disc.sqrt().copysign(b);
+    let a = cc / q;
+    let first = a.lt(q);
+    let t0 = W::select(first, a, q);
+    let t1 = W::select(first, q, a);
+    let in0 = t0.gt(t_min) & t0.lt(t_max);
+    let in1 = t1.gt(t_min) & t1.lt(t_max);
+    (maybe & q.ne(zero) & (in0 | in1), W::select(in0, t0, t1))
+}
+
+/// [`SceneWalk`] in lanes `W`: the planes lane by lane, then one walk of the objects' BVH per
+/// sign pattern, each lane meeting the objects its one-ray walk would, in its order, with its
+/// reach.
+#[inline(always)]
+pub(super) fn scene_walk<W: Wide>(w: SceneWalk) {
+    let SceneWalk {
+        tracer,
+        rays,
+        lanes,
+        t_min,
+        reach,
+        best,
+    } = w;
+    let objects = &tracer.scene.objects;
+    let lanes = lanes & (u16::MAX >> (PACKET - rays.len()));
+    // The planes first, lane by lane, as `closest_hit` tries them.
+    for &object in &tracer.unbounded {
+        for (k, ray) in rays.iter().enumerate() {
+            if lanes & (1 << k) == 0 {
+                continue;
+            }
+            let far = &mut reach.0[k];
+            if let Some(h) = objects[object].shape.intersect(ray, t_min, *far) {
+                *far = h.t;
+                best[k] = Some(Hit {
+                    t: h.t,
+                    object,
+                    shape: h,
+                });
             }
         }
-        let packet = PacketRays::new(rays);
-        let soa = RayLanes::of(rays);
-        let t_low = Vec4::splat(t_min);
-        for signs in packet.signs(lanes) {
-            self.objects
-                .closest_packet::<Sse4>(&packet, signs, t_min, reach, |i, mask, reach| {
-                    let object = self.bounded[i as usize];
-                    match &objects[object].shape {
-                        Shape::Sphere(s) => {
-                            for g in 0..GROUPS {
-                                let m = group_bits(mask, g);
-                                if m == 0 {
-                                    continue;
-                                }
-                                let (o, d) = (soa.o[g], soa.d[g]);
-                                let far = reach.group(g);
-                                let Some((hit, t)) = sphere_nearest(o, d, s, t_low, far, m) else {
-                                    continue;
-                                };
-                                let mut bits = hit.bitmask() & m;
-                                if bits == 0 {
-                                    continue;
-                                }
-                                let take = BVec4A::new(
-                                    bits & 1 != 0,
-                                    bits & 2 != 0,
-                                    bits & 4 != 0,
-                                    bits & 8 != 0,
-                                );
-                                reach.set_group(g, Vec4::select(take, t, far));
-                                while bits != 0 {
-                                    let k = bits.trailing_zeros() as usize;
-                                    bits &= bits - 1;
-                                    best[4 * g + k] = Some(Hit {
-                                        t: t[k],
-                                        object,
-                                        shape: ShapeHit {
-                                            t: t[k],
-                                            triangle: 0,
-                                            u: 0.0,
-                                            v: 0.0,
-                                        },
-                                    });
-                                }
-                            }
+    }
+    let packet = PacketRays::new(rays);
+    let mut at = [F16::splat(0.0); 6];
+    for (k, r) in rays.iter().enumerate() {
+        for (c, v) in at.iter_mut().zip([
+            r.origin.x, r.origin.y, r.origin.z, r.dir.x, r.dir.y, r.dir.z,
+        ]) {
+            c.0[k] = v;
+        }
+    }
+    // Loaded outside any closure: one left out of line loses the target features.
+    let o = [W::load(&at[0]), W::load(&at[1]), W::load(&at[2])];
+    let d = [W::load(&at[3]), W::load(&at[4]), W::load(&at[5])];
+    let t_low = W::splat(t_min);
+    for signs in packet.signs(lanes) {
+        tracer.objects.closest_packet::<W>(
+            &packet,
+            signs,
+            t_min,
+            reach,
+            #[inline(always)]
+            |i, mask, reach| {
+                let object = tracer.bounded[i as usize];
+                match &objects[object].shape {
+                    Shape::Sphere(s) => {
+                        let (hit, t) = sphere_wide(&o, &d, s, t_low, W::load(reach));
+                        let mut bits = hit & mask;
+                        if bits == 0 {
+                            return;
                         }
-                        Shape::Mesh(m) => {
-                            let mut t = reach.0;
-                            let mut hits = [None; PACKET];
-                            m.intersect_packet(rays, mask, t_min, &mut t, &mut hits);
-                            for (k, h) in hits.iter().enumerate() {
-                                if let Some(h) = h {
-                                    reach.0[k] = h.t;
-                                    best[k] = Some(Hit {
-                                        t: h.t,
-                                        object,
-                                        shape: ShapeHit {
-                                            t: h.t,
-                                            triangle: h.triangle,
-                                            u: h.u,
-                                            v: h.v,
-                                        },
-                                    });
-                                }
-                            }
+                        let t = t.store();
+                        while bits != 0 {
+                            let k = bits.trailing_zeros() as usize;
+                            bits &= bits - 1;
+                            reach.0[k] = t.0[k];
+                            best[k] = Some(Hit {
+                                t: t.0[k],
+                                object,
+                                shape: ShapeHit {
+                                    t: t.0[k],
+                                    triangle: 0,
+                                    u: 0.0,
+                                    v: 0.0,
+                                },
+                            });
                         }
-                        shape @ Shape::Plane(_) => {
-                            let mut bits = mask;
-                            while bits != 0 {
-                                let k = bits.trailing_zeros() as usize;
-                                bits &= bits - 1;
-                                let far = &mut reach.0[k];
-                                if let Some(h) = shape.intersect(&rays[k], t_min, *far) {
-                                    *far = h.t;
-                                    best[k] = Some(Hit {
+                    }
+                    Shape::Mesh(m) => {
+                        let mut t = reach.0;
+                        let mut hits = [None; PACKET];
+                        m.intersect_packet(rays, mask, t_min, &mut t, &mut hits);
+                        for (k, h) in hits.iter().enumerate() {
+                            if let Some(h) = h {
+                                reach.0[k] = h.t;
+                                best[k] = Some(Hit {
+                                    t: h.t,
+                                    object,
+                                    shape: ShapeHit {
                                         t: h.t,
-                                        object,
-                                        shape: h,
-                                    });
-                                }
+                                        triangle: h.triangle,
+                                        u: h.u,
+                                        v: h.v,
+                                    },
+                                });
                             }
                         }
                     }
-                });
-        }
+                    shape @ Shape::Plane(_) => {
+                        let mut bits = mask;
+                        while bits != 0 {
+                            let k = bits.trailing_zeros() as usize;
+                            bits &= bits - 1;
+                            let far = &mut reach.0[k];
+                            if let Some(h) = shape.intersect(&rays[k], t_min, *far) {
+                                *far = h.t;
+                                best[k] = Some(Hit {
+                                    t: h.t,
+                                    object,
+                                    shape: h,
+                                });
+                            }
+                        }
+                    }
+                }
+            },
+        );
     }
 }
 
