@@ -33,6 +33,8 @@ pub mod render;
 pub mod scene;
 pub mod srgb;
 pub mod teach;
+#[cfg(test)]
+mod test_rng;
 pub mod texture;
 pub mod visibility;
 

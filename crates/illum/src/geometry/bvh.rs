@@ -162,6 +162,18 @@ impl Packed {
     fn axis(&self) -> usize {
         (self.hi[3].to_bits() >> 16) as usize
     }
+    /// An interior node's children (the node is at `at`), near one first for a direction
+    /// whose components are negative where `neg` says: the left child first unless the
+    /// direction points down the split axis. The one order of every ordered traversal.
+    #[inline(always)]
+    fn children(&self, at: u32, neg: [bool; 3]) -> (u32, u32) {
+        let (left, right) = (at + 1, self.offset());
+        if neg[self.axis()] {
+            (right, left)
+        } else {
+            (left, right)
+        }
+    }
 }
 
 /// A primitive as the build moves it: its box and the caller's index. The build partitions
@@ -442,13 +454,7 @@ impl Bvh {
                     }
                 }
             } else {
-                let left = at + 1;
-                let right = node.offset();
-                let (near, far) = if neg[node.axis()] {
-                    (right, left)
-                } else {
-                    (left, right)
-                };
+                let (near, far) = node.children(at, neg);
                 let hn = self.slab(near, ray.origin, inv, t_min, t_max);
                 let hf = self.slab(far, ray.origin, inv, t_min, t_max);
                 match (hn, hf) {
@@ -584,13 +590,7 @@ impl Bvh {
                     test(i, mask, t_max);
                 }
             } else {
-                let left = at + 1;
-                let right = node.offset();
-                let (near, far) = if neg[node.axis()] {
-                    (right, left)
-                } else {
-                    (left, right)
-                };
+                let (near, far) = node.children(at, neg);
                 let reach = W::load(t_max);
                 let hn = self.slab_packet(near, &r, mask, t_min, reach);
                 let hf = self.slab_packet(far, &r, mask, t_min, reach);

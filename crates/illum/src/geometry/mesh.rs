@@ -681,20 +681,7 @@ mod tests {
     use std::path::Path;
     use std::sync::Arc;
 
-    /// A small deterministic generator (xorshift), so the test needs no crate.
-    struct Rng(u64);
-
-    impl Rng {
-        fn f(&mut self) -> f32 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 40) as f32 / (1u64 << 24) as f32
-        }
-        fn v(&mut self, scale: f32) -> Vec3A {
-            Vec3A::new(self.f() - 0.5, self.f() - 0.5, self.f() - 0.5) * 2.0 * scale
-        }
-    }
+    use crate::test_rng::Rng;
 
     /// A 16 × 16 grid of unit squares in z = 0, two triangles each: rays through its integer
     /// points and along its lines land exactly on shared edges and vertices.
@@ -819,7 +806,7 @@ mod tests {
             // The baseline lanes too, whichever `wide::run` chose on this CPU.
             let (mut t_sse, mut got_sse) = (reach, [None; PACKET_LANES]);
             mesh.closest_walk::<Sse4>(ClosestWalk {
-                mesh: &mesh,
+                mesh,
                 rays: &rays,
                 lanes: traced,
                 t_min,
@@ -827,7 +814,7 @@ mod tests {
                 hits: &mut got_sse,
             });
             let stopped_sse = mesh.any_walk::<Sse4>(AnyWalk {
-                mesh: &mesh,
+                mesh,
                 rays: &rays,
                 lanes: live,
                 t_min,

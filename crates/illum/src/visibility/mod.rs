@@ -733,7 +733,9 @@ mod tests {
     use super::packet::{scene_walk, SceneWalk, PACKET};
     use super::Tracer;
     use crate::geometry::wide::{Sse4, F16};
+    use crate::geometry::Ray;
     use crate::Scene;
+    use glam::Vec3A;
     use std::path::Path;
 
     /// The three ways the ray caster finds a camera ray's hit give the same hit: the BVH
@@ -787,6 +789,35 @@ mod tests {
         );
     }
 
+    /// Scene `name` (from the repository's root) at `w × h`.
+    fn scene_at(name: &str, w: u32, h: u32) -> Scene {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let mut scene = Scene::load(&root.join(name)).unwrap_or_else(|e| panic!("{e}"));
+        (scene.image.width, scene.image.height) = (w, h);
+        scene
+    }
+
+    /// Every pixel centre's camera hit, row by row: (pixel column, camera ray, hit point,
+    /// geometric normal facing the ray, the offset of rays leaving there).
+    fn camera_hits(tracer: &Tracer) -> Vec<(u32, Ray, Vec3A, Vec3A, f32)> {
+        let (w, h) = (tracer.scene.image.width, tracer.scene.image.height);
+        let mut out = Vec::new();
+        for y in 0..h {
+            for x in 0..w {
+                let ray = tracer.frame.ray(x as f32 + 0.5, y as f32 + 0.5);
+                let Some(hit) = tracer.closest_hit(&ray, 0.0, f32::INFINITY) else {
+                    continue;
+                };
+                let p = ray.at(hit.t);
+                let shape = &tracer.scene.objects[hit.object].shape;
+                let n = shape.normal_at(p, &hit.shape);
+                let n = if n.dot(ray.dir) < 0.0 { n } else { -n };
+                out.push((x, ray, p, n, tracer.offset_on(shape, p)));
+            }
+        }
+        out
+    }
+
     /// The secondary rays' packets (`closest_hits`) find `closest_hit`'s hits, to the bit, on
     /// scenes of spheres, planes and meshes: every camera hit's mirror ray, its ray through
     /// the surface and the camera ray going on from the hit point, in the order a level lists
@@ -794,7 +825,6 @@ mod tests {
     /// coherence, mixed signs in every packet), from ε as the integrator traces them.
     #[test]
     fn secondary_packets_find_the_one_ray_hits() {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
         let (mut checked, mut hits) = (0usize, 0usize);
         for name in [
             "benches/scenes/spheres-1000-glass.toml",
@@ -805,29 +835,16 @@ mod tests {
             "scenes/cornell-box.toml",
             "scenes/spot.toml",
         ] {
-            let mut scene = Scene::load(&root.join(name)).unwrap_or_else(|e| panic!("{e}"));
-            (scene.image.width, scene.image.height) = (120, 68);
+            let scene = scene_at(name, 120, 68);
             let tracer = Tracer::new(&scene);
-            let frame = tracer.frame;
             let mut rays = Vec::new();
-            for y in 0..68 {
-                for x in 0..120 {
-                    let ray = frame.ray(x as f32 + 0.5, y as f32 + 0.5);
-                    let Some(hit) = tracer.closest_hit(&ray, 0.0, f32::INFINITY) else {
-                        continue;
-                    };
-                    let p = ray.at(hit.t);
-                    let shape = &scene.objects[hit.object].shape;
-                    let n = shape.normal_at(p, &hit.shape);
-                    let n = if n.dot(ray.dir) < 0.0 { n } else { -n };
-                    let off = tracer.offset_on(shape, p);
-                    let mirror = ray.dir - 2.0 * ray.dir.dot(n) * n;
-                    rays.push(crate::geometry::Ray::new(p + n * off, mirror.normalize()));
-                    rays.push(crate::geometry::Ray::new(p - n * off, ray.dir));
-                    // From the hit point itself: its own surface within rounding of t = 0,
-                    // which only t_min = ε keeps out.
-                    rays.push(crate::geometry::Ray::new(p, ray.dir));
-                }
+            for (_, ray, p, n, off) in camera_hits(&tracer) {
+                let mirror = ray.dir - 2.0 * ray.dir.dot(n) * n;
+                rays.push(Ray::new(p + n * off, mirror.normalize()));
+                rays.push(Ray::new(p - n * off, ray.dir));
+                // From the hit point itself: its own surface within rounding of t = 0, which
+                // only t_min = ε keeps out.
+                rays.push(Ray::new(p, ray.dir));
             }
             // The same rays in a scrambled order (a fixed stride through them).
             let stride = 7919 % rays.len().max(1);
@@ -875,43 +892,29 @@ mod tests {
     /// towards every light, sixteen neighbouring rays a packet, some lanes left out.
     #[test]
     fn transmittance_packets_are_the_one_ray_fractions() {
-        use crate::geometry::Ray;
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
         let (mut checked, mut partial) = (0usize, 0usize);
         for name in [
             "benches/scenes/spheres-1000-glass.toml",
             "scenes/glass-sphere.toml",
             "scenes/water-pane.toml",
         ] {
-            let mut scene = Scene::load(&root.join(name)).unwrap_or_else(|e| panic!("{e}"));
-            (scene.image.width, scene.image.height) = (160, 90);
+            let scene = scene_at(name, 160, 90);
             let tracer = Tracer::new(&scene);
             assert!(tracer.transparent, "{name}");
-            let frame = tracer.frame;
             let mut rays: Vec<(Ray, f32)> = Vec::new();
-            for y in 0..90 {
-                for x in 0..160 {
-                    let ray = frame.ray(x as f32 + 0.5, y as f32 + 0.5);
-                    let Some(hit) = tracer.closest_hit(&ray, 0.0, f32::INFINITY) else {
-                        continue;
+            for (x, _, p, n, off) in camera_hits(&tracer) {
+                let origin = p + n * off;
+                for light in &scene.lights {
+                    let s = light.sample(p);
+                    let reach = if s.distance.is_finite() {
+                        (s.distance - tracer.epsilon).max(0.0)
+                    } else {
+                        f32::INFINITY
                     };
-                    let p = ray.at(hit.t);
-                    let shape = &scene.objects[hit.object].shape;
-                    let n = shape.normal_at(p, &hit.shape);
-                    let n = if n.dot(ray.dir) < 0.0 { n } else { -n };
-                    let origin = p + n * tracer.offset_on(shape, p);
-                    for light in &scene.lights {
-                        let s = light.sample(p);
-                        let reach = if s.distance.is_finite() {
-                            (s.distance - tracer.epsilon).max(0.0)
-                        } else {
-                            f32::INFINITY
-                        };
-                        rays.push((Ray::new(origin, s.l), reach));
-                        // Stopping short: inside a pane or a sphere, or before it.
-                        let short = if reach.is_finite() { reach } else { 20.0 };
-                        rays.push((Ray::new(origin, s.l), short * 0.05 * (1 + x % 7) as f32));
-                    }
+                    rays.push((Ray::new(origin, s.l), reach));
+                    // Stopping short: inside a pane or a sphere, or before it.
+                    let short = if reach.is_finite() { reach } else { 20.0 };
+                    rays.push((Ray::new(origin, s.l), short * 0.05 * (1 + x % 7) as f32));
                 }
             }
             for (c, chunk) in rays.chunks(PACKET).enumerate() {

@@ -737,28 +737,7 @@ mod tests {
     use crate::geometry::{Face, Mesh, Transform};
     use std::sync::Arc;
 
-    /// A small deterministic generator (xorshift), so the test needs no crate.
-    struct Rng(u64);
-
-    impl Rng {
-        fn f(&mut self) -> f32 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 40) as f32 / (1u64 << 24) as f32
-        }
-        fn v(&mut self, scale: f32) -> Vec3A {
-            Vec3A::new(self.f() - 0.5, self.f() - 0.5, self.f() - 0.5) * 2.0 * scale
-        }
-        fn dir(&mut self) -> Vec3A {
-            loop {
-                let d = self.v(1.0);
-                if d.length_squared() > 0.01 {
-                    return d.normalize();
-                }
-            }
-        }
-    }
+    use crate::test_rng::Rng;
 
     /// A mesh of one triangle, (−1, −1, 0), (1, −1, 0), (0, 1, 0).
     fn triangle() -> Shape {
