@@ -62,6 +62,12 @@ impl PacketRays {
         p
     }
 
+    /// The origins' x, y and z, sixteen lanes each.
+    #[inline(always)]
+    pub(crate) fn origins(&self) -> &[F16; 3] {
+        &self.o
+    }
+
     /// Lane `k`'s direction signs per axis, as [`Bvh::closest`] orders children by them
     /// (`1/d < 0`).
     #[inline]

@@ -290,6 +290,17 @@ pub(crate) mod avx512 {
             }
         };
     }
+    /// A comparison method of [`Wide`] as `vcmpps` with predicate `$p` (ordered: false with
+    /// a NaN, as SSE's `cmpps` for the same comparison).
+    macro_rules! cmp {
+        ($method:ident, $p:ident) => {
+            #[inline(always)]
+            fn $method(self, o: Z16) -> u16 {
+                // SAFETY: a Z16 exists only on a CPU with AVX-512F (see the module).
+                unsafe { _mm512_cmp_ps_mask::<$p>(self.0, o.0) }
+            }
+        };
+    }
     op!(Add, add, _mm512_add_ps);
     op!(Sub, sub, _mm512_sub_ps);
     op!(Mul, mul, _mm512_mul_ps);
@@ -325,31 +336,12 @@ pub(crate) mod avx512 {
             // SAFETY: as `min`.
             Z16(unsafe { _mm512_max_ps(self.0, o.0) })
         }
-        #[inline(always)]
-        fn le(self, o: Z16) -> u16 {
-            // SAFETY: AVX-512F is present (see the module).
-            unsafe { _mm512_cmp_ps_mask::<_CMP_LE_OQ>(self.0, o.0) }
-        }
-        #[inline(always)]
-        fn lt(self, o: Z16) -> u16 {
-            // SAFETY: AVX-512F is present (see the module).
-            unsafe { _mm512_cmp_ps_mask::<_CMP_LT_OQ>(self.0, o.0) }
-        }
-        #[inline(always)]
-        fn gt(self, o: Z16) -> u16 {
-            // SAFETY: AVX-512F is present (see the module).
-            unsafe { _mm512_cmp_ps_mask::<_CMP_GT_OQ>(self.0, o.0) }
-        }
-        #[inline(always)]
-        fn eq(self, o: Z16) -> u16 {
-            // SAFETY: AVX-512F is present (see the module).
-            unsafe { _mm512_cmp_ps_mask::<_CMP_EQ_OQ>(self.0, o.0) }
-        }
-        #[inline(always)]
-        fn ne(self, o: Z16) -> u16 {
-            // SAFETY: AVX-512F is present (see the module). Unordered: true with a NaN.
-            unsafe { _mm512_cmp_ps_mask::<_CMP_NEQ_UQ>(self.0, o.0) }
-        }
+        cmp!(le, _CMP_LE_OQ);
+        cmp!(lt, _CMP_LT_OQ);
+        cmp!(gt, _CMP_GT_OQ);
+        cmp!(eq, _CMP_EQ_OQ);
+        // Unordered: true with a NaN, as `!=` and SSE's `cmpneqps`.
+        cmp!(ne, _CMP_NEQ_UQ);
         #[inline(always)]
         fn neg(self) -> Z16 {
             // SAFETY: AVX-512F is present (see the module). The sign bit flipped, in the

@@ -472,10 +472,10 @@ impl Tracer<'_> {
     /// [`Tracer::closest_hit`]`(rays[k], t_min, ∞)` for every ray, in packets of [`PACKET`]:
     /// the planes lane by lane in the same order, then one walk of the objects' BVH per packet
     /// and sign pattern ([`Bvh::closest_packet`]), each lane meeting the objects its one-ray
-    /// walk would, in its order, with its reach: spheres four lanes at a time
-    /// ([`Sphere::intersect`]'s steps), meshes with [`Mesh::intersect_packet`]. The hits are
-    /// `closest_hit`'s to the bit (a test holds them to it). The secondary rays of a level
-    /// go through here.
+    /// walk would, in its order, with its reach: spheres on all sixteen lanes at once
+    /// ([`Sphere::intersect`]'s steps, in the widest lanes, [`scene_walk`]), meshes with
+    /// [`Mesh::intersect_packet`]. The hits are `closest_hit`'s to the bit (a test holds them
+    /// to it). The secondary rays of a level go through here.
     ///
     /// [`Bvh::closest_packet`]: crate::geometry::Bvh
     /// [`Mesh::intersect_packet`]: crate::geometry::Mesh
@@ -644,17 +644,16 @@ pub(super) fn scene_walk<W: Wide>(w: SceneWalk) {
         }
     }
     let packet = PacketRays::new(rays);
-    let mut at = [F16::splat(0.0); 6];
+    let mut dir = [F16::splat(0.0); 3];
     for (k, r) in rays.iter().enumerate() {
-        for (c, v) in at.iter_mut().zip([
-            r.origin.x, r.origin.y, r.origin.z, r.dir.x, r.dir.y, r.dir.z,
-        ]) {
+        for (c, v) in dir.iter_mut().zip([r.dir.x, r.dir.y, r.dir.z]) {
             c.0[k] = v;
         }
     }
     // Loaded outside any closure: one left out of line loses the target features.
-    let o = [W::load(&at[0]), W::load(&at[1]), W::load(&at[2])];
-    let d = [W::load(&at[3]), W::load(&at[4]), W::load(&at[5])];
+    let [ox, oy, oz] = packet.origins();
+    let o = [W::load(ox), W::load(oy), W::load(oz)];
+    let d = [W::load(&dir[0]), W::load(&dir[1]), W::load(&dir[2])];
     let t_low = W::splat(t_min);
     for signs in packet.signs(lanes) {
         tracer.objects.closest_packet::<W>(
