@@ -185,10 +185,43 @@ impl Packed {
 /// A primitive as the build moves it: its box and the caller's index. The build partitions
 /// these in place, so every pass over a node reads memory in order (gathering boxes and
 /// centroids through an index array cost a cache miss per primitive per pass on a large mesh).
+/// The index rides in the low corner's unused fourth lane, so a primitive is 32 bytes, not 48:
+/// the top nodes' passes over a large mesh move a third less memory. Its bits are flipped by
+/// [`Ref::W_BITS`] so that the lane holds a normal float, not a subnormal one (the centre's
+/// arithmetic runs on that lane too, and subnormals are slow on some processors).
 #[derive(Clone, Copy)]
 struct Ref {
-    b: Aabb,
-    index: u32,
+    /// The low corner in x, y, z; the index's bits in w.
+    min: Vec4,
+    max: Vec3A,
+}
+
+impl Ref {
+    /// Flipped in the index's bits: indices below 2^30 then read as floats of 2 and more.
+    const W_BITS: u32 = 1 << 30;
+
+    #[inline(always)]
+    fn new(b: Aabb, index: u32) -> Ref {
+        Ref {
+            min: b.min.extend(f32::from_bits(index ^ Ref::W_BITS)),
+            max: b.max,
+        }
+    }
+
+    /// The box. Its low corner carries the index in the lane a `Vec3A` does not use (the
+    /// conversion keeps the register as it is, and glam ignores that lane).
+    #[inline(always)]
+    fn b(&self) -> Aabb {
+        Aabb {
+            min: Vec3A::from_vec4(self.min),
+            max: self.max,
+        }
+    }
+
+    #[inline(always)]
+    fn index(&self) -> u32 {
+        self.min.w.to_bits() ^ Ref::W_BITS
+    }
 }
 
 /// What a node's build knows of its primitives before it looks at them: their bounds and the
@@ -210,9 +243,9 @@ impl Extent {
 
     #[inline]
     fn add(self, r: &Ref) -> Extent {
-        let c = r.b.center();
+        let c = r.b().center();
         Extent {
-            bounds: self.bounds.union(r.b),
+            bounds: self.bounds.union(r.b()),
             lo: self.lo.min(c),
             hi: self.hi.max(c),
         }
@@ -358,7 +391,7 @@ impl Bvh {
         let mut refs: Vec<Ref> = bounds
             .par_iter()
             .enumerate()
-            .map(|(i, &b)| Ref { b, index: i as u32 })
+            .map(|(i, &b)| Ref::new(b, i as u32))
             .collect();
         let b = Build { cancel };
         let mut nodes = Nodes::default();
@@ -374,7 +407,7 @@ impl Bvh {
         }
         Bvh {
             nodes: packed,
-            order: refs.iter().map(|r| r.index).collect(),
+            order: refs.iter().map(Ref::index).collect(),
         }
     }
 
@@ -764,7 +797,7 @@ impl Build<'_> {
         let axis = split.axis;
         let (mut mid, mut left, mut right) = (0, Extent::EMPTY, Extent::EMPTY);
         for i in 0..refs.len() {
-            let c = refs[i].b.center();
+            let c = refs[i].b().center();
             if goes_left(c[axis], &split) {
                 refs.swap(i, mid);
                 mid += 1;
@@ -823,24 +856,23 @@ impl Build<'_> {
     }
 }
 
-/// The boxes and counts of `refs` in the bins of the usable axes (in parallel chunks when
-/// there are many: unions and counts do not depend on the grouping).
-fn bin(refs: &[Ref], lo: Vec3A, scale: [f32; 3], usable: [bool; 3]) -> Bins {
+/// The boxes and counts of `refs` in the bins of each axis (in parallel chunks when there
+/// are many: unions and counts do not depend on the grouping). All three axes are binned,
+/// without a test per primitive; the bins of an axis that cannot split (see [`best_split`])
+/// are never read.
+fn bin(refs: &[Ref], lo: Vec3A, scale: [f32; 3]) -> Bins {
     // A centroid's bin on each axis: `t = (c - lo) · scale`, clamped to [0, BINS - 1] and
-    // truncated (on a usable axis `t` is in [0, BINS]; the clamp also makes a NaN of an
-    // unusable one 0, though those are not binned).
+    // truncated (on a usable axis `t` is in [0, BINS]; on another the clamp makes its NaN or
+    // infinity a bin in range too).
     let scale_v = Vec3A::from_array(scale);
     let add = |bins: &mut Bins, r: &Ref| {
-        let t = ((r.b.center() - lo) * scale_v)
+        let t = ((r.b().center() - lo) * scale_v)
             .max(Vec3A::ZERO)
-            .min(Vec3A::splat((BINS - 1) as f32))
-            .to_array();
-        for axis in 0..3 {
-            if usable[axis] {
-                let bin = t[axis] as usize;
-                bins.bounds[axis][bin] = bins.bounds[axis][bin].union(r.b);
-                bins.count[axis][bin] += 1;
-            }
+            .min(Vec3A::splat((BINS - 1) as f32));
+        for (axis, &t) in truncate(t)[..3].iter().enumerate() {
+            let bin = t as usize & (BINS - 1);
+            bins.bounds[axis][bin] = bins.bounds[axis][bin].union(r.b());
+            bins.count[axis][bin] += 1;
         }
     };
     let chunk = |refs: &[Ref]| {
@@ -858,6 +890,24 @@ fn bin(refs: &[Ref], lo: Vec3A, scale: [f32; 3], usable: [bool; 3]) -> Bins {
         .reduce(|| Bins::EMPTY, Bins::merge)
 }
 
+/// Each lane of `t` (in [0, [`BINS`] - 1]) truncated to an integer, as `t as usize` would:
+/// one instruction for the three lanes instead of a checked conversion each.
+#[inline(always)]
+fn truncate(t: Vec3A) -> [i32; 4] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{__m128i, _mm_cvttps_epi32};
+        // SAFETY: SSE2 is part of the x86-64 baseline, so the instruction always exists; the
+        // two types are both 128 bits of plain data.
+        unsafe { std::mem::transmute::<__m128i, [i32; 4]>(_mm_cvttps_epi32(t.into())) }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let [x, y, z] = t.to_array();
+        [x as i32, y as i32, z as i32, 0]
+    }
+}
+
 /// The axis and bin boundary with the lowest SAH cost, if it beats a leaf.
 fn best_split(refs: &[Ref], extent: &Extent) -> Option<Split> {
     let leaf_cost = refs.len() as f32;
@@ -865,7 +915,7 @@ fn best_split(refs: &[Ref], extent: &Extent) -> Option<Split> {
     let (lo, hi) = (extent.lo, extent.hi);
     let usable = [0, 1, 2].map(|a| hi[a] > lo[a] && (hi[a] - lo[a]).is_finite());
     let scale = [0, 1, 2].map(|a| BINS as f32 / (hi[a] - lo[a]));
-    let bins = bin(refs, lo, scale, usable);
+    let bins = bin(refs, lo, scale);
     struct Best {
         cost: f32,
         weighted: f32,
