@@ -1418,7 +1418,7 @@ mod parallel {
                 Some(first)
             })
             .collect();
-        let parts: Vec<Part<'_>> = ranges
+        let mut parts: Vec<Part<'_>> = ranges
             .par_iter()
             .zip(&firsts)
             .enumerate()
@@ -1439,12 +1439,12 @@ mod parallel {
         if triangles > limits.max_triangles {
             return None;
         }
+        // File order first, part by part: the libraries, the material ids and the state each
+        // part's first triangles carry over. Then the lists are copied into place in parallel
+        // (one thread's copy of every triangle was a fifth of a large file's reading).
         let mut whole = Parser::new(limits, loader, None);
-        whole.positions.reserve(defined[0]);
-        whole.texcoords.reserve(defined[1]);
-        whole.normals.reserve(defined[2]);
-        whole.triangles.reserve(triangles);
-        for mut p in parts {
+        let mut carried = Vec::with_capacity(parts.len());
+        for p in &mut parts {
             // The part's material libraries, in order: the only statements left that may warn
             // or fail, so in file order the first failure is the file's first error.
             for &(off, line) in &p.deferred.mtllibs {
@@ -1459,30 +1459,75 @@ mod parallel {
                 .into_iter()
                 .map(|u| whole.usemtl_id(&u.name, || u.first_use))
                 .collect();
-            let before_usemtl = p.deferred.before_usemtl.unwrap_or(p.triangles.len());
-            let before_s = p.deferred.before_s.unwrap_or(p.triangles.len());
-            for (i, t) in p.triangles.iter_mut().enumerate() {
-                t.material = if i < before_usemtl {
-                    whole.current_material
-                } else {
-                    t.material.map(|l| ids[l as usize])
-                };
-                if i < before_s {
-                    t.smoothing_group = whole.smoothing_group;
-                }
-            }
+            let (material, smoothing_group) = (whole.current_material, whole.smoothing_group);
             if p.deferred.before_usemtl.is_some() {
                 whole.current_material = p.current_material.map(|l| ids[l as usize]);
             }
             if p.deferred.before_s.is_some() {
                 whole.smoothing_group = p.smoothing_group;
             }
-            whole.positions.append(&mut p.positions);
-            whole.texcoords.append(&mut p.texcoords);
-            whole.normals.append(&mut p.normals);
-            whole.triangles.append(&mut p.triangles);
+            carried.push(Carried {
+                before_usemtl: p.deferred.before_usemtl.unwrap_or(p.triangles.len()),
+                before_s: p.deferred.before_s.unwrap_or(p.triangles.len()),
+                material,
+                smoothing_group,
+                ids,
+            });
         }
+        whole.positions = concat(&parts, |p| &p.positions, |_, _, &v| v);
+        whole.texcoords = concat(&parts, |p| &p.texcoords, |_, _, &v| v);
+        whole.normals = concat(&parts, |p| &p.normals, |_, _, &v| v);
+        whole.triangles = concat(&parts, |p| &p.triangles, |part, i, &t| {
+            let c = &carried[part];
+            ObjTriangle {
+                material: if i < c.before_usemtl {
+                    c.material
+                } else {
+                    t.material.map(|l| c.ids[l as usize])
+                },
+                smoothing_group: if i < c.before_s {
+                    c.smoothing_group
+                } else {
+                    t.smoothing_group
+                },
+                ..t
+            }
+        });
         Some(Ok(whole.finish()))
+    }
+
+    /// What a part's triangles take from the parts before it: the material and smoothing
+    /// group in force where it starts (for those before its first `usemtl` and `s`), and the
+    /// file's ids of its own `usemtl` names.
+    struct Carried {
+        before_usemtl: usize,
+        before_s: usize,
+        material: Option<u32>,
+        smoothing_group: u32,
+        ids: Vec<u32>,
+    }
+
+    /// The parts' lists (`list` of each) one after another, each element passed through
+    /// `f(part, index in the part, element)`, copied in parallel straight into place.
+    fn concat<'t, T: Sync, U: Send>(
+        parts: &[Part<'t>],
+        list: impl for<'a> Fn(&'a Part<'t>) -> &'a Vec<T> + Sync,
+        f: impl Fn(usize, usize, &T) -> U + Sync,
+    ) -> Vec<U> {
+        let mut starts = Vec::with_capacity(parts.len() + 1);
+        starts.push(0);
+        for p in parts {
+            starts.push(starts.last().copied().unwrap_or(0) + list(p).len());
+        }
+        let total = starts[parts.len()];
+        (0..total)
+            .into_par_iter()
+            .map(|i| {
+                let part = starts.partition_point(|&s| s <= i) - 1;
+                let at = i - starts[part];
+                f(part, at, &list(&parts[part])[at])
+            })
+            .collect()
     }
 
     #[cfg(test)]
