@@ -385,13 +385,23 @@ impl Bvh {
     /// that misses primitives: only for work that is being abandoned.
     #[must_use]
     pub fn build_cancellable(bounds: &[Aabb], cancel: Option<&AtomicBool>) -> Bvh {
-        if bounds.is_empty() {
+        Bvh::build_over(bounds.len(), |i| bounds[i], cancel)
+    }
+
+    /// [`Bvh::build_cancellable`] over `count` primitives, the `i`th bounded by `bounds(i)`:
+    /// each box is made where the build first stores it, so a large mesh's boxes are not
+    /// first collected into a list of their own (32 bytes a triangle, touched once).
+    pub(crate) fn build_over(
+        count: usize,
+        bounds: impl Fn(usize) -> Aabb + Sync,
+        cancel: Option<&AtomicBool>,
+    ) -> Bvh {
+        if count == 0 {
             return Bvh::default();
         }
-        let mut refs: Vec<Ref> = bounds
-            .par_iter()
-            .enumerate()
-            .map(|(i, &b)| Ref::new(b, i as u32))
+        let mut refs: Vec<Ref> = (0..count)
+            .into_par_iter()
+            .map(|i| Ref::new(bounds(i), i as u32))
             .collect();
         let b = Build { cancel };
         let mut nodes = Nodes::default();

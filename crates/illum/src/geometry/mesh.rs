@@ -164,6 +164,9 @@ impl Transform {
     }
 }
 
+/// Faces per chunk of the smooth normals' sums (48 bytes each: 1.5 MiB a chunk).
+const SMOOTH_CHUNK: usize = 1 << 15;
+
 impl Mesh {
     /// Build a mesh from positions, optional per-corner normals, and per-triangle materials,
     /// applying `transform`. Corners without a normal (`None` for the triangle) get the
@@ -218,29 +221,50 @@ impl Mesh {
         let needs_smooth = triangles.iter().any(|t| t.n.is_none());
         if needs_smooth {
             // Each face's weighted normal at its three corners, in parallel; then summed per
-            // vertex in face order, so the sums are those of one thread.
-            let weighted: Vec<Option<[Vec3A; 3]>> = triangles
-                .par_iter()
-                .map(|f| {
-                    let n = face(f.v);
-                    if n == Vec3A::ZERO {
-                        return None;
-                    }
-                    let p = f.v.map(|i| positions[i as usize]);
-                    Some([0, 1, 2].map(|k| {
-                        let e1 = (p[(k + 1) % 3] - p[k]).normalize_or_zero();
-                        let e2 = (p[(k + 2) % 3] - p[k]).normalize_or_zero();
-                        e1.dot(e2).clamp(-1.0, 1.0).acos() * n
-                    }))
+            // vertex in face order, so the sums are those of one thread. A degenerate face
+            // adds zero vectors, which leave every sum as it is (a sum that starts at +0 is
+            // never -0, so adding +0 changes no bit).
+            let weighted = |f: &Face| {
+                let n = face(f.v);
+                if n == Vec3A::ZERO {
+                    return [Vec3A::ZERO; 3];
+                }
+                let p = f.v.map(|i| positions[i as usize]);
+                // The corner angle at k between its two edges, each edge normalised once: the
+                // edge into k is the negated edge out of k + 2 (`a - b = -(b - a)`, up to the
+                // sign of a zero, which no angle below depends on).
+                let out = [0, 1, 2].map(|k| (p[(k + 1) % 3] - p[k]).normalize_or_zero());
+                [0, 1, 2].map(|k| {
+                    let (e1, e2) = (out[k], -out[(k + 2) % 3]);
+                    e1.dot(e2).clamp(-1.0, 1.0).acos() * n
                 })
-                .collect();
+            };
+            // In chunks, two buffers in turn: one chunk is summed (one thread) while the next
+            // is computed (the others), and no list of every corner is made.
             let mut acc = vec![Vec3A::ZERO; positions.len()];
-            for (f, w) in triangles.iter().zip(&weighted) {
-                if let Some(w) = w {
+            let sum = |acc: &mut [Vec3A], faces: &[Face], w: &[[Vec3A; 3]]| {
+                for (f, w) in faces.iter().zip(w) {
                     for k in 0..3 {
                         acc[f.v[k] as usize] += w[k];
                     }
                 }
+            };
+            let chunks: Vec<&[Face]> = triangles.chunks(SMOOTH_CHUNK).collect();
+            let (mut done, mut next) = (Vec::new(), Vec::new());
+            for (i, chunk) in chunks.iter().enumerate() {
+                let previous = i.checked_sub(1).map(|p| chunks[p]);
+                rayon::join(
+                    || {
+                        if let Some(p) = previous {
+                            sum(&mut acc, p, &done);
+                        }
+                    },
+                    || chunk.par_iter().map(weighted).collect_into_vec(&mut next),
+                );
+                std::mem::swap(&mut done, &mut next);
+            }
+            if let Some(last) = chunks.last() {
+                sum(&mut acc, last, &done);
             }
             out_normals.par_extend(acc.into_par_iter().map(Vec3A::normalize_or_zero));
         }
@@ -248,9 +272,27 @@ impl Mesh {
         // the face normals inwards; swapping two corners keeps them outward, matching the
         // vertex normals (which the inverse transpose already transforms correctly).
         let mirrored = linear.determinant() < 0.0;
-        let tris: Vec<MeshTriangle> = triangles
+        // A zero normal (a zero vn in the file, or a vertex of degenerate faces only) falls back
+        // to the face normal at shading time; see `Mesh::shading_normal`. The tree is built
+        // over the faces' boxes (the corner swap below does not change a box), and the
+        // triangles are then made straight in its leaf order.
+        let bvh = Bvh::build_over(
+            triangles.len(),
+            |i| {
+                let mut v = triangles[i].v;
+                if mirrored {
+                    v.swap(1, 2);
+                }
+                v.iter()
+                    .fold(Aabb::EMPTY, |b, &i| b.grow(positions[i as usize]))
+            },
+            None,
+        );
+        let tris: Vec<MeshTriangle> = bvh
+            .order()
             .par_iter()
-            .map(|f| {
+            .map(|&i| {
+                let f = &triangles[i as usize];
                 let mut v = f.v;
                 let mut n = f.n.unwrap_or_else(|| f.v.map(|i| smooth_base + i));
                 if mirrored {
@@ -264,15 +306,6 @@ impl Mesh {
                 }
             })
             .collect();
-        // A zero normal (a zero vn in the file, or a vertex of degenerate faces only) falls back
-        // to the face normal at shading time; see `Mesh::shading_normal`.
-        let bounds_of = |t: &MeshTriangle| {
-            t.v.iter()
-                .fold(Aabb::EMPTY, |b, &i| b.grow(positions[i as usize]))
-        };
-        let tri_bounds: Vec<Aabb> = tris.par_iter().map(bounds_of).collect();
-        let bvh = Bvh::build(&tri_bounds);
-        let tris: Vec<MeshTriangle> = bvh.order().par_iter().map(|&i| tris[i as usize]).collect();
         let triangle_texcoords = if face_texcoords.iter().any(Option::is_some) {
             bvh.order()
                 .par_iter()
@@ -682,6 +715,82 @@ mod tests {
     use std::sync::Arc;
 
     use crate::test_rng::Rng;
+
+    /// The smooth normals and the triangles of a mesh larger than two chunks of the sums
+    /// ([`SMOOTH_CHUNK`]), with degenerate faces (a repeated corner, a zero-length edge), against
+    /// the rule written out plainly: each corner's angle (its two edges normalised on their
+    /// own) times the face normal, summed over the faces in order and normalised; the
+    /// triangles in the leaf order of a tree built over a list of their boxes. Bit for bit,
+    /// with and without a mirroring transform.
+    #[test]
+    fn smooth_normals_and_leaf_order_are_the_plain_rule() {
+        let mut rng = Rng(0x5eed_1234_abcd_0001);
+        let positions: Vec<Vec3A> = (0..20_000).map(|_| rng.v(10.0)).collect();
+        let pick = |rng: &mut Rng| (rng.f() * positions.len() as f32) as u32;
+        let faces: Vec<Face> = (0..2 * SMOOTH_CHUNK + 1234)
+            .map(|i| {
+                let a = pick(&mut rng);
+                let b = if i % 97 == 0 { a } else { pick(&mut rng) };
+                Face {
+                    v: [a, b, pick(&mut rng)],
+                    n: None,
+                    material: 0,
+                }
+            })
+            .collect();
+        for transform in [
+            Transform::default(),
+            Transform {
+                scale: Vec3A::new(-1.0, 2.0, 0.5),
+                rotate: Vec3A::new(10.0, 20.0, 30.0),
+                translate: Vec3A::new(1.0, 2.0, 3.0),
+            },
+        ] {
+            let m = Mesh::new(&positions, &[], &faces, &transform, "soup".into());
+            let moved: Vec<Vec3A> = positions.iter().map(|&p| transform.point(p)).collect();
+            let mut sums = vec![Vec3A::ZERO; moved.len()];
+            for f in &faces {
+                let p = f.v.map(|i| moved[i as usize]);
+                let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
+                if n == Vec3A::ZERO {
+                    continue;
+                }
+                for k in 0..3 {
+                    let e1 = (p[(k + 1) % 3] - p[k]).normalize_or_zero();
+                    let e2 = (p[(k + 2) % 3] - p[k]).normalize_or_zero();
+                    sums[f.v[k] as usize] += e1.dot(e2).clamp(-1.0, 1.0).acos() * n;
+                }
+            }
+            let expected: Vec<Vec3A> = sums.iter().map(|s| s.normalize_or_zero()).collect();
+            let bits = |v: &[Vec3A]| -> Vec<[u32; 3]> {
+                v.iter().map(|n| n.to_array().map(f32::to_bits)).collect()
+            };
+            assert_eq!(bits(&m.normals), bits(&expected));
+            let mirrored = transform.linear().determinant() < 0.0;
+            let corners = |f: &Face| {
+                let mut v = f.v;
+                if mirrored {
+                    v.swap(1, 2);
+                }
+                v
+            };
+            let boxes: Vec<Aabb> = faces
+                .iter()
+                .map(|f| {
+                    corners(f)
+                        .iter()
+                        .fold(Aabb::EMPTY, |b, &i| b.grow(moved[i as usize]))
+                })
+                .collect();
+            let order = Bvh::build(&boxes).order().to_vec();
+            assert_eq!(m.bvh.order(), &order[..]);
+            for (t, &i) in m.triangles.iter().zip(&order) {
+                let f = &faces[i as usize];
+                assert_eq!(t.v, corners(f));
+                assert_eq!(t.n, corners(f)); // smooth normals are numbered as the vertices
+            }
+        }
+    }
 
     /// A 16 × 16 grid of unit squares in z = 0, two triangles each: rays through its integer
     /// points and along its lines land exactly on shared edges and vertices.

@@ -1477,22 +1477,26 @@ mod parallel {
         whole.positions = concat(&parts, |p| &p.positions, |_, _, &v| v);
         whole.texcoords = concat(&parts, |p| &p.texcoords, |_, _, &v| v);
         whole.normals = concat(&parts, |p| &p.normals, |_, _, &v| v);
-        whole.triangles = concat(&parts, |p| &p.triangles, |part, i, &t| {
-            let c = &carried[part];
-            ObjTriangle {
-                material: if i < c.before_usemtl {
-                    c.material
-                } else {
-                    t.material.map(|l| c.ids[l as usize])
-                },
-                smoothing_group: if i < c.before_s {
-                    c.smoothing_group
-                } else {
-                    t.smoothing_group
-                },
-                ..t
-            }
-        });
+        whole.triangles = concat(
+            &parts,
+            |p| &p.triangles,
+            |part, i, &t| {
+                let c = &carried[part];
+                ObjTriangle {
+                    material: if i < c.before_usemtl {
+                        c.material
+                    } else {
+                        t.material.map(|l| c.ids[l as usize])
+                    },
+                    smoothing_group: if i < c.before_s {
+                        c.smoothing_group
+                    } else {
+                        t.smoothing_group
+                    },
+                    ..t
+                }
+            },
+        );
         Some(Ok(whole.finish()))
     }
 

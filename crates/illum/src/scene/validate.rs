@@ -8,6 +8,7 @@ use crate::camera::{Camera, Projection};
 use crate::geometry::{Face, Mesh, Plane, Shape, Sphere, Transform};
 use crate::texture::{Channel, ColorSpace, MapKind, MapOptions, Maps, TextureCache, TextureMap};
 use illum_shading::{Attenuation, FogMode, LightKind, Model, SpecularWeight, Spot};
+use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::ops::Range;
 
@@ -1201,9 +1202,11 @@ fn build_mesh(
             format!("{name} has no faces: expected a mesh with at least one triangle"),
         ));
     }
+    // Per triangle and independent of each other: parallel maps (a large model's triangles
+    // are millions).
     let faces: Vec<Face> = model
         .triangles
-        .iter()
+        .par_iter()
         .map(|tri| Face {
             v: tri.v,
             n: tri.n,
@@ -1213,7 +1216,7 @@ fn build_mesh(
             },
         })
         .collect();
-    let face_texcoords: Vec<Option<[u32; 3]>> = model.triangles.iter().map(|t| t.t).collect();
+    let face_texcoords: Vec<Option<[u32; 3]>> = model.triangles.par_iter().map(|t| t.t).collect();
     let mesh = Mesh::new_textured(
         &model.positions,
         &model.normals,
