@@ -7,6 +7,7 @@ use super::{Aabb, Bvh, Ray, RayShear};
 use crate::texture::SurfaceUv;
 use glam::{Mat3A, Vec2, Vec3A, Vec4};
 use rayon::prelude::*;
+use std::ops::Range;
 use std::sync::OnceLock;
 
 /// One triangle: position indices, normal indices, and its material (an index into the scene's
@@ -164,6 +165,32 @@ impl Transform {
     }
 }
 
+/// Where [`Mesh::from_faces`] reads a mesh's faces, by index.
+pub(crate) trait Faces: Sync {
+    /// How many faces there are.
+    fn count(&self) -> usize;
+    /// Face `i`.
+    fn face(&self, i: usize) -> Face;
+    /// Face `i`'s corners' indices into the texture coordinates, if it has them.
+    fn texcoords(&self, i: usize) -> Option<[u32; 3]>;
+}
+
+/// Faces in a list, and their texture coordinates in a list as long or empty (none at all),
+/// as [`Mesh::new_textured`] takes them.
+impl Faces for (&[Face], &[Option<[u32; 3]>]) {
+    fn count(&self) -> usize {
+        self.0.len()
+    }
+
+    fn face(&self, i: usize) -> Face {
+        self.0[i]
+    }
+
+    fn texcoords(&self, i: usize) -> Option<[u32; 3]> {
+        self.1.get(i).copied().flatten()
+    }
+}
+
 /// Faces per chunk of the smooth normals' sums (48 bytes each: 1.5 MiB a chunk).
 const SMOOTH_CHUNK: usize = 1 << 15;
 
@@ -200,6 +227,29 @@ impl Mesh {
         source: String,
     ) -> Mesh {
         assert!(face_texcoords.is_empty() || face_texcoords.len() == triangles.len());
+        Mesh::from_faces(
+            positions,
+            normals,
+            texcoords,
+            &(triangles, face_texcoords),
+            transform,
+            source,
+        )
+    }
+
+    /// [`Mesh::new_textured`] over faces read one at a time from `faces`: a loaded model's
+    /// triangles become faces as the build reads them, not first a list of their own (a
+    /// large model's lists are tens of megabytes, and a fresh process pays a page fault for
+    /// every new page).
+    pub(crate) fn from_faces(
+        positions: &[Vec3A],
+        normals: &[Vec3A],
+        texcoords: &[Vec2],
+        faces: &impl Faces,
+        transform: &Transform,
+        source: String,
+    ) -> Mesh {
+        let count = faces.count();
         let linear = transform.linear();
         let normal_matrix = linear.inverse().transpose();
         // Every per-vertex and per-triangle step below is a parallel map whose elements do not
@@ -218,13 +268,16 @@ impl Mesh {
         };
         // Smooth normals for the corners that have none.
         let smooth_base = out_normals.len() as u32;
-        let needs_smooth = triangles.iter().any(|t| t.n.is_none());
+        let needs_smooth = (0..count)
+            .into_par_iter()
+            .any(|i| faces.face(i).n.is_none());
         if needs_smooth {
             // Each face's weighted normal at its three corners, in parallel; then summed per
             // vertex in face order, so the sums are those of one thread. A degenerate face
             // adds zero vectors, which leave every sum as it is (a sum that starts at +0 is
             // never -0, so adding +0 changes no bit).
-            let weighted = |f: &Face| {
+            let weighted = |i: usize| {
+                let f = faces.face(i);
                 let n = face(f.v);
                 if n == Vec3A::ZERO {
                     return [Vec3A::ZERO; 3];
@@ -242,29 +295,39 @@ impl Mesh {
             // In chunks, two buffers in turn: one chunk is summed (one thread) while the next
             // is computed (the others), and no list of every corner is made.
             let mut acc = vec![Vec3A::ZERO; positions.len()];
-            let sum = |acc: &mut [Vec3A], faces: &[Face], w: &[[Vec3A; 3]]| {
-                for (f, w) in faces.iter().zip(w) {
+            let sum = |acc: &mut [Vec3A], chunk: Range<usize>, w: &[[Vec3A; 3]]| {
+                for (i, w) in chunk.zip(w) {
+                    let f = faces.face(i);
                     for k in 0..3 {
                         acc[f.v[k] as usize] += w[k];
                     }
                 }
             };
-            let chunks: Vec<&[Face]> = triangles.chunks(SMOOTH_CHUNK).collect();
+            let chunks: Vec<Range<usize>> = (0..count)
+                .step_by(SMOOTH_CHUNK)
+                .map(|start| start..count.min(start + SMOOTH_CHUNK))
+                .collect();
             let (mut done, mut next) = (Vec::new(), Vec::new());
             for (i, chunk) in chunks.iter().enumerate() {
-                let previous = i.checked_sub(1).map(|p| chunks[p]);
+                let previous = i.checked_sub(1).map(|p| chunks[p].clone());
                 rayon::join(
                     || {
                         if let Some(p) = previous {
                             sum(&mut acc, p, &done);
                         }
                     },
-                    || chunk.par_iter().map(weighted).collect_into_vec(&mut next),
+                    || {
+                        chunk
+                            .clone()
+                            .into_par_iter()
+                            .map(weighted)
+                            .collect_into_vec(&mut next);
+                    },
                 );
                 std::mem::swap(&mut done, &mut next);
             }
             if let Some(last) = chunks.last() {
-                sum(&mut acc, last, &done);
+                sum(&mut acc, last.clone(), &done);
             }
             out_normals.par_extend(acc.into_par_iter().map(Vec3A::normalize_or_zero));
         }
@@ -277,9 +340,9 @@ impl Mesh {
         // over the faces' boxes (the corner swap below does not change a box), and the
         // triangles are then made straight in its leaf order.
         let bvh = Bvh::build_over(
-            triangles.len(),
+            count,
             |i| {
-                let mut v = triangles[i].v;
+                let mut v = faces.face(i).v;
                 if mirrored {
                     v.swap(1, 2);
                 }
@@ -292,7 +355,7 @@ impl Mesh {
             .order()
             .par_iter()
             .map(|&i| {
-                let f = &triangles[i as usize];
+                let f = faces.face(i as usize);
                 let mut v = f.v;
                 let mut n = f.n.unwrap_or_else(|| f.v.map(|i| smooth_base + i));
                 if mirrored {
@@ -306,11 +369,14 @@ impl Mesh {
                 }
             })
             .collect();
-        let triangle_texcoords = if face_texcoords.iter().any(Option::is_some) {
+        let textured = (0..count)
+            .into_par_iter()
+            .any(|i| faces.texcoords(i).is_some());
+        let triangle_texcoords = if textured {
             bvh.order()
                 .par_iter()
                 .map(|&i| {
-                    face_texcoords[i as usize].map(|mut t| {
+                    faces.texcoords(i as usize).map(|mut t| {
                         if mirrored {
                             t.swap(1, 2);
                         }

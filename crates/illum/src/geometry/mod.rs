@@ -13,6 +13,7 @@ pub(crate) mod wide;
 pub use aabb::Aabb;
 pub use bvh::Bvh;
 pub(crate) use bvh::{PacketRays, PACKET_LANES};
+pub(crate) use mesh::Faces;
 pub use mesh::{Face, Mesh, MeshHit, MeshTriangle, Transform};
 pub use plane::Plane;
 pub use ray::Ray;

@@ -8,7 +8,6 @@ use crate::camera::{Camera, Projection};
 use crate::geometry::{Face, Mesh, Plane, Shape, Sphere, Transform};
 use crate::texture::{Channel, ColorSpace, MapKind, MapOptions, Maps, TextureCache, TextureMap};
 use illum_shading::{Attenuation, FogMode, LightKind, Model, SpecularWeight, Spot};
-use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::ops::Range;
 
@@ -1202,27 +1201,18 @@ fn build_mesh(
             format!("{name} has no faces: expected a mesh with at least one triangle"),
         ));
     }
-    // Per triangle and independent of each other: parallel maps (a large model's triangles
-    // are millions).
-    let faces: Vec<Face> = model
-        .triangles
-        .par_iter()
-        .map(|tri| Face {
-            v: tri.v,
-            n: tri.n,
-            material: match (overrides, tri.material) {
-                (false, Some(m)) => (first_mtl + m as usize) as u32,
-                _ => material as u32,
-            },
-        })
-        .collect();
-    let face_texcoords: Vec<Option<[u32; 3]>> = model.triangles.par_iter().map(|t| t.t).collect();
-    let mesh = Mesh::new_textured(
+    // The model's triangles become the mesh's faces as the build reads them.
+    let faces = ModelFaces {
+        model: &model,
+        material: material as u32,
+        overrides,
+        first_mtl: first_mtl as u32,
+    };
+    let mesh = Mesh::from_faces(
         &model.positions,
         &model.normals,
         &model.texcoords,
         &faces,
-        &face_texcoords,
         transform,
         name,
     );
@@ -1249,6 +1239,38 @@ fn build_mesh(
         mtl_maps,
         warnings,
     })
+}
+
+/// A loaded model's triangles as a mesh's faces: each takes its MTL material (numbered after
+/// the scene's own, from `first_mtl`) or, when it has none or `overrides` is set, the object's
+/// `material`.
+struct ModelFaces<'m> {
+    model: &'m crate::mesh::obj::ObjModel,
+    material: u32,
+    overrides: bool,
+    first_mtl: u32,
+}
+
+impl crate::geometry::Faces for ModelFaces<'_> {
+    fn count(&self) -> usize {
+        self.model.triangles.len()
+    }
+
+    fn face(&self, i: usize) -> Face {
+        let tri = &self.model.triangles[i];
+        Face {
+            v: tri.v,
+            n: tri.n,
+            material: match (self.overrides, tri.material) {
+                (false, Some(m)) => self.first_mtl + m,
+                _ => self.material,
+            },
+        }
+    }
+
+    fn texcoords(&self, i: usize) -> Option<[u32; 3]> {
+        self.model.triangles[i].t
+    }
 }
 
 /// An MTL material's texture maps, read relative to its MTL file. A map that cannot be read
