@@ -164,6 +164,33 @@ impl<'a> Source<'a> {
         Some((line, number))
     }
 
+    /// Reads the next physical line with `read` if it is *plain*: a keyword letter, a space
+    /// or tab, then only spaces, tabs and the characters of decimal numbers (`0-9 . + - e E`),
+    /// ended by `\n` or `\r\n`. Such a line has no comment and no continuation and is not
+    /// blank, so it is the whole logical line [`Source::next_line`] would return. The line
+    /// (without its break) is passed to `read`; when that gives `Some`, the reader moves past
+    /// the line. `None` (not plain, or not taken) leaves the reader as it was.
+    pub(crate) fn plain<R>(&mut self, read: impl FnOnce(&'a str) -> Option<R>) -> Option<R> {
+        let bytes = self.rest.as_bytes();
+        if !matches!(bytes, [b'a'..=b'z', b' ' | b'\t', ..]) {
+            return None;
+        }
+        let mut end = 2;
+        loop {
+            match *bytes.get(end)? {
+                b'0'..=b'9' | b'.' | b'+' | b'-' | b'e' | b'E' | b' ' | b'\t' => end += 1,
+                b'\n' => break,
+                b'\r' if bytes.get(end + 1) == Some(&b'\n') => break,
+                _ => return None,
+            }
+        }
+        let r = read(&self.rest[..end])?;
+        let after = end + if bytes[end] == b'\r' { 2 } else { 1 };
+        self.rest = &self.rest[after..];
+        self.next_line += 1;
+        Some(r)
+    }
+
     /// The next logical line that is not blank, or `None` at the end of the file.
     pub(crate) fn next_line(&mut self) -> Option<Line<'_>> {
         loop {

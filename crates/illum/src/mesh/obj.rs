@@ -217,7 +217,13 @@ pub fn parse_obj_with_limits(
     }
     let mut parser = Parser::new(limits, mtl_loader, None);
     let mut source = Source::new(file, text);
-    while let Some(line) = source.next_line() {
+    loop {
+        if source.plain(|line| parser.plain(line)).is_some() {
+            continue;
+        }
+        let Some(line) = source.next_line() else {
+            break;
+        };
         parser.statement(&line)?;
     }
     Ok(parser.finish())
@@ -387,6 +393,67 @@ impl<'l> Parser<'l> {
             }
         }
         resolve(line, off, text, value, count, kind)
+    }
+
+    /// The two statements that make up nearly all of a large file, `v x y z` and `f i j k`,
+    /// read from a plain line (see [`Source::plain`]) without the general path's tokens,
+    /// spans and messages, into what [`Parser::statement`] makes of them. `None` for any line
+    /// this does not take exactly as it stands: another keyword, another count of numbers, a
+    /// number that does not parse or is not finite, an index with a sign or of more than nine
+    /// digits or not among the vertices defined so far, a face past the triangle limit. The
+    /// general path then reads that line, and reports what is wrong with it.
+    fn plain(&mut self, line: &str) -> Option<()> {
+        let mut fields = line[2..].split([' ', '\t']).filter(|f| !f.is_empty());
+        match line.as_bytes()[0] {
+            b'v' => {
+                let mut xyz = [0.0f32; 3];
+                for x in &mut xyz {
+                    let v: f32 = fields.next()?.parse().ok()?;
+                    if !v.is_finite() {
+                        return None;
+                    }
+                    *x = v;
+                }
+                if fields.next().is_some() {
+                    return None;
+                }
+                self.positions.push(Vec3A::from_array(xyz));
+            }
+            b'f' => {
+                let defined = self.positions.len() as u64;
+                let mut v = [0u32; 3];
+                for corner in &mut v {
+                    let digits = fields.next()?.as_bytes();
+                    if digits.len() > 9 {
+                        return None;
+                    }
+                    let mut index = 0u64;
+                    for &b in digits {
+                        let digit = b.wrapping_sub(b'0');
+                        if digit > 9 {
+                            return None;
+                        }
+                        index = index * 10 + u64::from(digit);
+                    }
+                    if index == 0 || index > defined {
+                        return None;
+                    }
+                    *corner = (index - 1) as u32;
+                }
+                if fields.next().is_some() || self.triangles.len() >= self.limits.max_triangles {
+                    return None;
+                }
+                self.triangles.push(ObjTriangle {
+                    v,
+                    n: None,
+                    t: None,
+                    material: self.current_material,
+                    smoothing_group: self.smoothing_group,
+                });
+            }
+            _ => return None,
+        }
+        Some(())
     }
 
     fn statement(&mut self, line: &Line<'_>) -> Result<(), MeshError> {
@@ -915,6 +982,136 @@ mod tests {
 
     const SQUARE: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n";
 
+    /// `text` read by the general path alone, every line through [`Parser::statement`]
+    /// (never [`Parser::plain`]), by one reader: the reference for the plain lines' path.
+    fn general(text: &str) -> Result<ObjModel, MeshError> {
+        let limits = Limits {
+            max_triangles: 40_000,
+            ..Limits::cli()
+        };
+        let mut none = |_: &str| None;
+        let mut parser = Parser::new(&limits, &mut none, None);
+        let mut source = Source::new("t.obj", text);
+        while let Some(line) = source.next_line() {
+            parser.statement(&line)?;
+        }
+        Ok(parser.finish())
+    }
+
+    /// Files of lines that are plain or nearly so (see [`Source::plain`]): numbers in every
+    /// form, overflow and underflow, signs, leading zeros, indices of ten digits, not yet
+    /// defined or zero, tabs, CRLF, trailing blanks, four numbers, quads, comments, `vn`, a
+    /// last line without a break, and a triangle limit reached by plain faces. Read as a
+    /// whole and in parts, they give what the general path gives: the same model to the bit
+    /// (as `Debug` prints it) or the same error.
+    #[test]
+    fn plain_lines_read_as_the_general_path_reads_them() {
+        const LINES: &[&str] = &[
+            "v 0 0 0",
+            "v 1 2 3",
+            "v\t1\t2\t3",
+            "v 1 2 3 ",
+            "v  .5 -0 1e-3",
+            "v +1 1. 1E+03",
+            "v 1e39 0 0",
+            "v 1e-50 0 0",
+            "v -1e38 3.4e38 -0.0",
+            "v 1 2",
+            "v 1 2 3 4",
+            "v 1 2 3 0.5 0.5 0.5",
+            "v 1 2 3\r",
+            "v 1-2 3 4",
+            "v 1e 2 3",
+            "v - 2 3",
+            "vn 0 0 1",
+            "f 1 2 3",
+            "f 1 2 3 ",
+            "f\t3\t2\t1",
+            "f 1 2 3\r",
+            "f 007 2 3",
+            "f 1 2 3 4",
+            "f 1 2",
+            "f 0 1 2",
+            "f 1 2 99999",
+            "f 1 2 0000000001",
+            "f 1 2 1234567890",
+            "f -1 -2 -3",
+            "f +1 2 3",
+            "f 1/1 2 3",
+            "f 1//1 2//1 3//1",
+            "f 1 2 3 # c",
+            "f 1e2 2 3",
+            "s 1",
+            "s off",
+            "g x",
+            "",
+            "   ",
+            "# only",
+        ];
+        let mut rng = crate::test_rng::Rng(0x0b1_7e57_0001);
+        let mut pick = |n: usize| (rng.f() * n as f32) as usize;
+        let mut checked = [0usize; 2];
+        for round in 0..3000 {
+            let mut text = String::from("v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+            for _ in 0..1 + pick(12) {
+                text += LINES[pick(LINES.len())];
+                text.push('\n');
+            }
+            if round % 5 == 0 {
+                text.pop(); // no break after the last line
+            }
+            let want = format!("{:?}", general(&text));
+            let limits = Limits {
+                max_triangles: 40_000,
+                ..Limits::cli()
+            };
+            let got = format!(
+                "{:?}",
+                parse_obj_with_limits("t.obj", &text, &mut |_| None, &limits)
+            );
+            assert_eq!(got, want, "{text:?}");
+            checked[usize::from(want.starts_with("Ok"))] += 1;
+        }
+        // Both outcomes were seen often.
+        assert!(checked.iter().all(|&n| n > 300), "{checked:?}");
+        // A file of 3 MB (read in parts) and the triangle limit reached by plain faces.
+        let mut text = String::new();
+        for i in 0..60_000 {
+            text += &format!("v {} {}.5 -{}e-3\n", i % 17, i % 101, i);
+        }
+        for i in 0..60_000 {
+            let a = 1 + (i * 7) % 60_000;
+            text += &format!("f {a} {} {}\n", 1 + (a % 59_999), 1 + ((a + 5) % 59_998));
+        }
+        assert!(text.len() > 2 * parallel::MIN_PART);
+        let limits = Limits {
+            max_triangles: 40_000,
+            ..Limits::cli()
+        };
+        let got = rayon::ThreadPoolBuilder::new()
+            .num_threads(4)
+            .build()
+            .unwrap()
+            .install(|| parse_obj_with_limits("t.obj", &text, &mut |_| None, &limits));
+        assert_eq!(format!("{got:?}"), format!("{:?}", general(&text)));
+        assert!(got
+            .unwrap_err()
+            .to_string()
+            .contains("more than 40000 triangles"));
+        let whole: String = text
+            .lines()
+            .take(100_000)
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let got = rayon::ThreadPoolBuilder::new()
+            .num_threads(4)
+            .build()
+            .unwrap()
+            .install(|| parse_obj_with_limits("t.obj", &whole, &mut |_| None, &limits));
+        assert_eq!(format!("{got:?}"), format!("{:?}", general(&whole)));
+        assert_eq!(got.unwrap().triangles.len(), 40_000);
+    }
+
     #[test]
     fn numbers_in_every_accepted_form() {
         let m =
@@ -1353,6 +1550,9 @@ mod parallel {
             Source::starting_at(file, text, first_line)
         };
         loop {
+            if source.plain(|line| parser.plain(line)).is_some() {
+                continue;
+            }
             let at = source.position(text);
             let Some(line) = source.next_line() else {
                 break;
