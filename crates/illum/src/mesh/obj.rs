@@ -1088,12 +1088,16 @@ mod tests {
             max_triangles: 40_000,
             ..Limits::cli()
         };
-        let got = rayon::ThreadPoolBuilder::new()
+        let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(4)
             .build()
-            .unwrap()
-            .install(|| parse_obj_with_limits("t.obj", &text, &mut |_| None, &limits));
-        assert_eq!(format!("{got:?}"), format!("{:?}", general(&text)));
+            .unwrap();
+        let in_parts = |text: &str| {
+            let got = pool.install(|| parse_obj_with_limits("t.obj", text, &mut |_| None, &limits));
+            assert_eq!(format!("{got:?}"), format!("{:?}", general(text)));
+            got
+        };
+        let got = in_parts(&text);
         assert!(got
             .unwrap_err()
             .to_string()
@@ -1103,13 +1107,7 @@ mod tests {
             .take(100_000)
             .map(|l| format!("{l}\n"))
             .collect();
-        let got = rayon::ThreadPoolBuilder::new()
-            .num_threads(4)
-            .build()
-            .unwrap()
-            .install(|| parse_obj_with_limits("t.obj", &whole, &mut |_| None, &limits));
-        assert_eq!(format!("{got:?}"), format!("{:?}", general(&whole)));
-        assert_eq!(got.unwrap().triangles.len(), 40_000);
+        assert_eq!(in_parts(&whole).unwrap().triangles.len(), 40_000);
     }
 
     #[test]
