@@ -2,6 +2,7 @@
 
 use super::wide::{Wide, F16};
 use super::{Aabb, Ray};
+use crate::geometry::wide::each_lane;
 use glam::{Vec3A, Vec4};
 use rayon::prelude::*;
 use std::mem::MaybeUninit;
@@ -86,10 +87,7 @@ impl PacketRays {
             }
             let first = self.neg(left.trailing_zeros() as usize);
             let mut same = 0u16;
-            let mut rest = left;
-            while rest != 0 {
-                let k = rest.trailing_zeros() as usize;
-                rest &= rest - 1;
+            for k in each_lane(left) {
                 if self.neg(k) == first {
                     same |= 1 << k;
                 }

@@ -4,6 +4,7 @@ use super::bvh::{PacketRays, PACKET_LANES};
 use super::triangle::ShearWide;
 use super::wide::{self, Wide, WithWide, F16};
 use super::{Aabb, Bvh, Ray, RayShear};
+use crate::geometry::wide::each_lane;
 use crate::texture::SurfaceUv;
 use glam::{Mat3A, Vec2, Vec3A, Vec4};
 use rayon::prelude::*;
@@ -591,12 +592,10 @@ impl Mesh {
                     }
                     let [a, b, c] = self.corners(i);
                     let one_by_one =
-                        |mut lanes: u16,
+                        |lanes: u16,
                          reach: &mut F16,
                          hits: &mut [Option<MeshHit>; PACKET_LANES]| {
-                            while lanes != 0 {
-                                let k = lanes.trailing_zeros() as usize;
-                                lanes &= lanes - 1;
+                            for k in each_lane(lanes) {
                                 let far = &mut reach.0[k];
                                 if let Some(h) = shears[k].intersect(a, b, c, t_min, *far) {
                                     *far = h.t;
@@ -614,12 +613,10 @@ impl Mesh {
                         return;
                     };
                     let r = wide.intersect(a, b, c, t_min, W::load(reach));
-                    let mut hit = r.hit & mask;
+                    let hit = r.hit & mask;
                     if hit != 0 {
                         let (t, u, v) = (r.t.store(), r.u.store(), r.v.store());
-                        while hit != 0 {
-                            let k = hit.trailing_zeros() as usize;
-                            hit &= hit - 1;
+                        for k in each_lane(hit) {
                             reach.0[k] = t.0[k];
                             hits[k] = Some(MeshHit {
                                 t: t.0[k],
@@ -667,16 +664,14 @@ impl Mesh {
                     return 0;
                 }
                 let [a, b, c] = self.corners(i);
-                let (mut blocked, mut one_by_one) = match &wide {
+                let (mut blocked, one_by_one) = match &wide {
                     Some(wide) => {
                         let r = wide.intersect(a, b, c, t_min, reach_w);
                         (r.hit & mask, r.edge & mask)
                     }
                     None => (0, mask),
                 };
-                while one_by_one != 0 {
-                    let k = one_by_one.trailing_zeros() as usize;
-                    one_by_one &= one_by_one - 1;
+                for k in each_lane(one_by_one) {
                     if shears[k].intersect(a, b, c, t_min, t_max[k]).is_some() {
                         blocked |= 1 << k;
                     }

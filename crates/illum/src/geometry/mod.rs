@@ -49,6 +49,32 @@ pub struct ShapeHit {
     pub v: f32,
 }
 
+impl ShapeHit {
+    /// A hit at `t` on a sphere or a plane (no triangle, no barycentrics).
+    #[must_use]
+    #[inline(always)]
+    pub(crate) const fn at(t: f32) -> ShapeHit {
+        ShapeHit {
+            t,
+            triangle: 0,
+            u: 0.0,
+            v: 0.0,
+        }
+    }
+}
+
+impl From<MeshHit> for ShapeHit {
+    #[inline(always)]
+    fn from(h: MeshHit) -> ShapeHit {
+        ShapeHit {
+            t: h.t,
+            triangle: h.triangle,
+            u: h.u,
+            v: h.v,
+        }
+    }
+}
+
 /// A plane's texture axes ([`Shape::surface_uv`]): e_u = N × a (a = −y when |N_z| > 0.9,
 /// else +z), e_v = N × e_u.
 #[must_use]
@@ -63,21 +89,10 @@ impl Shape {
     #[must_use]
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
-        let simple = |t: f32| ShapeHit {
-            t,
-            triangle: 0,
-            u: 0.0,
-            v: 0.0,
-        };
         match self {
-            Shape::Sphere(s) => s.intersect(ray, t_min, t_max).map(simple),
-            Shape::Plane(p) => p.intersect(ray, t_min, t_max).map(simple),
-            Shape::Mesh(m) => m.intersect(ray, t_min, t_max).map(|h| ShapeHit {
-                t: h.t,
-                triangle: h.triangle,
-                u: h.u,
-                v: h.v,
-            }),
+            Shape::Sphere(s) => s.intersect(ray, t_min, t_max).map(ShapeHit::at),
+            Shape::Plane(p) => p.intersect(ray, t_min, t_max).map(ShapeHit::at),
+            Shape::Mesh(m) => m.intersect(ray, t_min, t_max).map(ShapeHit::from),
         }
     }
 

@@ -185,6 +185,33 @@ impl Wide for Sse4 {
     }
 }
 
+/// The lanes set in `mask`, lowest first: `for k in each_lane(mask)` visits each `k` whose bit is
+/// set.
+#[inline(always)]
+pub(crate) fn each_lane(mask: impl Into<u32>) -> Lanes {
+    Lanes(mask.into())
+}
+
+/// The iterator of [`each_lane`].
+#[derive(Clone, Copy)]
+pub(crate) struct Lanes(u32);
+
+impl Iterator for Lanes {
+    type Item = usize;
+
+    // Always inlined: the walks that use it run with AVX-512 enabled, and a call left out of
+    // line would be compiled without it.
+    #[inline(always)]
+    fn next(&mut self) -> Option<usize> {
+        if self.0 == 0 {
+            return None;
+        }
+        let k = self.0.trailing_zeros() as usize;
+        self.0 &= self.0 - 1;
+        Some(k)
+    }
+}
+
 /// The square root of each lane (IEEE, as `f32::sqrt`).
 #[inline(always)]
 pub(crate) fn sqrt4(v: Vec4) -> Vec4 {

@@ -592,12 +592,7 @@ impl<'a> Tracer<'a> {
                 break;
             }
             let h = match &c.sphere {
-                Some(sp) => sp.intersect(ray, 0.0, t_far).map(|t| ShapeHit {
-                    t,
-                    triangle: 0,
-                    u: 0.0,
-                    v: 0.0,
-                }),
+                Some(sp) => sp.intersect(ray, 0.0, t_far).map(ShapeHit::at),
                 None => objects[c.object as usize].shape.intersect(ray, 0.0, t_far),
             };
             if let Some(h) = h {

@@ -10,6 +10,7 @@
 //! only saves the per-ray overhead and shares each object's loads among its rays.
 
 use super::{Crossing, Hit, Tracer, TRANSMITTANCE_SURFACES};
+use crate::geometry::wide::each_lane;
 use crate::geometry::wide::{self, sqrt4, Wide, WithWide, F16};
 use crate::geometry::{PacketRays, Plane, Ray, Shape, ShapeHit, Sphere};
 use glam::{BVec4A, Vec3A, Vec4};
@@ -360,12 +361,7 @@ impl ClosestPacket {
             lanes: RayLanes::of(rays),
             t,
             object: [u32::MAX; PACKET],
-            shape: [ShapeHit {
-                t: f32::INFINITY,
-                triangle: 0,
-                u: 0.0,
-                v: 0.0,
-            }; PACKET],
+            shape: [ShapeHit::at(f32::INFINITY); PACKET],
             count: rays.len(),
         }
     }
@@ -380,21 +376,14 @@ impl ClosestPacket {
     /// Record the hits `hit` (with distances `t`) of group `g` on `object`.
     #[inline(always)]
     fn take(&mut self, g: usize, hit: BVec4A, t: Vec4, object: u32) {
-        let mut bits = hit.bitmask();
+        let bits = hit.bitmask();
         if bits == 0 {
             return;
         }
         self.t[g] = Vec4::select(hit, t, self.t[g]);
-        while bits != 0 {
-            let k = bits.trailing_zeros() as usize;
-            bits &= bits - 1;
+        for k in each_lane(bits) {
             self.object[4 * g + k] = object;
-            self.shape[4 * g + k] = ShapeHit {
-                t: t[k],
-                triangle: 0,
-                u: 0.0,
-                v: 0.0,
-            };
+            self.shape[4 * g + k] = ShapeHit::at(t[k]);
         }
     }
 
@@ -423,12 +412,7 @@ impl ClosestPacket {
                     if let Some(h) = h {
                         self.t[i / 4][i % 4] = h.t;
                         self.object[i] = object;
-                        self.shape[i] = ShapeHit {
-                            t: h.t,
-                            triangle: h.triangle,
-                            u: h.u,
-                            v: h.v,
-                        };
+                        self.shape[i] = ShapeHit::from(*h);
                     }
                 }
             }
@@ -509,10 +493,8 @@ impl Tracer<'_> {
             let mut best = [None; PACKET];
             let mut reach = F16(t_max);
             self.closest_packet_hits(&rays, going, 0.0, &mut reach, &mut best);
-            let mut left = going;
-            while left != 0 {
-                let k = left.trailing_zeros() as usize;
-                left &= left - 1;
+            // The lanes going at the start of this crossing (the loop clears some).
+            for k in each_lane(going) {
                 let Some(hit) = best[k] else {
                     going &= !(1 << k);
                     continue;
@@ -667,52 +649,37 @@ pub(super) fn scene_walk<W: Wide>(w: SceneWalk) {
                 match &objects[object].shape {
                     Shape::Sphere(s) => {
                         let (hit, t) = sphere_wide(&o, &d, s, t_low, W::load(reach));
-                        let mut bits = hit & mask;
+                        let bits = hit & mask;
                         if bits == 0 {
                             return;
                         }
                         let t = t.store();
-                        while bits != 0 {
-                            let k = bits.trailing_zeros() as usize;
-                            bits &= bits - 1;
+                        for k in each_lane(bits) {
                             reach.0[k] = t.0[k];
                             best[k] = Some(Hit {
                                 t: t.0[k],
                                 object,
-                                shape: ShapeHit {
-                                    t: t.0[k],
-                                    triangle: 0,
-                                    u: 0.0,
-                                    v: 0.0,
-                                },
+                                shape: ShapeHit::at(t.0[k]),
                             });
                         }
                     }
                     Shape::Mesh(m) => {
-                        let mut t = reach.0;
+                        // The mesh shortens the reaches of the lanes it hits.
                         let mut hits = [None; PACKET];
-                        m.intersect_packet(rays, mask, t_min, &mut t, &mut hits);
+                        m.intersect_packet(rays, mask, t_min, &mut reach.0, &mut hits);
                         for (k, h) in hits.iter().enumerate() {
-                            if let Some(h) = h {
-                                reach.0[k] = h.t;
+                            if let Some(h) = *h {
                                 best[k] = Some(Hit {
                                     t: h.t,
                                     object,
-                                    shape: ShapeHit {
-                                        t: h.t,
-                                        triangle: h.triangle,
-                                        u: h.u,
-                                        v: h.v,
-                                    },
+                                    shape: ShapeHit::from(h),
                                 });
                             }
                         }
                     }
                     shape @ Shape::Plane(_) => {
-                        let mut bits = mask;
-                        while bits != 0 {
-                            let k = bits.trailing_zeros() as usize;
-                            bits &= bits - 1;
+                        let bits = mask;
+                        for k in each_lane(bits) {
                             let far = &mut reach.0[k];
                             if let Some(h) = shape.intersect(&rays[k], t_min, *far) {
                                 *far = h.t;

@@ -6,6 +6,7 @@
 
 use super::packet::{PacketPoints, ShadowPacket, PACKET};
 use super::{Candidate, SphereQuad, Tracer};
+use crate::geometry::wide::each_lane;
 use crate::geometry::{Ray, Shape, Sphere};
 use illum_shading::{LightKind, LightSample, Vec3A, Visibility, LANES};
 
@@ -317,10 +318,8 @@ impl Tracer<'_> {
                     // The spheres within the block's reach, then the others.
                     sh.near.clear();
                     for q in &sh.quads[qs as usize..(qs + ql) as usize] {
-                        let mut near = q.near_segment(c.center, c.radius, c.dir, c.length);
-                        while near != 0 {
-                            let k = near.trailing_zeros() as usize;
-                            near &= near - 1;
+                        let near = q.near_segment(c.center, c.radius, c.dir, c.length);
+                        for k in each_lane(near) {
                             sh.near.push(q.sphere(k));
                         }
                     }
@@ -491,10 +490,7 @@ impl Visibility for PacketShadows<'_> {
         out: &mut [f32; 8],
     ) {
         let mut answer: Option<(usize, (u16, u16))> = None;
-        let mut bits = lanes;
-        while bits != 0 {
-            let k = bits.trailing_zeros() as usize;
-            bits &= bits - 1;
+        for k in each_lane(lanes) {
             let (i, block) = (first + k, (first + k) / LANES);
             let a = match answer {
                 Some((b, a)) if b == block => a,
