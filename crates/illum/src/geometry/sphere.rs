@@ -62,10 +62,26 @@ impl Sphere {
         }
     }
 
-    /// The outward unit normal at `p`.
+    /// The outward unit normal at `p`: `(p − c)/r`, which is unit for a point on the surface
+    /// (to rounding, and then returned as it is, to the bit). A hit point that rounding left
+    /// far off the surface (coordinates of 10^11 against a radius of 0.2, say) gives a longer
+    /// vector, which is normalised so that the directions made from it are unit too.
+    ///
+    /// ```
+    /// use glam::Vec3A;
+    /// use illum::geometry::Sphere;
+    /// let s = Sphere { center: Vec3A::new(1.0, 0.0, 0.0), radius: 2.0 };
+    /// assert_eq!(s.normal_at(Vec3A::new(1.0, 2.0, 0.0)), Vec3A::Y); // on the surface: (0, 2, 0)/2
+    /// assert_eq!(s.normal_at(Vec3A::new(1.0, 0.0, 8.0)), Vec3A::Z); // off it: (0, 0, 8)/2 = 4·z
+    /// ```
     #[must_use]
     #[inline]
     pub fn normal_at(&self, p: Vec3A) -> Vec3A {
-        (p - self.center) / self.radius
+        let n = (p - self.center) / self.radius;
+        if n.is_normalized() {
+            n
+        } else {
+            n.normalize_or_zero()
+        }
     }
 }
