@@ -1,8 +1,9 @@
-//! `render_png` (bands converted and compressed as they finish) writes the bytes of the film
-//! path: `encode_png(&render(scene), encoding, compression)`.
+//! `render_png` (bands converted and compressed as they finish, in both backends) writes the
+//! bytes of the film path: `encode_png(&render(scene), encoding, compression)`.
 
 use illum::film::{encode_png, Compression};
 use illum::render::RenderPngError;
+use illum::scene::Backend;
 use illum::{render, render_png, Encoding, RenderOptions, Scene};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
@@ -33,13 +34,17 @@ fn every_example_scene_streams_the_bytes_of_the_film_path() {
     assert!(names.len() >= 10, "{names:?}");
     for path in names {
         let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        // Small, and a height that is not a whole number of bands.
-        let scene = sized(scene, 120, 70);
-        assert!(
-            streamed(&scene, Compression::Fast) == film_path(&scene, Compression::Fast),
-            "{}",
-            path.display()
-        );
+        // Small, and a height that is not a whole number of bands (16 rows for the ray
+        // caster, 64 for the rasterizer).
+        let mut scene = sized(scene, 120, 70);
+        for backend in [Backend::Raytrace, Backend::Raster] {
+            scene.backend = backend;
+            assert!(
+                streamed(&scene, Compression::Fast) == film_path(&scene, Compression::Fast),
+                "{} {backend:?}",
+                path.display()
+            );
+        }
     }
 }
 
@@ -58,9 +63,12 @@ fn samples_srgb_other_levels_odd_sizes_and_the_rasterizer_stream_the_same_bytes(
     let mut samples = sized(grid.clone(), 96, 54);
     samples.image.samples = 3;
     cases.push(samples);
-    let mut raster = sized(grid.clone(), 160, 90);
-    raster.backend = illum::scene::Backend::Raster;
-    cases.push(raster);
+    for (w, h, samples) in [(160, 90, 1), (1, 1, 1), (70, 129, 2), (300, 64, 1)] {
+        let mut raster = sized(grid.clone(), w, h);
+        raster.image.samples = samples;
+        raster.backend = Backend::Raster;
+        cases.push(raster);
+    }
     for scene in &cases {
         let what = format!(
             "{}×{} {:?} samples {} {:?}",
@@ -81,25 +89,31 @@ fn samples_srgb_other_levels_odd_sizes_and_the_rasterizer_stream_the_same_bytes(
 
 #[test]
 fn progress_reaches_every_row_and_a_cancelled_render_returns_cancelled() {
-    let scene = sized(Scene::phong_grid(), 64, 100);
-    let most = AtomicU32::new(0);
-    let progress = |rows: u32| {
-        most.fetch_max(rows, Ordering::Relaxed);
-    };
-    let options = RenderOptions {
-        progress: Some(&progress),
-        cancel: None,
-    };
-    render_png(&scene, &options, Compression::Fast).unwrap();
-    assert_eq!(most.load(Ordering::Relaxed), 100);
+    let mut scene = sized(Scene::phong_grid(), 64, 100);
+    for backend in [Backend::Raytrace, Backend::Raster] {
+        scene.backend = backend;
+        let most = AtomicU32::new(0);
+        let progress = |rows: u32| {
+            most.fetch_max(rows, Ordering::Relaxed);
+        };
+        let options = RenderOptions {
+            progress: Some(&progress),
+            cancel: None,
+        };
+        render_png(&scene, &options, Compression::Fast).unwrap();
+        assert_eq!(most.load(Ordering::Relaxed), 100, "{backend:?}");
 
-    let stop = AtomicBool::new(true);
-    let options = RenderOptions {
-        progress: None,
-        cancel: Some(&stop),
-    };
-    assert!(matches!(
-        render_png(&scene, &options, Compression::Fast),
-        Err(RenderPngError::Cancelled(_))
-    ));
+        let stop = AtomicBool::new(true);
+        let options = RenderOptions {
+            progress: None,
+            cancel: Some(&stop),
+        };
+        assert!(
+            matches!(
+                render_png(&scene, &options, Compression::Fast),
+                Err(RenderPngError::Cancelled(_))
+            ),
+            "{backend:?}"
+        );
+    }
 }

@@ -42,7 +42,7 @@ use crate::visibility::Hit;
 use clip::{ClipVertex, Clipper, Polygon};
 use glam::{DVec3, Vec3A};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
 /// Tile side in pixels: the unit of parallel work.
 pub const TILE: u32 = 64;
@@ -61,6 +61,14 @@ const NEAR: f64 = 1e-6;
 /// "No triangle" in the id buffer.
 const NONE: u32 = u32::MAX;
 
+/// A mesh's triangles are set up in parallel in chunks of this many.
+const SETUP_CHUNK: usize = 4096;
+
+/// The bits of a triangle id that index within its chunk: room for every triangle a chunk's
+/// clipped triangles can fan into.
+const ID_BITS: u32 = 15;
+const _: () = assert!(SETUP_CHUNK * (clip::MAX_VERTICES - 2) <= 1 << ID_BITS);
+
 /// A tile's triangle loop looks at the cancel flag every this many triangles.
 const CANCEL_TRIANGLES: usize = 4096;
 
@@ -70,15 +78,16 @@ struct Setup {
     /// Fixed-point corners in the sample grid, counter-clockwise on screen (y down: positive
     /// area).
     p: [[i64; 2]; 3],
-    /// Twice the area in fixed-point units, > 0.
-    area2: i64,
+    /// `1/(2·area)`, the area in fixed-point units (> 0): corner `i`'s weight is `e_i` times
+    /// this.
+    inv_area: f64,
     /// Per edge (edge `i` is opposite corner `i`): 0 if it is a top or left edge, −1 if not, so
     /// `e_i + bias_i ≥ 0` is the top-left rule.
     bias: [i64; 3],
     /// Samples covered by the bounding box, inclusive, clamped to the image.
     min: [u32; 2],
     max: [u32; 2],
-    /// The depth key is `Σ e_i k_i` (`k_i = key_i / area2`); greater is nearer.
+    /// The depth key is `Σ e_i k_i` (`k_i = key_i / (2·area)`); greater is nearer.
     k: [f32; 3],
     /// Per corner: `h/w` (perspective: `1/z`, 0 at infinity) or the view depth (orthographic).
     q: [f64; 3],
@@ -92,7 +101,8 @@ struct Setup {
 
 impl Setup {
     /// Edge function `i` at fixed-point position (`x`, `y`): for edge a → b,
-    /// `(b.x − a.x)(y − a.y) − (b.y − a.y)(x − a.x)`; `e_i / area2` is corner `i`'s weight.
+    /// `(b.x − a.x)(y − a.y) − (b.y − a.y)(x − a.x)`; `e_i / (2·area)` is corner `i`'s
+    /// weight.
     #[inline]
     fn edge(&self, i: usize, x: i64, y: i64) -> i64 {
         let a = self.p[(i + 1) % 3];
@@ -179,8 +189,12 @@ pub struct Rasterizer<'a> {
     one: i64,
     half: i64,
     orthographic: bool,
-    triangles: Vec<Setup>,
-    /// Per tile, row-major: indices into `triangles`, in drawing order.
+    /// The triangles in drawing order, in chunks as they were set up (one per
+    /// [`SETUP_CHUNK`] triangles of a mesh, one per plane): a chunk's triangle `i` has the id
+    /// `chunk << ID_BITS | i` (`Rasterizer::setup`). Joining the chunks into one list cost
+    /// the bunny more than setting its triangles up (13 MB copied, on one thread).
+    triangles: Vec<Vec<Setup>>,
+    /// Per tile, row-major: triangle ids, in drawing order.
     bins: Vec<Vec<u32>>,
 }
 
@@ -255,22 +269,22 @@ impl<'a> Rasterizer<'a> {
     /// become several) and culling.
     #[must_use]
     pub fn triangle_count(&self) -> usize {
-        self.triangles.len()
+        self.triangles.iter().map(Vec::len).sum()
     }
 
     /// Transform, clip, snap and cull every triangle of every object, in object order and
     /// triangle order (the drawing order, which breaks exact depth ties as the ray caster
     /// does: the earlier object wins).
-    fn set_up(&self, view: &View, clipper: &Clipper) -> Vec<Setup> {
+    fn set_up(&self, view: &View, clipper: &Clipper) -> Vec<Vec<Setup>> {
         const CORNERS: [[f64; 2]; 3] = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
         let mut out = Vec::new();
         for (object, o) in self.scene.objects.iter().enumerate() {
             let object = object as u32;
             match &o.shape {
                 Shape::Mesh(mesh) => {
-                    let chunks: Vec<Vec<Setup>> = mesh
+                    let chunks = mesh
                         .triangles
-                        .par_chunks(4096)
+                        .par_chunks(SETUP_CHUNK)
                         .enumerate()
                         .map(|(c, chunk)| {
                             let mut v = Vec::with_capacity(chunk.len());
@@ -278,15 +292,13 @@ impl<'a> Rasterizer<'a> {
                                 let tri = t.v.map(|k| mesh.positions[k as usize].as_dvec3());
                                 let clip =
                                     [0, 1, 2].map(|k| view.clip_vertex(tri[k], 1.0, CORNERS[k]));
-                                let triangle = (c * 4096 + i) as u32;
+                                let triangle = (c * SETUP_CHUNK + i) as u32;
                                 self.polygon(view, &clipper.clip(clip), object, triangle, &mut v);
                             }
                             v
                         })
-                        .collect();
-                    for c in chunks {
-                        out.extend(c);
-                    }
+                        .collect::<Vec<_>>();
+                    out.extend(chunks);
                 }
                 Shape::Plane(plane) => {
                     // Four triangles from the eye's foot point to the plane's points at
@@ -298,11 +310,13 @@ impl<'a> Rasterizer<'a> {
                     let t2 = normal.cross(t1);
                     let dirs = [t1, t2, -t1, -t2];
                     let origin = view.clip_vertex(foot, 1.0, [0.0; 2]);
+                    let mut v = Vec::new();
                     for k in 0..4 {
                         let a = view.clip_vertex(dirs[k], 0.0, [0.0; 2]);
                         let b = view.clip_vertex(dirs[(k + 1) % 4], 0.0, [0.0; 2]);
-                        self.polygon(view, &clipper.clip([origin, a, b]), object, 0, &mut out);
+                        self.polygon(view, &clipper.clip([origin, a, b]), object, 0, &mut v);
                     }
+                    out.push(v);
                 }
                 Shape::Sphere(_) => unreachable!("checked in Rasterizer::new"),
             }
@@ -399,7 +413,7 @@ impl<'a> Rasterizer<'a> {
         let inv_area = 1.0 / area2 as f64;
         Some(Setup {
             p,
-            area2,
+            inv_area,
             bias,
             min: [min_x as u32, min_y as u32],
             max: [max_x as u32, max_y as u32],
@@ -409,6 +423,12 @@ impl<'a> Rasterizer<'a> {
             object,
             triangle,
         })
+    }
+
+    /// The triangle whose id is `id` (see the field `triangles`).
+    #[inline]
+    fn setup(&self, id: u32) -> &Setup {
+        &self.triangles[(id >> ID_BITS) as usize][(id & ((1 << ID_BITS) - 1)) as usize]
     }
 
     /// The sample rectangle of tile `t`.
@@ -427,10 +447,14 @@ impl<'a> Rasterizer<'a> {
     fn bin(&self) -> Vec<Vec<u32>> {
         let side = TILE * self.n;
         let mut bins = vec![Vec::new(); (self.tiles_x * self.tiles_y) as usize];
-        for (i, s) in self.triangles.iter().enumerate() {
-            for ty in s.min[1] / side..=s.max[1] / side {
-                for tx in s.min[0] / side..=s.max[0] / side {
-                    bins[(ty * self.tiles_x + tx) as usize].push(i as u32);
+        for (c, chunk) in self.triangles.iter().enumerate() {
+            let first = u32::try_from(c << ID_BITS)
+                .expect("at most 2^17 chunks of triangles (536 million triangles)");
+            for (i, s) in chunk.iter().enumerate() {
+                for ty in s.min[1] / side..=s.max[1] / side {
+                    for tx in s.min[0] / side..=s.max[0] / side {
+                        bins[(ty * self.tiles_x + tx) as usize].push(first | i as u32);
+                    }
                 }
             }
         }
@@ -503,7 +527,7 @@ impl<'a> Rasterizer<'a> {
             if k % CANCEL_TRIANGLES == 0 && cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                 break;
             }
-            let s = &self.triangles[id as usize];
+            let s = self.setup(id);
             self.scan(s, &tile, |i, e| {
                 let key = e[0] as f32 * s.k[0] + e[1] as f32 * s.k[1] + e[2] as f32 * s.k[2];
                 if key > depth[i] {
@@ -519,9 +543,14 @@ impl<'a> Rasterizer<'a> {
     /// caster computes its sample positions (`x + (a + 0.5)/N`), so the camera ray is the same.
     #[inline]
     fn position(&self, sx: u32, sy: u32) -> (f32, f32) {
+        self.sample_position((sx / self.n, sx % self.n), (sy / self.n, sy % self.n))
+    }
+
+    /// [`Rasterizer::position`] of sample (`a`, `b`) of pixel (`x`, `y`), for a caller that
+    /// has them (four integer divisions a sample were a tenth of a tile's time).
+    #[inline]
+    fn sample_position(&self, (x, a): (u32, u32), (y, b): (u32, u32)) -> (f32, f32) {
         let step = 1.0 / self.n as f32;
-        let (x, a) = (sx / self.n, sx % self.n);
-        let (y, b) = (sy / self.n, sy % self.n);
         (
             x as f32 + (a as f32 + 0.5) * step,
             y as f32 + (b as f32 + 0.5) * step,
@@ -532,13 +561,12 @@ impl<'a> Rasterizer<'a> {
     /// barycentrics and the ray parameter from the interpolated depth.
     #[inline]
     fn hit(&self, id: u32, sx: u32, sy: u32, ray: &crate::geometry::Ray) -> Option<Hit> {
-        let s = &self.triangles[id as usize];
+        let s = self.setup(id);
         let (x, y) = (
             i64::from(sx) * self.one + self.half,
             i64::from(sy) * self.one + self.half,
         );
-        let inv_area = 1.0 / s.area2 as f64;
-        let l = [0, 1, 2].map(|i| s.edge(i, x, y) as f64 * inv_area);
+        let l = [0, 1, 2].map(|i| s.edge(i, x, y) as f64 * s.inv_area);
         let (w, z) = if self.orthographic {
             (l, l[0] * s.q[0] + l[1] * s.q[1] + l[2] * s.q[2])
         } else {
@@ -606,7 +634,7 @@ impl<'a> Rasterizer<'a> {
                 let tile = self.tile_rect(t);
                 let mut count = vec![0u32; tile.len()];
                 for &id in &self.bins[t] {
-                    self.scan(&self.triangles[id as usize], &tile, |i, _| count[i] += 1);
+                    self.scan(self.setup(id), &tile, |i, _| count[i] += 1);
                 }
                 (tile, count)
             })
@@ -626,122 +654,123 @@ impl<'a> Rasterizer<'a> {
         out
     }
 
-    /// Render the image: visibility per tile, then the tile's samples shaded together by the
-    /// integrator over the same scene ([`Integrator::shade_samples`]), and the `N × N` samples of a pixel averaged as
-    /// the ray caster averages them (same positions, same order).
+    /// Render the image: each band of tiles by [`Rasterizer::render_band`], in parallel, into
+    /// the film.
     ///
     /// # Errors
     /// [`Cancelled`] if the cancel flag was set before the last tile finished.
     pub fn render(&self, options: &RenderOptions) -> Result<Film, Cancelled> {
         let integrator = Integrator::cancellable(self.scene, options.cancel);
         let (w, h) = (self.scene.image.width, self.scene.image.height);
-        let cancelled = || options.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
-        let done = AtomicU64::new(0);
-        let n = self.n;
         let mut film = Film::new(w, h);
-        let out = TileWriter {
-            pixels: film.pixels.as_mut_ptr(),
-            width: w as usize,
-            len: film.pixels.len(),
-        };
-        (0..self.bins.len()).into_par_iter().for_each_init(
-            || {
-                let shading = (Vec::new(), Vec::new(), Vec::new(), Scratch::default());
-                (Vec::new(), Vec::new(), shading)
-            },
-            |(depth, ids, (rays, hits, shaded, scratch)), t| {
-                if cancelled() {
+        let done = AtomicU32::new(0);
+        film.pixels
+            .par_chunks_mut(w.max(1) as usize * TILE as usize)
+            .enumerate()
+            .for_each_init(TileScratch::default, |scratch, (band, rows)| {
+                let Some(band_h) = self.render_band(&integrator, band, rows, scratch, options)
+                else {
                     return;
-                }
-                let tile = self.visibility_until(t, depth, ids, options.cancel);
-                let stride = tile.width();
-                let (px0, py0) = (tile.x0 / n, tile.y0 / n);
-                let (px1, py1) = (tile.x1 / n, tile.y1 / n);
-                rays.clear();
-                hits.clear();
-                // A sample that sees nothing is shaded as a miss, which reads no ray: it
-                // gets a placeholder instead of its camera ray.
-                let unused = crate::geometry::Ray {
-                    origin: Vec3A::ZERO,
-                    dir: Vec3A::Z,
                 };
-                for py in py0..py1 {
-                    for px in px0..px1 {
-                        for b in 0..n {
-                            for a in 0..n {
-                                let (sx, sy) = (px * n + a, py * n + b);
-                                let i = (sy - tile.y0) as usize * stride + (sx - tile.x0) as usize;
-                                let (ray, hit) = match ids[i] {
-                                    NONE => (unused, None),
-                                    id => {
-                                        let (x, y) = self.position(sx, sy);
-                                        let ray = self.frame.ray(x, y);
-                                        (ray, self.hit(id, sx, sy, &ray))
-                                    }
-                                };
-                                hits.push(hit);
-                                rays.push(ray);
-                            }
-                        }
-                    }
-                }
-                shaded.resize(rays.len(), Vec3A::ZERO);
-                integrator.shade_samples(rays, hits, shaded, scratch);
-                let per_pixel = (n * n) as usize;
-                let tw = (px1 - px0) as usize;
-                for (row, samples) in shaded.chunks(tw * per_pixel).enumerate() {
-                    let start = (py0 as usize + row) * w as usize + px0 as usize;
-                    // One sample is its own mean: without `chunks(1)`, as the ray caster.
-                    // SAFETY: tiles are disjoint rectangles of the film, each written by
-                    // the one task that renders it, and the row lies inside the film.
-                    unsafe {
-                        if per_pixel == 1 {
-                            out.write(start, samples.iter().copied());
-                        } else {
-                            out.write(start, samples.chunks(per_pixel).map(mean));
-                        }
-                    }
-                }
-                let pixels = u64::from(px1 - px0) * u64::from(py1 - py0);
-                let finished = done.fetch_add(pixels, Ordering::Relaxed) + pixels;
+                let n = done.fetch_add(band_h, Ordering::Relaxed) + band_h;
                 if let Some(p) = options.progress {
-                    p((finished / u64::from(w)) as u32);
+                    p(n);
                 }
-            },
-        );
-        if cancelled() {
+            });
+        if options.cancelled() {
             return Err(Cancelled);
         }
         debug_assert_eq!(film.pixels.len(), (w * h) as usize);
         Ok(film)
     }
-}
 
-/// Where the tiles of a render put their pixels: the film's buffer, shared by the tasks that
-/// render its disjoint tiles, so each writes its own rows in place (in parallel, first touching
-/// its pages itself) instead of returning them to be copied in on one thread.
-struct TileWriter {
-    pixels: *mut Vec3A,
-    width: usize,
-    len: usize,
-}
-
-// SAFETY: every use writes a range only one task writes (see `TileWriter::write`).
-unsafe impl Sync for TileWriter {}
-
-impl TileWriter {
-    /// Write `colors` from pixel index `start` on, along one row.
-    ///
-    /// # Safety
-    /// No other thread may read or write those pixels meanwhile.
-    unsafe fn write(&self, start: usize, colors: impl ExactSizeIterator<Item = Vec3A>) {
-        let n = colors.len();
-        assert!(start % self.width + n <= self.width && start + n <= self.len);
-        for (i, c) in colors.enumerate() {
-            // SAFETY: in bounds (checked above); exclusive by the caller's promise.
-            unsafe { self.pixels.add(start + i).write(c) };
+    /// Render band `band`, the image's rows `TILE · band` on (`rows` holds them, whole rows):
+    /// tile by tile, the visibility, then the tile's samples shaded together by `integrator`
+    /// (made for the same scene: [`Integrator::shade_samples`]) and the `N × N` samples of a
+    /// pixel averaged as the ray caster averages them (same positions, same order). Returns
+    /// the band's number of rows, or `None` if the cancel flag was set (looked at before each
+    /// tile and within its triangle loop).
+    pub(crate) fn render_band(
+        &self,
+        integrator: &Integrator,
+        band: usize,
+        rows: &mut [Vec3A],
+        s: &mut TileScratch,
+        options: &RenderOptions,
+    ) -> Option<u32> {
+        let w = self.scene.image.width;
+        let n = self.n;
+        let band_h = (rows.len() / w as usize) as u32;
+        let tiles_x = self.tiles_x as usize;
+        for t in band * tiles_x..(band + 1) * tiles_x {
+            if options.cancelled() {
+                return None;
+            }
+            let tile = self.visibility_until(t, &mut s.depth, &mut s.ids, options.cancel);
+            let stride = tile.width();
+            let (px0, py0) = (tile.x0 / n, tile.y0 / n);
+            let (px1, py1) = (tile.x1 / n, tile.y1 / n);
+            s.rays.clear();
+            s.hits.clear();
+            // A sample that sees nothing is shaded as a miss, which reads no ray: it gets a
+            // placeholder instead of its camera ray.
+            let unused = crate::geometry::Ray {
+                origin: Vec3A::ZERO,
+                dir: Vec3A::Z,
+            };
+            for py in py0..py1 {
+                for px in px0..px1 {
+                    for b in 0..n {
+                        for a in 0..n {
+                            let (sx, sy) = (px * n + a, py * n + b);
+                            let i = (sy - tile.y0) as usize * stride + (sx - tile.x0) as usize;
+                            let (ray, hit) = match s.ids[i] {
+                                NONE => (unused, None),
+                                id => {
+                                    let (x, y) = self.sample_position((px, a), (py, b));
+                                    let ray = self.frame.ray(x, y);
+                                    (ray, self.hit(id, sx, sy, &ray))
+                                }
+                            };
+                            s.hits.push(hit);
+                            s.rays.push(ray);
+                        }
+                    }
+                }
+            }
+            s.shaded.resize(s.rays.len(), Vec3A::ZERO);
+            integrator.shade_samples(&s.rays, &s.hits, &mut s.shaded, &mut s.shade);
+            let per_pixel = (n * n) as usize;
+            let tw = (px1 - px0) as usize;
+            // The tile's rows are the band's first rows.
+            for (row, samples) in s.shaded.chunks(tw * per_pixel).enumerate() {
+                let start = row * w as usize + px0 as usize;
+                let out = &mut rows[start..start + tw];
+                // One sample is its own mean: without `chunks(1)`, as the ray caster.
+                if per_pixel == 1 {
+                    out.copy_from_slice(samples);
+                } else {
+                    for (o, c) in out.iter_mut().zip(samples.chunks(per_pixel)) {
+                        *o = mean(c);
+                    }
+                }
+            }
         }
+        // A tile stopped part-way has meaningless pixels: never report it done.
+        (!options.cancelled()).then_some(band_h)
     }
+}
+
+/// A thread's buffers for [`Rasterizer::render_band`], kept across tiles so the hot loop
+/// allocates nothing after the first one.
+#[derive(Default)]
+pub(crate) struct TileScratch {
+    depth: Vec<f32>,
+    ids: Vec<u32>,
+    rays: Vec<crate::geometry::Ray>,
+    hits: Vec<Option<Hit>>,
+    shaded: Vec<Vec3A>,
+    shade: Scratch,
 }
 
 /// Render `scene` with the rasterizer: [`raster_scene`], then [`Rasterizer::render`].

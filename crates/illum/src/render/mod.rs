@@ -2,7 +2,7 @@
 //!
 //! The entry points of the library. [`render`] and [`render_with`] pick the scene's backend —
 //! the ray caster (`raycast`) or the rasterizer (`raster`) — both of which shade through the one
-//! pixel path of [`crate::integrator`]; [`render_png`] streams the ray caster's bands straight
+//! pixel path of [`crate::integrator`]; [`render_png`] streams either backend's bands straight
 //! into a PNG; [`render_region`] renders a rectangle of the image; [`KeptHits`] keeps what
 //! every sample hits so that a change of materials or lights is re-shaded without searching
 //! for the hits again.

@@ -4,9 +4,11 @@
 use super::{render_with, Cancelled, RenderOptions};
 use crate::film::{encode_png, encode_rgb8, rgb8_into, Compression, FastRows, PngError};
 use crate::integrator::Integrator;
+use crate::raster::{raster_scene, Rasterizer, TileScratch, TILE};
 use crate::raycast::{render_band, BandScratch, RAY_TILE};
 use crate::render::Region;
 use crate::scene::{Backend, Scene};
+use glam::Vec3A;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Mutex;
@@ -26,23 +28,28 @@ pub enum RenderPngError {
 /// `encode_png(&render_with(scene, options)?, scene.image.encoding, compression)`, made
 /// without the floating-point film.
 ///
-/// The ray caster renders bands of `RAY_TILE` rows, taken in order by the worker threads;
-/// each band is converted to 8-bit RGB as soon as it is done, so the only full-size buffer is
-/// the 3-byte-a-pixel image (a 16-byte-a-pixel film costs a page fault per 256 pixels, a pass
-/// to convert and a slow unmap). At [`Compression::Fast`] the worker that finishes the next
-/// band in order filters and deflates it (and the bands after it that are ready) while the
-/// others go on rendering. The rasterizer renders its film and encodes it.
+/// Both backends render bands of whole rows (the ray caster's of `RAY_TILE` rows, the
+/// rasterizer's one row of its `TILE`-pixel tiles), taken in order by the worker threads; each
+/// band is converted to 8-bit RGB as soon as it is done, so the only full-size buffer is the
+/// 3-byte-a-pixel image (a 16-byte-a-pixel film costs a page fault per 256 pixels, a pass to
+/// convert and a slow unmap). At [`Compression::Fast`] the worker that finishes the next band
+/// in order filters and deflates it (and the bands after it that are ready) while the others
+/// go on rendering.
 ///
 /// ```
 /// use illum::film::{encode_png, Compression};
+/// use illum::scene::Backend;
 /// use illum::{render, render_png, RenderOptions, Scene};
 ///
 /// let mut scene = Scene::phong_grid();
 /// (scene.image.width, scene.image.height) = (64, 36);
-/// let png = render_png(&scene, &RenderOptions::default(), Compression::Fast).unwrap();
-/// assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
-/// let film = render(&scene);
-/// assert_eq!(png, encode_png(&film, scene.image.encoding, Compression::Fast).unwrap());
+/// for backend in [Backend::Raytrace, Backend::Raster] {
+///     scene.backend = backend;
+///     let png = render_png(&scene, &RenderOptions::default(), Compression::Fast).unwrap();
+///     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+///     let film = render(&scene);
+///     assert_eq!(png, encode_png(&film, scene.image.encoding, Compression::Fast).unwrap());
+/// }
 /// ```
 ///
 /// # Errors
@@ -53,28 +60,117 @@ pub fn render_png(
     options: &RenderOptions,
     compression: Compression,
 ) -> Result<Vec<u8>, RenderPngError> {
-    let encoding = scene.image.encoding;
     let (w, h) = (scene.image.width, scene.image.height);
-    if scene.backend == Backend::Raster || w == 0 || h == 0 {
+    if w == 0 || h == 0 {
         let film = render_with(scene, options)?;
-        return Ok(encode_png(&film, encoding, compression)?);
+        return Ok(encode_png(&film, scene.image.encoding, compression)?);
     }
+    match scene.backend {
+        Backend::Raster => {
+            let derived = raster_scene(scene);
+            let raster = Rasterizer::new(&derived);
+            let integrator = Integrator::cancellable(&derived, options.cancel);
+            let bands = RasterBands {
+                raster: &raster,
+                integrator: &integrator,
+            };
+            encode_bands(&bands, scene, options, compression)
+        }
+        Backend::Raytrace => {
+            let integrator = Integrator::cancellable(scene, options.cancel);
+            let bands = RayBands {
+                integrator: &integrator,
+                region: Region::full(w, h),
+            };
+            encode_bands(&bands, scene, options, compression)
+        }
+    }
+}
+
+/// A backend rendering the whole image in bands of whole rows, top to bottom.
+trait Bands: Sync {
+    /// A worker thread's buffers, kept across its bands.
+    type Scratch: Default + Send;
+    /// Rows in a band (the last band may have fewer).
+    const ROWS: u32;
+    /// Render band `k` (the image's rows `ROWS · k` on) into `pixels`, that many whole rows,
+    /// every pixel written. Returns the number of rows, or `None` if the render was cancelled.
+    fn render(
+        &self,
+        k: usize,
+        pixels: &mut [Vec3A],
+        scratch: &mut Self::Scratch,
+        options: &RenderOptions,
+    ) -> Option<u32>;
+}
+
+/// The ray caster's bands: [`render_band`].
+struct RayBands<'a> {
+    integrator: &'a Integrator<'a>,
+    region: Region,
+}
+
+impl Bands for RayBands<'_> {
+    type Scratch = BandScratch;
+    const ROWS: u32 = RAY_TILE;
+    fn render(
+        &self,
+        k: usize,
+        pixels: &mut [Vec3A],
+        scratch: &mut BandScratch,
+        options: &RenderOptions,
+    ) -> Option<u32> {
+        render_band(self.integrator, self.region, k, pixels, scratch, options)
+    }
+}
+
+/// The rasterizer's bands: [`Rasterizer::render_band`].
+struct RasterBands<'a> {
+    raster: &'a Rasterizer<'a>,
+    integrator: &'a Integrator<'a>,
+}
+
+impl Bands for RasterBands<'_> {
+    type Scratch = TileScratch;
+    const ROWS: u32 = TILE;
+    fn render(
+        &self,
+        k: usize,
+        pixels: &mut [Vec3A],
+        scratch: &mut TileScratch,
+        options: &RenderOptions,
+    ) -> Option<u32> {
+        self.raster
+            .render_band(self.integrator, k, pixels, scratch, options)
+    }
+}
+
+/// Render `bands` and encode the image at `compression`: at the fast level band by band as
+/// they are ready ([`FastRows`]), otherwise once the bytes are all there.
+fn encode_bands<B: Bands>(
+    bands: &B,
+    scene: &Scene,
+    options: &RenderOptions,
+    compression: Compression,
+) -> Result<Vec<u8>, RenderPngError> {
+    let (w, h, encoding) = (scene.image.width, scene.image.height, scene.image.encoding);
     if compression != Compression::Fast {
-        let rgb = render_rgb8(scene, options, |_, _| Ok(()))?;
+        let rgb = render_rgb8(bands, scene, options, |_, _| Ok(()))?;
         return Ok(encode_rgb8(w, h, &rgb, encoding, compression)?);
     }
     let mut rows = FastRows::new(w, h, encoding);
-    let rgb = render_rgb8(scene, options, |above, band| rows.push(above, band))?;
+    let rgb = render_rgb8(bands, scene, options, |above, band| rows.push(above, band))?;
     Ok(rows.finish(&rgb)?)
 }
 
-/// Ray-cast the whole image into 8-bit RGB (as `Film::to_rgb8` would convert it), calling
+/// Render the whole image into 8-bit RGB (as `Film::to_rgb8` would convert it), calling
 /// `on_rows(above, rows)` with each band's bytes in top-to-bottom order as they are ready,
 /// `above` being the row before them (empty for the first band). The workers call it
 /// themselves, one at a time: the one that finishes the next band in order writes it, and
 /// every band that is ready after it, while the others go on rendering (a thread of its own
 /// would make three busy threads on two cores).
-fn render_rgb8<F>(
+fn render_rgb8<B: Bands, F>(
+    bands: &B,
     scene: &Scene,
     options: &RenderOptions,
     on_rows: F,
@@ -83,15 +179,13 @@ where
     F: FnMut(&[u8], &[u8]) -> Result<(), PngError> + Send,
 {
     let encoding = scene.image.encoding;
-    let r = Region::full(scene.image.width, scene.image.height);
-    let w = r.width() as usize;
-    let band_bytes = 3 * w * RAY_TILE as usize;
-    let integrator = Integrator::cancellable(scene, options.cancel);
-    let mut rgb = vec![0u8; 3 * w * r.height() as usize];
+    let w = scene.image.width as usize;
+    let band_bytes = 3 * w * B::ROWS as usize;
+    let mut rgb = vec![0u8; 3 * w * scene.image.height as usize];
     let count = rgb.len().div_ceil(band_bytes);
     let done = AtomicU32::new(0);
     // The workers take the bands in order, so that they finish in about that order.
-    let bands = Mutex::new(rgb.chunks_mut(band_bytes).enumerate());
+    let next = Mutex::new(rgb.chunks_mut(band_bytes).enumerate());
     let order = Mutex::new(InOrder {
         ready: vec![None; count],
         next: 0,
@@ -100,19 +194,19 @@ where
     });
     let workers = rayon::current_num_threads().min(count);
     (0..workers).into_par_iter().for_each_init(
-        || (BandScratch::default(), Vec::new()),
+        || (B::Scratch::default(), Vec::new()),
         |(scratch, pixels), _| loop {
             if options.cancelled() {
                 return;
             }
             // A poisoned lock means another worker panicked; the panic is propagated.
-            let Some((k, out)) = bands.lock().map_or(None, |mut b| b.next()) else {
+            let Some((k, out)) = next.lock().map_or(None, |mut b| b.next()) else {
                 return;
             };
-            // Every pixel of the band is written (`render_band` covers it with tiles), so the
-            // buffer is only sized, not cleared: clearing it was 33 MB of stores a frame.
-            pixels.resize(out.len() / 3, glam::Vec3A::ZERO);
-            let Some(band_h) = render_band(&integrator, r, k, pixels, scratch, options) else {
+            // Every pixel of the band is written, so the buffer is only sized, not cleared:
+            // clearing it was 33 MB of stores a frame.
+            pixels.resize(out.len() / 3, Vec3A::ZERO);
+            let Some(band_h) = bands.render(k, pixels, scratch, options) else {
                 return;
             };
             rgb8_into(pixels, out, encoding);
