@@ -23,8 +23,10 @@ Also prints POV-Ray's fixed cost per command (an empty 1x1 scene): its front end
 Then the bunny with four lights (benches/scenes/bunny-4lights-1080p.toml) against Mesa's
 llvmpipe drawing the same view through OSMesa (tools/bench/llvmpipe_bunny.py, LP_NUM_THREADS
 = --threads): llvmpipe's draw (clear + draw + glFinish) and draw + readback against illum's
-"rendered in" (visibility and shading, the rasterizer backend and the ray caster), and both
-whole commands. --no-llvmpipe skips it.
+"rendered in" (visibility and shading, the rasterizer backend and the ray caster; a fresh
+process, its first frame), illum's median render in one process (`illum bench --backend B
+--runs 11`: repeated frames, as llvmpipe's are timed after two warm-ups), and both whole
+commands. --no-llvmpipe skips it.
 Exit status: 0, or 1 if any render failed. Image disagreement is reported, not fatal (the known
 differences are described in tools/bench/to_pov.py).
 """
@@ -211,18 +213,28 @@ def llvmpipe(illum, a, tmp):
                 print(f"illum failed: {p.stderr}")
                 return True
             rendered.append(float(re.search(r"rendered in (\d+) ms", p.stderr).group(1)) / 1e3)
-        rows[backend] = (statistics.median(rendered), statistics.median(walls))
+        # In one process, as llvmpipe's frames are timed: `illum bench`'s median render.
+        p = subprocess.run([illum, "bench", scene, "--backend", backend, "--runs", "11",
+                            "--threads", str(a.threads), "--json", "--quiet"],
+                           capture_output=True, text=True)
+        if p.returncode != 0:
+            print(f"illum bench failed: {p.stderr}")
+            return True
+        in_process = json.loads(p.stdout)["scenes"][0]["render_ms"] / 1e3
+        rows[backend] = (statistics.median(rendered), statistics.median(walls), in_process)
     r = compare_images.compare(os.path.join(tmp, "bunny-raster.png"), out, 2, None)
     print(f"\nllvmpipe ({m['renderer']}, {m['version']}, LP_NUM_THREADS={a.threads}): draw "
           f"{m['draw_s'] * 1e3:.1f} ms, draw + readback {m['draw_readback_s'] * 1e3:.1f} ms, whole "
           f"process {m['whole_process_s']:.3f} s (Python start-up and OBJ parsing included); "
           f"images: {r['within_pct']:.3f}% of pixels within 2/255")
     print("\n| bunny, 4 lights, 1920x1080 | illum rendered in (ms) | llvmpipe draw + readback (ms) "
-          "| llvmpipe / illum | illum whole command (s) | llvmpipe whole process (s) |")
-    print("|---|---|---|---|---|---|")
-    for backend, (rend, wall) in rows.items():
-        print(f"| illum --backend {backend} | {rend * 1e3:.1f} | {m['draw_readback_s'] * 1e3:.1f} | "
-              f"{m['draw_readback_s'] / rend:.2f} | {wall:.3f} | {m['whole_process_s']:.3f} |")
+          "| llvmpipe / illum | illum in one process (ms) | llvmpipe / illum in one process "
+          "| illum whole command (s) | llvmpipe whole process (s) |")
+    print("|---|---|---|---|---|---|---|---|")
+    dr = m['draw_readback_s']
+    for backend, (rend, wall, warm) in rows.items():
+        print(f"| illum --backend {backend} | {rend * 1e3:.1f} | {dr * 1e3:.1f} | {dr / rend:.2f} | "
+              f"{warm * 1e3:.1f} | {dr / warm:.2f} | {wall:.3f} | {m['whole_process_s']:.3f} |")
     return False
 
 

@@ -7,6 +7,7 @@
 
 use crate::Failure;
 use illum::film::{write_atomically, Compression};
+use illum::scene::Backend;
 use illum::{RenderOptions, Scene};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -38,6 +39,10 @@ pub struct BenchArgs {
     /// Print JSON (every run's times and the medians) instead of the table.
     #[arg(long)]
     json: bool,
+    /// Visibility for every scene, `raytrace` or `raster`, as `illum render --backend` (default:
+    /// each scene's `render.backend`).
+    #[arg(long, value_enum, value_name = "B")]
+    backend: Option<crate::BackendArg>,
     /// Only write the benchmark data that is not committed (the 1M-triangle mesh of
     /// benches/scenes/mesh-1m.toml, into target/bench-data/) if it is missing, and exit.
     #[arg(long)]
@@ -56,6 +61,7 @@ struct Times {
 /// A scene's results.
 struct Row {
     path: PathBuf,
+    backend: Backend,
     width: u32,
     height: u32,
     /// Camera rays per render: width · height · samples².
@@ -91,7 +97,8 @@ pub fn bench_command(args: &BenchArgs, quiet: bool) -> Result<(), Failure> {
     };
     std::fs::create_dir_all(&dir)
         .map_err(|e| Failure::failed(miette::miette!("{}: cannot create: {e}", dir.display())))?;
-    let result = run_all(&scenes, args.runs, &dir, quiet);
+    let backend = args.backend.map(illum::scene::Backend::from);
+    let result = run_all(&scenes, args.runs, backend, &dir, quiet);
     if temporary {
         let _ = std::fs::remove_dir_all(&dir);
     }
@@ -127,7 +134,13 @@ fn default_scenes() -> Result<Vec<PathBuf>, Failure> {
     Ok(scenes)
 }
 
-fn run_all(scenes: &[PathBuf], runs: u32, dir: &Path, quiet: bool) -> Result<Vec<Row>, Failure> {
+fn run_all(
+    scenes: &[PathBuf],
+    runs: u32,
+    backend: Option<Backend>,
+    dir: &Path,
+    quiet: bool,
+) -> Result<Vec<Row>, Failure> {
     let mut rows = Vec::with_capacity(scenes.len());
     for (k, path) in scenes.iter().enumerate() {
         if !quiet {
@@ -145,11 +158,12 @@ fn run_all(scenes: &[PathBuf], runs: u32, dir: &Path, quiet: bool) -> Result<Vec
         let output = dir.join(format!("{k:02}-{stem}.png"));
         let mut row = None;
         for _ in 0..runs {
-            let (times, scene) = run_once(path, &output)?;
+            let (times, scene) = run_once(path, backend, &output)?;
             let row = row.get_or_insert_with(|| {
                 let s = u64::from(scene.image.samples);
                 Row {
                     path: path.clone(),
+                    backend: scene.backend,
                     width: scene.image.width,
                     height: scene.image.height,
                     rays: u64::from(scene.image.width) * u64::from(scene.image.height) * s * s,
@@ -165,10 +179,17 @@ fn run_all(scenes: &[PathBuf], runs: u32, dir: &Path, quiet: bool) -> Result<Vec
     Ok(rows)
 }
 
-/// One render of `path` to `output`, as `illum render` does it.
-fn run_once(path: &Path, output: &Path) -> Result<(Times, Scene), Failure> {
+/// One render of `path` to `output` (with `backend`, if given), as `illum render` does it.
+fn run_once(
+    path: &Path,
+    backend: Option<Backend>,
+    output: &Path,
+) -> Result<(Times, Scene), Failure> {
     let start = Instant::now();
-    let scene = Scene::load(path).map_err(Failure::bad_input)?;
+    let mut scene = Scene::load(path).map_err(Failure::bad_input)?;
+    if let Some(b) = backend {
+        scene.backend = b;
+    }
     let loaded = Instant::now();
     let (bytes, rendered) =
         crate::render_png_timed(&scene, &RenderOptions::default(), Compression::Fast)
@@ -270,6 +291,10 @@ fn json(rows: &[Row], threads: usize, runs: u32) -> String {
             };
             serde_json::json!({
                 "scene": row.path.display().to_string(),
+                "backend": match row.backend {
+                    Backend::Raytrace => "raytrace",
+                    Backend::Raster => "raster",
+                },
                 "width": row.width,
                 "height": row.height,
                 "camera_rays": row.rays,

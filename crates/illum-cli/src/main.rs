@@ -159,9 +159,18 @@ fn parse_view(s: &str) -> Result<View, String> {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
-enum BackendArg {
+pub(crate) enum BackendArg {
     Raytrace,
     Raster,
+}
+
+impl From<BackendArg> for illum::scene::Backend {
+    fn from(b: BackendArg) -> Self {
+        match b {
+            BackendArg::Raytrace => illum::scene::Backend::Raytrace,
+            BackendArg::Raster => illum::scene::Backend::Raster,
+        }
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -443,10 +452,7 @@ fn apply_size_and_model(
 fn apply_options(args: &RenderArgs, scene: &mut Scene) -> Result<(), Failure> {
     apply_size_and_model(scene, args.width, args.height, args.model)?;
     if let Some(b) = args.backend {
-        scene.backend = match b {
-            BackendArg::Raytrace => illum::scene::Backend::Raytrace,
-            BackendArg::Raster => illum::scene::Backend::Raster,
-        };
+        scene.backend = b.into();
     }
     Ok(())
 }

@@ -117,6 +117,7 @@ fn json_with_every_run_and_the_pngs_in_the_output_dir() {
     assert_eq!(scenes.len(), 1);
     let s = &scenes[0];
     assert_eq!(s["scene"], "benches/scenes/b.toml");
+    assert_eq!(s["backend"], "raytrace");
     assert_eq!(
         (s["width"].as_u64(), s["height"].as_u64()),
         (Some(64), Some(32))
@@ -138,6 +139,46 @@ fn json_with_every_run_and_the_pngs_in_the_output_dir() {
     );
     assert!(o.status.success());
     assert_eq!(std::fs::read(d.join("r.png")).unwrap(), png);
+}
+
+#[test]
+fn backend_raster_renders_what_illum_render_backend_raster_writes() {
+    let d = repo_like("backend");
+    let o = illum(
+        &d,
+        &[
+            "bench",
+            "benches/scenes/b.toml",
+            "--backend",
+            "raster",
+            "--runs",
+            "1",
+            "--json",
+            "--output-dir",
+            "out",
+            "--quiet",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["scenes"][0]["backend"], "raster");
+    let png = std::fs::read(d.join("out/00-b.png")).unwrap();
+    let render = |backend: &str, out: &str| {
+        let args = [
+            "render",
+            "benches/scenes/b.toml",
+            "--backend",
+            backend,
+            "-o",
+            out,
+        ];
+        let o = illum(&d, &[&args[..], &["--quiet"]].concat());
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read(d.join(out)).unwrap()
+    };
+    assert_eq!(render("raster", "r.png"), png);
+    // The backend did change what was drawn (the rasterizer's spheres are tessellated).
+    assert_ne!(render("raytrace", "t.png"), png);
 }
 
 #[test]
