@@ -15,8 +15,8 @@
 //! 4. **Cull** (`render.cull = "back"`) on the sign of the screen-space area, as OpenGL does.
 //! 5. **Bin** into tiles of [`TILE`] × [`TILE`] pixels.
 //!
-//! Then each tile, in parallel and on its own (one writer per pixel, so the same bytes for any
-//! thread count): step three integer edge functions across each triangle's bounding box, keep
+//! Then each band of tiles (a row of them), in parallel, tile by tile and each on its own (one
+//! writer per pixel, so the same bytes for any thread count): step three integer edge functions across each triangle's bounding box, keep
 //! the samples the **top-left rule** gives it (an edge's samples belong to exactly one of the
 //! two triangles sharing it), and depth-test the survivors against an `f32` depth buffer of
 //! `1/z` (perspective; `−z` orthographic), which is linear in screen space. Only the winning
