@@ -2,8 +2,10 @@
 //! the library calls `illum render` makes (load and validate the scene, `render_png` with the
 //! default fast compression, atomic write), and print the median time of each stage. The PNG is
 //! compressed while the render goes on, so "render" ends when the last row is done and
-//! "encode+write" is what is left of the encoding, and the write. Also the benchmark data that is too big to commit: the 1,000,000-triangle mesh of
-//! `benches/scenes/mesh-1m.toml`, generated when missing ([`ensure_bench_data`]).
+//! "encode+write" is what is left of the encoding, and the write. `--backend` renders every
+//! scene with the one backend named. Also the benchmark data that is too big to commit: the
+//! 1,000,000-triangle mesh of `benches/scenes/mesh-1m.toml`, generated when missing
+//! ([`ensure_bench_data`]).
 
 use crate::Failure;
 use illum::film::{write_atomically, Compression};

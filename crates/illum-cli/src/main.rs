@@ -475,7 +475,7 @@ fn obj_scene_from_text(path: &Path, text: &str) -> Result<Scene, Failure> {
     Scene::from_toml(&format!("(scene for {})", path.display()), text).map_err(Failure::bad_input)
 }
 
-/// The text of [`obj_scene`] framed as `obj` says, its model path absolute (and the dump, as
+/// The text of [`illum::scene::obj_scene_toml`] framed as `obj` says, its model path absolute (and the dump, as
 /// there). Unless `quiet`, a guess of an up axis other than y is noted on
 /// stderr, with how to choose another.
 fn obj_scene_text(

@@ -1,7 +1,7 @@
 //! An OBJ or MTL error as a scene file's is shown: `file:line:col: message`, then the
 //! offending line with a pointer at the token.
 //!
-//! [`illum::MeshError`] knows the file, line and column but not the text, and a model may be
+//! [`illum::mesh::MeshError`] knows the file, line and column but not the text, and a model may be
 //! gigabytes, so only the lines around the error are read back (each cut at
 //! [`MAX_LINE_BYTES`]), and they are shown under their own line numbers.
 

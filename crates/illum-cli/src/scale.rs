@@ -16,7 +16,8 @@ use std::time::Instant;
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct SetArgs {
     /// Override a scene key by its dotted path, with the same checks as the file
-    /// (repeatable): material.white.n=27, light.0.position=[1,2,3], shading.model=blinn-phong.
+    /// (repeatable): `material.white.n=27`, `light.0.position=[1,2,3]`,
+    /// `shading.model=blinn-phong`.
     /// VALUE is a TOML value; a bare word is a string.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,

@@ -16,10 +16,11 @@
 //! 5. **Bin** into tiles of [`TILE`] × [`TILE`] pixels.
 //!
 //! Then each band of tiles (a row of them), in parallel, tile by tile and each on its own (one
-//! writer per pixel, so the same bytes for any thread count): step three integer edge functions across each triangle's bounding box, keep
-//! the samples the **top-left rule** gives it (an edge's samples belong to exactly one of the
-//! two triangles sharing it), and depth-test the survivors against an `f32` depth buffer of
-//! `1/z` (perspective; `−z` orthographic), which is linear in screen space. Only the winning
+//! writer per pixel, so the same bytes for any thread count): step three integer edge
+//! functions across each triangle's bounding box, keep the samples the **top-left rule** gives
+//! it (an edge's samples belong to exactly one of the two triangles sharing it), and
+//! depth-test the survivors against an `f32` depth buffer of `1/z` (perspective; `−z`
+//! orthographic), which is linear in screen space. Only the winning
 //! triangle of each sample is interpolated: perspective-correct barycentrics
 //! (`λ_i (1/w_i) / Σ λ_j (1/w_j)`), the ray parameter from the interpolated depth, and a
 //! [`Hit`] handed to the integrator with the sample's camera ray.
@@ -654,7 +655,7 @@ impl<'a> Rasterizer<'a> {
         out
     }
 
-    /// Render the image: each band of tiles by [`Rasterizer::render_band`], in parallel, into
+    /// Render the image: each band of tiles by `Rasterizer::render_band`, in parallel, into
     /// the film.
     ///
     /// # Errors

@@ -400,7 +400,7 @@ pub(crate) fn is_bare_key_char(c: char) -> bool {
 }
 
 /// `name` as one segment of a `--set` key path: bare when it can be, else in the quotes
-/// [`parse_path`] reads back (`"…"`, or `'…'` for a name holding `"`).
+/// a `--set` key path is read back with (`"…"`, or `'…'` for a name holding `"`).
 ///
 /// ```
 /// use illum::scene::key_segment;

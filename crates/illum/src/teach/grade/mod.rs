@@ -3,9 +3,9 @@
 //! The grader renders the scene, compares the student's image with it, and when they differ
 //! ranks explanations (docs/grading.md):
 //!
-//! 1. every mistake of the [catalogue](catalogue), rendered as a [`Variant`] of the scene by
+//! 1. every mistake of the [catalogue], rendered as a [`Variant`] of the scene by
 //!    the render's own pixel path — the shading mistakes through [`Mistaken`], an
-//!    implementation of the integrator's [`Shading`](crate::integrator::Shading) parameter,
+//!    implementation of the integrator's [`Shading`] parameter,
 //!    the others through the variant's scene, rays and bytes — and scored by the share of the
 //!    student's pixels it reproduces; the best ones also in pairs;
 //! 2. a least-squares fit of the student's image, in linear light, to the per-term passes;
