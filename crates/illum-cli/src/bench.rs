@@ -99,7 +99,7 @@ pub fn bench_command(args: &BenchArgs, quiet: bool) -> Result<(), Failure> {
     };
     std::fs::create_dir_all(&dir)
         .map_err(|e| Failure::failed(miette::miette!("{}: cannot create: {e}", dir.display())))?;
-    let backend = args.backend.map(illum::scene::Backend::from);
+    let backend = args.backend.map(Backend::from);
     let result = run_all(&scenes, args.runs, backend, &dir, quiet);
     if temporary {
         let _ = std::fs::remove_dir_all(&dir);
@@ -293,10 +293,7 @@ fn json(rows: &[Row], threads: usize, runs: u32) -> String {
             };
             serde_json::json!({
                 "scene": row.path.display().to_string(),
-                "backend": match row.backend {
-                    Backend::Raytrace => "raytrace",
-                    Backend::Raster => "raster",
-                },
+                "backend": row.backend.keyword(),
                 "width": row.width,
                 "height": row.height,
                 "camera_rays": row.rays,

@@ -103,15 +103,14 @@ fn with_options(
         s.image.samples = n as u32;
     }
     if let Some(b) = backend {
-        s.backend = match b {
-            "raytrace" => Backend::Raytrace,
-            "raster" => Backend::Raster,
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "backend = {other:?}: expected \"raytrace\" or \"raster\""
-                )))
-            }
-        };
+        s.backend = Backend::ALL
+            .into_iter()
+            .find(|k| k.keyword() == b)
+            .ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "backend = {b:?}: expected \"raytrace\" or \"raster\""
+                ))
+            })?;
     }
     Ok(s)
 }

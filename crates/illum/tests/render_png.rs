@@ -1,5 +1,9 @@
 //! `render_png` (bands converted and compressed as they finish, in both backends) writes the
-//! bytes of the film path: `encode_png(&render(scene), encoding, compression)`.
+//! bytes of the film path: `encode_png(&render(scene), encoding, compression)`. Both paths
+//! render the same bands, so this holds the streaming — band order, 8-bit conversion, the
+//! in-order deflate, progress and cancellation — to the film's encoder; the pixels are held to
+//! an independent path by `tests/raster.rs` (the rasterizer against the ray caster) and
+//! `tests/fast_path.rs` (the ray caster against the scalar reference).
 
 use illum::film::{encode_png, Compression};
 use illum::render::RenderPngError;

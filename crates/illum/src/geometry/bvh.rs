@@ -1,8 +1,7 @@
 //! A bounding volume hierarchy: binned SAH build, flattened depth-first nodes, ordered traversal.
 
-use super::wide::{Wide, F16};
+use super::wide::{each_lane, Wide, F16};
 use super::{Aabb, Ray};
-use crate::geometry::wide::each_lane;
 use glam::{Vec3A, Vec4};
 use rayon::prelude::*;
 use std::mem::MaybeUninit;

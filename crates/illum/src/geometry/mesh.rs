@@ -2,9 +2,8 @@
 
 use super::bvh::{PacketRays, PACKET_LANES};
 use super::triangle::ShearWide;
-use super::wide::{self, Wide, WithWide, F16};
+use super::wide::{self, each_lane, Wide, WithWide, F16};
 use super::{Aabb, Bvh, Ray, RayShear};
-use crate::geometry::wide::each_lane;
 use crate::texture::SurfaceUv;
 use glam::{Mat3A, Vec2, Vec3A, Vec4};
 use rayon::prelude::*;

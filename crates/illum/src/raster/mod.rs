@@ -38,12 +38,13 @@ use crate::control::{Cancelled, RenderOptions};
 use crate::film::Film;
 use crate::geometry::{Shape, ShapeHit};
 use crate::integrator::{mean, Integrator, Scratch};
+use crate::render::bands::{self, RasterBands};
 use crate::scene::{Cull, Scene};
 use crate::visibility::Hit;
 use clip::{ClipVertex, Clipper, Polygon};
 use glam::{DVec3, Vec3A};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Tile side in pixels: the unit of parallel work.
 pub const TILE: u32 = 64;
@@ -656,33 +657,18 @@ impl<'a> Rasterizer<'a> {
     }
 
     /// Render the image: each band of tiles by `Rasterizer::render_band`, in parallel, into
-    /// the film.
+    /// the film (`render::bands::film`).
     ///
     /// # Errors
     /// [`Cancelled`] if the cancel flag was set before the last tile finished.
     pub fn render(&self, options: &RenderOptions) -> Result<Film, Cancelled> {
         let integrator = Integrator::cancellable(self.scene, options.cancel);
+        let bands = RasterBands {
+            raster: self,
+            integrator: &integrator,
+        };
         let (w, h) = (self.scene.image.width, self.scene.image.height);
-        let mut film = Film::new(w, h);
-        let done = AtomicU32::new(0);
-        film.pixels
-            .par_chunks_mut(w.max(1) as usize * TILE as usize)
-            .enumerate()
-            .for_each_init(TileScratch::default, |scratch, (band, rows)| {
-                let Some(band_h) = self.render_band(&integrator, band, rows, scratch, options)
-                else {
-                    return;
-                };
-                let n = done.fetch_add(band_h, Ordering::Relaxed) + band_h;
-                if let Some(p) = options.progress {
-                    p(n);
-                }
-            });
-        if options.cancelled() {
-            return Err(Cancelled);
-        }
-        debug_assert_eq!(film.pixels.len(), (w * h) as usize);
-        Ok(film)
+        bands::film(&bands, w, h, options)
     }
 
     /// Render band `band`, the image's rows `TILE · band` on (`rows` holds them, whole rows):

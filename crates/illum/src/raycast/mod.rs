@@ -13,11 +13,10 @@ use crate::film::Film;
 use crate::film::Region;
 use crate::geometry::Ray;
 use crate::integrator::{mean, Integrator, Scratch};
+use crate::render::bands::{self, RayBands};
 use crate::scene::Scene;
 use crate::visibility::{Candidate, Hit};
 use glam::Vec3A;
-use rayon::prelude::*;
-use std::sync::atomic::{AtomicU32, Ordering};
 
 /// The side of the ray caster's tiles: 256 samples shaded together, small enough that a
 /// tile's hits and rays stay in the first-level cache, large enough for neighbouring shadow
@@ -42,26 +41,11 @@ pub(crate) fn trace_rect(
     options: &RenderOptions,
 ) -> Result<Film, Cancelled> {
     let integrator = Integrator::cancellable(scene, options.cancel);
-    let w = r.width();
-    let mut film = Film::new(w, r.height());
-    let done = AtomicU32::new(0);
-    let tile = RAY_TILE as usize;
-    film.pixels
-        .par_chunks_mut(w as usize * tile)
-        .enumerate()
-        .for_each_init(BandScratch::default, |scratch, (band, rows)| {
-            let Some(band_h) = render_band(&integrator, r, band, rows, scratch, options) else {
-                return;
-            };
-            let n = done.fetch_add(band_h, Ordering::Relaxed) + band_h;
-            if let Some(p) = options.progress {
-                p(n);
-            }
-        });
-    if options.cancelled() {
-        return Err(Cancelled);
-    }
-    Ok(film)
+    let bands = RayBands {
+        integrator: &integrator,
+        region: r,
+    };
+    bands::film(&bands, r.width(), r.height(), options)
 }
 
 /// A thread's buffers for [`render_band`].

@@ -7,6 +7,7 @@
 //! every sample hits so that a change of materials or lights is re-shaded without searching
 //! for the hits again.
 
+pub(crate) mod bands;
 mod png;
 mod region;
 mod reshade;

@@ -1,11 +1,11 @@
 //! Rendering straight to a PNG: bands of rows converted to bytes as they finish and, at the
 //! fast level, compressed while the next bands render.
 
+use super::bands::{Bands, RasterBands, RayBands};
 use super::{render_with, Cancelled, RenderOptions};
 use crate::film::{encode_png, encode_rgb8, rgb8_into, Compression, FastRows, PngError};
 use crate::integrator::Integrator;
-use crate::raster::{raster_scene, Rasterizer, TileScratch, TILE};
-use crate::raycast::{render_band, BandScratch, RAY_TILE};
+use crate::raster::{raster_scene, Rasterizer};
 use crate::render::Region;
 use crate::scene::{Backend, Scene};
 use glam::Vec3A;
@@ -84,64 +84,6 @@ pub fn render_png(
             };
             encode_bands(&bands, scene, options, compression)
         }
-    }
-}
-
-/// A backend rendering the whole image in bands of whole rows, top to bottom.
-trait Bands: Sync {
-    /// A worker thread's buffers, kept across its bands.
-    type Scratch: Default + Send;
-    /// Rows in a band (the last band may have fewer).
-    const ROWS: u32;
-    /// Render band `k` (the image's rows `ROWS · k` on) into `pixels`, that many whole rows,
-    /// every pixel written. Returns the number of rows, or `None` if the render was cancelled.
-    fn render(
-        &self,
-        k: usize,
-        pixels: &mut [Vec3A],
-        scratch: &mut Self::Scratch,
-        options: &RenderOptions,
-    ) -> Option<u32>;
-}
-
-/// The ray caster's bands: [`render_band`].
-struct RayBands<'a> {
-    integrator: &'a Integrator<'a>,
-    region: Region,
-}
-
-impl Bands for RayBands<'_> {
-    type Scratch = BandScratch;
-    const ROWS: u32 = RAY_TILE;
-    fn render(
-        &self,
-        k: usize,
-        pixels: &mut [Vec3A],
-        scratch: &mut BandScratch,
-        options: &RenderOptions,
-    ) -> Option<u32> {
-        render_band(self.integrator, self.region, k, pixels, scratch, options)
-    }
-}
-
-/// The rasterizer's bands: [`Rasterizer::render_band`].
-struct RasterBands<'a> {
-    raster: &'a Rasterizer<'a>,
-    integrator: &'a Integrator<'a>,
-}
-
-impl Bands for RasterBands<'_> {
-    type Scratch = TileScratch;
-    const ROWS: u32 = TILE;
-    fn render(
-        &self,
-        k: usize,
-        pixels: &mut [Vec3A],
-        scratch: &mut TileScratch,
-        options: &RenderOptions,
-    ) -> Option<u32> {
-        self.raster
-            .render_band(self.integrator, k, pixels, scratch, options)
     }
 }
 

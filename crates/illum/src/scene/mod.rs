@@ -66,6 +66,25 @@ pub enum Backend {
     Raster,
 }
 
+impl Backend {
+    /// Every backend, in the order the scene format lists them.
+    pub const ALL: [Backend; 2] = [Backend::Raytrace, Backend::Raster];
+
+    /// Its name as `render.backend` (and `--backend`) spells it.
+    ///
+    /// ```
+    /// use illum::scene::Backend;
+    /// assert_eq!(Backend::ALL.map(Backend::keyword), ["raytrace", "raster"]);
+    /// ```
+    #[must_use]
+    pub const fn keyword(self) -> &'static str {
+        match self {
+            Backend::Raytrace => "raytrace",
+            Backend::Raster => "raster",
+        }
+    }
+}
+
 /// Which triangles the rasterizer drops before drawing (`render.cull`). The ray caster draws
 /// every face whatever this says.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]

@@ -187,11 +187,7 @@ pub(super) fn validate(
     let camera = camera(&cx, &raw)?;
     let backend = match &raw.render {
         Some(r) => match &r.get_ref().backend {
-            Some(b) => cx.choice(
-                b,
-                "render.backend",
-                &[("raytrace", Backend::Raytrace), ("raster", Backend::Raster)],
-            )?,
+            Some(b) => cx.choice(b, "render.backend", &Backend::ALL.map(|b| (b.keyword(), b)))?,
             None => Backend::Raytrace,
         },
         None => Backend::Raytrace,

@@ -3,7 +3,7 @@
 //! same `f32`. One canonical text per set of settings: what a region's sidecar hashes, so parts
 //! rendered with different settings never merge.
 
-use super::{Atmosphere, Backend, Cull, DepthDistance, Encoding, Interpolation, Scene, ViewerMode};
+use super::{Atmosphere, Cull, DepthDistance, Encoding, Interpolation, Scene, ViewerMode};
 use crate::camera::Projection;
 use glam::Vec3A;
 use illum_shading::{Attenuation, FogMode, LightKind, SpecularWeight};
@@ -76,10 +76,7 @@ impl Scene {
         let _ = write!(
             t,
             "\n[render]\nbackend = {}\ncull = {}\n",
-            string(match self.backend {
-                Backend::Raytrace => "raytrace",
-                Backend::Raster => "raster",
-            }),
+            string(self.backend.keyword()),
             string(match self.cull {
                 Cull::None => "none",
                 Cull::Back => "back",

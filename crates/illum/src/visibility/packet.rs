@@ -10,8 +10,7 @@
 //! only saves the per-ray overhead and shares each object's loads among its rays.
 
 use super::{Crossing, Hit, Tracer, TRANSMITTANCE_SURFACES};
-use crate::geometry::wide::each_lane;
-use crate::geometry::wide::{self, sqrt4, Wide, WithWide, F16};
+use crate::geometry::wide::{self, each_lane, sqrt4, Wide, WithWide, F16};
 use crate::geometry::{PacketRays, Plane, Ray, Shape, ShapeHit, Sphere};
 use glam::{BVec4A, Vec3A, Vec4};
 
@@ -678,8 +677,7 @@ pub(super) fn scene_walk<W: Wide>(w: SceneWalk) {
                         }
                     }
                     shape @ Shape::Plane(_) => {
-                        let bits = mask;
-                        for k in each_lane(bits) {
+                        for k in each_lane(mask) {
                             let far = &mut reach.0[k];
                             if let Some(h) = shape.intersect(&rays[k], t_min, *far) {
                                 *far = h.t;
