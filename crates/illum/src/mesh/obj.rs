@@ -400,7 +400,8 @@ impl<'l> Parser<'l> {
     /// spans and messages, into what [`Parser::statement`] makes of them. `None` for any line
     /// this does not take exactly as it stands: another keyword, another count of numbers, a
     /// number that does not parse or is not finite, an index with a sign or of more than nine
-    /// digits or not among the vertices defined so far, a face past the triangle limit. The
+    /// digits or not among the vertices defined so far (in a part read on its own: past them
+    /// is deferred, as the general path defers it), a face past the triangle limit. The
     /// general path then reads that line, and reports what is wrong with it.
     fn plain(&mut self, line: &str) -> Option<()> {
         let mut fields = line[2..].split([' ', '\t']).filter(|f| !f.is_empty());
@@ -421,6 +422,9 @@ impl<'l> Parser<'l> {
             }
             b'f' => {
                 let defined = self.positions.len() as u64;
+                // How many vertices earlier parts must define (read in parts, as
+                // [`Parser::index`] defers an index past this part's own vertices).
+                let mut need = 0;
                 let mut v = [0u32; 3];
                 for corner in &mut v {
                     let digits = fields.next()?.as_bytes();
@@ -435,13 +439,17 @@ impl<'l> Parser<'l> {
                         }
                         index = index * 10 + u64::from(digit);
                     }
-                    if index == 0 || index > defined {
+                    if index == 0 || (index > defined && self.deferred.is_none()) {
                         return None;
                     }
+                    need = need.max(index.saturating_sub(defined));
                     *corner = (index - 1) as u32;
                 }
                 if fields.next().is_some() || self.triangles.len() >= self.limits.max_triangles {
                     return None;
+                }
+                if let Some(d) = &mut self.deferred {
+                    d.need[0] = d.need[0].max(need as usize);
                 }
                 self.triangles.push(ObjTriangle {
                     v,
