@@ -278,6 +278,44 @@ struct UsemtlName {
     first_use: String,
 }
 
+/// The fields of a plain line (see [`Source::plain`]) after its keyword: the runs of bytes
+/// between spaces and tabs, as `split([' ', '\t'])` without the empty ones gives them, found
+/// by a byte loop (the pattern split was a third of the fast path's time).
+struct PlainFields<'a> {
+    line: &'a str,
+    /// Where the search for the next field starts.
+    at: usize,
+}
+
+impl<'a> PlainFields<'a> {
+    /// The next field's bytes, if there is one.
+    #[inline]
+    fn next_bytes(&mut self) -> Option<&'a [u8]> {
+        let b = self.line.as_bytes();
+        let blank = |c: u8| c == b' ' || c == b'\t';
+        let start = self.at + b.get(self.at..)?.iter().position(|&c| !blank(c))?;
+        let len = b[start..]
+            .iter()
+            .position(|&c| blank(c))
+            .unwrap_or(b.len() - start);
+        self.at = start + len;
+        Some(&b[start..start + len])
+    }
+}
+
+impl<'a> Iterator for PlainFields<'a> {
+    type Item = &'a str;
+
+    /// The next field as text (a plain line is ASCII, so every field boundary is a character
+    /// boundary).
+    #[inline]
+    fn next(&mut self) -> Option<&'a str> {
+        let field = self.next_bytes()?;
+        let end = self.at;
+        Some(&self.line[end - field.len()..end])
+    }
+}
+
 struct Parser<'l> {
     limits: &'l Limits,
     positions: Vec<Vec3A>,
@@ -404,7 +442,7 @@ impl<'l> Parser<'l> {
     /// is deferred, as the general path defers it), a face past the triangle limit. The
     /// general path then reads that line, and reports what is wrong with it.
     fn plain(&mut self, line: &str) -> Option<()> {
-        let mut fields = line[2..].split([' ', '\t']).filter(|f| !f.is_empty());
+        let mut fields = PlainFields { line, at: 2 };
         match line.as_bytes()[0] {
             b'v' => {
                 let mut xyz = [0.0f32; 3];
@@ -427,7 +465,7 @@ impl<'l> Parser<'l> {
                 let mut need = 0;
                 let mut v = [0u32; 3];
                 for corner in &mut v {
-                    let digits = fields.next()?.as_bytes();
+                    let digits = fields.next_bytes()?;
                     if digits.len() > 9 {
                         return None;
                     }
