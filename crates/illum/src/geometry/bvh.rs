@@ -882,12 +882,28 @@ fn bin(refs: &[Ref], lo: Vec3A, scale: [f32; 3]) -> Bins {
             bins.count[axis][bin] += 1;
         }
     };
+    // A chunk's primitives alternate between two sets of bins, merged at the end: neighbours
+    // in a mesh tend to fall in the same bin, and each one's update waited for the last one's
+    // store. (The same unions grouped otherwise, as the parallel chunks are.) Small nodes keep
+    // one set: the second's clearing and merging would cost more than it saves.
     let chunk = |refs: &[Ref]| {
         let mut bins = Bins::EMPTY;
-        for r in refs {
+        if refs.len() < 64 {
+            for r in refs {
+                add(&mut bins, r);
+            }
+            return bins;
+        }
+        let mut odd = Bins::EMPTY;
+        let mut pairs = refs.chunks_exact(2);
+        for p in &mut pairs {
+            add(&mut bins, &p[0]);
+            add(&mut odd, &p[1]);
+        }
+        for r in pairs.remainder() {
             add(&mut bins, r);
         }
-        bins
+        bins.merge(odd)
     };
     if refs.len() < PARALLEL_PASS {
         return chunk(refs);
