@@ -841,7 +841,18 @@ impl Build<'_> {
         let (l, r) = refs.split_at_mut(mid);
         let right = if parallel {
             let subtree = |refs: &mut [Ref], first: usize, e: Extent| {
-                let mut v = Nodes::default();
+                // A subtree built on one thread makes at most 2m − 1 nodes over m primitives
+                // (a leaf holds at least one), all in this list: room for them at once, so the
+                // list is not copied as it grows. A larger one keeps only its root here.
+                let room = if refs.len() < PARALLEL_BUILD {
+                    2 * refs.len() - 1
+                } else {
+                    1
+                };
+                let mut v = Nodes {
+                    lists: vec![Vec::with_capacity(room)],
+                    len: 0,
+                };
                 self.node(refs, first, depth + 1, e, &mut v);
                 v
             };
