@@ -404,17 +404,34 @@ impl Bvh {
         let mut nodes = Nodes::default();
         let extent = Extent::of(&refs);
         b.node(&mut refs, 0, 0, extent, &mut nodes);
-        let mut packed = Vec::with_capacity(nodes.len);
-        for n in nodes.lists.iter().flatten() {
-            let mut n = *n;
-            if n.count == 0 {
-                n.offset += packed.len() as u32;
-            }
-            packed.push(Packed::new(&n));
+        // The lists packed in parallel, each into its own stretch of the one array, written
+        // once (not first filled with placeholders on one thread: 20 MB for mesh-1m).
+        let mut packed: Vec<Packed> = Vec::with_capacity(nodes.len);
+        let mut stretches = Vec::with_capacity(nodes.lists.len());
+        let (mut rest, mut start) = (&mut packed.spare_capacity_mut()[..nodes.len], 0);
+        for list in &nodes.lists {
+            let (stretch, after) = rest.split_at_mut(list.len());
+            stretches.push((list, stretch, start));
+            (rest, start) = (after, start + list.len());
         }
+        assert_eq!(start, nodes.len, "the lists hold the nodes counted");
+        stretches
+            .into_par_iter()
+            .for_each(|(list, stretch, start)| {
+                for (k, (n, p)) in list.iter().zip(stretch).enumerate() {
+                    let mut n = *n;
+                    if n.count == 0 {
+                        n.offset += (start + k) as u32;
+                    }
+                    p.write(Packed::new(&n));
+                }
+            });
+        // SAFETY: the stretches are the lists laid end to end, `nodes.len` elements in all (as
+        // asserted), and every element of each was written.
+        unsafe { packed.set_len(nodes.len) };
         Bvh {
             nodes: packed,
-            order: refs.iter().map(Ref::index).collect(),
+            order: refs.par_iter().map(Ref::index).collect(),
         }
     }
 
