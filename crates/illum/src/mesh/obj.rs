@@ -272,6 +272,14 @@ struct Deferred {
     at: (usize, usize),
 }
 
+impl Deferred {
+    /// Note that 1-based `index` of element kind `kind` was used in a part that defines `count`
+    /// of that kind itself: an index past them needs `index − count` from the parts before.
+    fn needs(&mut self, kind: usize, index: usize, count: usize) {
+        self.need[kind] = self.need[kind].max(index.saturating_sub(count));
+    }
+}
+
 /// A `usemtl` name, and the line of its first use (for the warning if no library defines it).
 struct UsemtlName {
     name: String,
@@ -287,32 +295,21 @@ struct PlainFields<'a> {
     at: usize,
 }
 
-impl<'a> PlainFields<'a> {
-    /// The next field's bytes, if there is one.
-    #[inline]
-    fn next_bytes(&mut self) -> Option<&'a [u8]> {
-        let b = self.line.as_bytes();
-        let blank = |c: u8| c == b' ' || c == b'\t';
-        let start = self.at + b.get(self.at..)?.iter().position(|&c| !blank(c))?;
-        let len = b[start..]
-            .iter()
-            .position(|&c| blank(c))
-            .unwrap_or(b.len() - start);
-        self.at = start + len;
-        Some(&b[start..start + len])
-    }
-}
-
 impl<'a> Iterator for PlainFields<'a> {
     type Item = &'a str;
 
-    /// The next field as text (a plain line is ASCII, so every field boundary is a character
-    /// boundary).
     #[inline]
     fn next(&mut self) -> Option<&'a str> {
-        let field = self.next_bytes()?;
-        let end = self.at;
-        Some(&self.line[end - field.len()..end])
+        let b = self.line.as_bytes();
+        let blank = |c: u8| c == b' ' || c == b'\t';
+        let start = self.at + b.get(self.at..)?.iter().position(|&c| !blank(c))?;
+        let end = b[start..]
+            .iter()
+            .position(|&c| blank(c))
+            .map_or(b.len(), |len| start + len);
+        self.at = end;
+        // A plain line is ASCII, so every field boundary is a character boundary.
+        Some(&self.line[start..end])
     }
 }
 
@@ -420,7 +417,7 @@ impl<'l> Parser<'l> {
         if let Some(d) = &mut self.deferred {
             match value {
                 Some(v) if v > count as i64 && v <= i64::from(u32::MAX) => {
-                    d.need[k] = d.need[k].max(v as usize - count);
+                    d.needs(k, v as usize, count);
                     return Ok((v - 1) as u32);
                 }
                 // A negative index counts back over earlier parts: the file is read whole.
@@ -460,12 +457,9 @@ impl<'l> Parser<'l> {
             }
             b'f' => {
                 let defined = self.positions.len() as u64;
-                // How many vertices earlier parts must define (read in parts, as
-                // [`Parser::index`] defers an index past this part's own vertices).
-                let mut need = 0;
                 let mut v = [0u32; 3];
                 for corner in &mut v {
-                    let digits = fields.next_bytes()?;
+                    let digits = fields.next()?.as_bytes();
                     if digits.len() > 9 {
                         return None;
                     }
@@ -480,14 +474,17 @@ impl<'l> Parser<'l> {
                     if index == 0 || (index > defined && self.deferred.is_none()) {
                         return None;
                     }
-                    need = need.max(index.saturating_sub(defined));
                     *corner = (index - 1) as u32;
                 }
                 if fields.next().is_some() || self.triangles.len() >= self.limits.max_triangles {
                     return None;
                 }
+                // Read in parts, an index past this part's own vertices is deferred as
+                // `Parser::index` defers it (once the whole line is taken).
                 if let Some(d) = &mut self.deferred {
-                    d.need[0] = d.need[0].max(need as usize);
+                    for &c in &v {
+                        d.needs(0, c as usize + 1, defined as usize);
+                    }
                 }
                 self.triangles.push(ObjTriangle {
                     v,
