@@ -317,6 +317,8 @@ struct Build<'a> {
     /// Set to stop: the rest of the tree is then leaves of [`MAX_LEAF`] (a valid tree that
     /// misses primitives, for a render that is being abandoned anyway).
     cancel: Option<&'a AtomicBool>,
+    /// No primitive's box has a NaN coordinate.
+    nan_free: bool,
 }
 
 /// Subtrees over at least this many primitives look at the cancel flag first.
@@ -400,7 +402,12 @@ impl Bvh {
             .into_par_iter()
             .map(|i| Ref::new(bounds(i), i as u32))
             .collect();
-        let b = Build { cancel };
+        // Whether a box holds a NaN: then every bin boundary is weighed (see `best_split`).
+        let nan_free = !refs.par_iter().any(|r| {
+            let b = r.b();
+            b.min.is_nan_mask().any() || b.max.is_nan_mask().any()
+        });
+        let b = Build { cancel, nan_free };
         let mut nodes = Nodes::default();
         let extent = Extent::of(&refs);
         b.node(&mut refs, 0, 0, extent, &mut nodes);
@@ -806,7 +813,7 @@ impl Build<'_> {
         let split = if depth >= MAX_BUILD_DEPTH {
             None
         } else {
-            best_split(refs, &extent)
+            best_split(refs, &extent, self.nan_free)
         };
         let Some(split) = split else {
             if fits_leaf && (refs.len() <= 4 * MAX_LEAF || depth >= MAX_BUILD_DEPTH) {
@@ -960,7 +967,13 @@ fn truncate(t: Vec3A) -> [i32; 4] {
 }
 
 /// The axis and bin boundary with the lowest SAH cost, if it beats a leaf.
-fn best_split(refs: &[Ref], extent: &Extent) -> Option<Split> {
+///
+/// With `skip_empty` (every primitive's box free of NaN) only the boundaries just above an
+/// occupied bin are weighed: one above an empty bin splits the primitives as the boundary below
+/// it does, into boxes of the same bits (a union with an empty bin changes no bit of a box
+/// without NaN), so it weighs the same and cannot displace the first. A small node fills few
+/// of its bins, and every bin boundary was weighed for each one.
+fn best_split(refs: &[Ref], extent: &Extent, skip_empty: bool) -> Option<Split> {
     let leaf_cost = refs.len() as f32;
     let parent_area = extent.bounds.half_area().max(f32::MIN_POSITIVE);
     let (lo, hi) = (extent.lo, extent.hi);
@@ -973,12 +986,73 @@ fn best_split(refs: &[Ref], extent: &Extent) -> Option<Split> {
         split: Split,
     }
     let mut best: Option<Best> = None;
+    // The boundary below bin `split` of `axis`, with `cnt` primitives in the box `left` below
+    // it and `right_count` in `right` above, weighed against the best so far.
+    let mut weigh =
+        |axis: usize, split: usize, (left, cnt): (Aabb, u32), (right, right_count): (Aabb, u32)| {
+            let weighted = left.half_area() * cnt as f32 + right.half_area() * right_count as f32;
+            // The cost rises with `weighted` (a division by the same positive area, rounded),
+            // so a split that weighs no less than the best one cannot cost less: only the
+            // others pay for the division.
+            if best.as_ref().is_some_and(|b| weighted >= b.weighted) {
+                return;
+            }
+            let cost = TRAVERSAL_COST + weighted / parent_area;
+            if best.as_ref().is_none_or(|b| cost < b.cost) {
+                let s = Split {
+                    axis,
+                    bin: split,
+                    lo: lo[axis],
+                    scale: scale[axis],
+                    left,
+                    right,
+                };
+                best = Some(Best {
+                    cost,
+                    weighted,
+                    split: s,
+                });
+            }
+        };
     for axis in (0..3).filter(|&a| usable[a]) {
         let (bin_bounds, bin_count) = (&bins.bounds[axis], &bins.count[axis]);
         // Sweep from the right, then from the left.
         let mut right_box = [Aabb::EMPTY; BINS];
         let mut right_count = [0u32; BINS];
         let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
+        if skip_empty {
+            // The occupied bins as bits; the boundary above occupied bin `b` has the next
+            // occupied one's sums on its right.
+            let occupied = (0..BINS).fold(0u32, |m, b| m | u32::from(bin_count[b] != 0) << b);
+            let mut down = occupied & !1;
+            while down != 0 {
+                let b = (u32::BITS - 1 - down.leading_zeros()) as usize;
+                down &= !(1 << b);
+                acc = acc.union(bin_bounds[b]);
+                cnt += bin_count[b];
+                right_box[b] = acc;
+                right_count[b] = cnt;
+            }
+            let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
+            let mut up = occupied;
+            while up != 0 {
+                let b = up.trailing_zeros() as usize;
+                up &= up - 1;
+                if up == 0 {
+                    break;
+                }
+                let next = up.trailing_zeros() as usize;
+                acc = acc.union(bin_bounds[b]);
+                cnt += bin_count[b];
+                weigh(
+                    axis,
+                    b + 1,
+                    (acc, cnt),
+                    (right_box[next], right_count[next]),
+                );
+            }
+            continue;
+        }
         for b in (1..BINS).rev() {
             acc = acc.union(bin_bounds[b]);
             cnt += bin_count[b];
@@ -992,30 +1066,12 @@ fn best_split(refs: &[Ref], extent: &Extent) -> Option<Split> {
             if cnt == 0 || right_count[split] == 0 {
                 continue;
             }
-            let weighted = acc.half_area() * cnt as f32
-                + right_box[split].half_area() * right_count[split] as f32;
-            // The cost rises with `weighted` (a division by the same positive area, rounded),
-            // so a split that weighs no less than the best one cannot cost less: only the
-            // others pay for the division.
-            if best.as_ref().is_some_and(|b| weighted >= b.weighted) {
-                continue;
-            }
-            let cost = TRAVERSAL_COST + weighted / parent_area;
-            if best.as_ref().is_none_or(|b| cost < b.cost) {
-                let s = Split {
-                    axis,
-                    bin: split,
-                    lo: lo[axis],
-                    scale: scale[axis],
-                    left: acc,
-                    right: right_box[split],
-                };
-                best = Some(Best {
-                    cost,
-                    weighted,
-                    split: s,
-                });
-            }
+            weigh(
+                axis,
+                split,
+                (acc, cnt),
+                (right_box[split], right_count[split]),
+            );
         }
     }
     match best {
@@ -1048,6 +1104,62 @@ mod build_tests {
                 }
             })
             .collect()
+    }
+
+    /// Weighing only the boundaries above occupied bins picks the split that weighing every
+    /// boundary picks, bit for bit: on 20,000 random nodes of 5 to 200 boxes, their centroids
+    /// clustered so that most bins are empty, some boxes flat or repeated.
+    #[test]
+    fn skipping_empty_bins_picks_the_same_split() {
+        let mut s = 99u32;
+        let mut next = || {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (s >> 8) as f32 / (1u32 << 24) as f32
+        };
+        let mut differing_bins = 0;
+        for node in 0..20_000 {
+            let n = 5 + (next() * 196.0) as usize;
+            let clusters = 1 + (next() * 4.0) as usize;
+            let centres: Vec<Vec3A> = (0..clusters)
+                .map(|_| Vec3A::new(next(), next(), next()) * 10.0)
+                .collect();
+            let refs: Vec<Ref> = (0..n)
+                .map(|i| {
+                    let c = centres[i % clusters] + Vec3A::new(next(), next(), next()) * 0.01;
+                    let h = Vec3A::new(next(), next() * f32::from(u8::from(node % 3 != 0)), next());
+                    Ref::new(
+                        Aabb {
+                            min: c - h,
+                            max: c + h,
+                        },
+                        i as u32,
+                    )
+                })
+                .collect();
+            let extent = Extent::of(&refs);
+            let all = best_split(&refs, &extent, false);
+            let occupied = best_split(&refs, &extent, true);
+            let key = |s: &Option<Split>| {
+                s.as_ref().map(|s| {
+                    let b = [s.left.min, s.left.max, s.right.min, s.right.max];
+                    (s.axis, b.map(|v| v.to_array().map(f32::to_bits)))
+                })
+            };
+            assert_eq!(key(&all), key(&occupied), "node {node}");
+            // The boundary may be another one between the same two occupied bins (it splits
+            // the centroids the same way).
+            let bins = |s: &Option<Split>| s.as_ref().map(|s| s.bin);
+            differing_bins += usize::from(bins(&all) != bins(&occupied));
+            if let (Some(a), Some(o)) = (&all, &occupied) {
+                let sides = |s: &Split| {
+                    refs.iter()
+                        .map(|r| goes_left(r.b().center()[s.axis], s))
+                        .collect::<Vec<_>>()
+                };
+                assert_eq!(sides(a), sides(o), "node {node}");
+            }
+        }
+        assert_eq!(differing_bins, 0);
     }
 
     /// The node count and an FNV-1a hash of the leaf order and every node's box and fields.
