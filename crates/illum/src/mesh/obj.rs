@@ -286,6 +286,46 @@ struct UsemtlName {
     first_use: String,
 }
 
+/// `text` read as `str::parse::<f32>` reads it (`None` where that fails), the plain decimals
+/// of a large file by a shortcut: an optional `-`, then digits with at most one `.`, nine
+/// characters or fewer (so k ≤ 8 digits after the point) and a value m·10⁻ᵏ with m < 2²⁴, is
+/// m / 10ᵏ in one division. Both m and 10ᵏ are exact in f32 (10⁸ = 2⁸·5⁸, 5⁸ < 2²⁴), so its
+/// one rounding gives the correctly rounded value, which `parse` also gives (Clinger, "How
+/// to read floating point numbers accurately", 1990). Anything else goes to `parse`.
+///
+/// `decimal("0.951057")` is 951057 / 10⁶ rounded: the f32 nearest 0.951057.
+#[inline]
+fn decimal(text: &str) -> Option<f32> {
+    /// 10ᵏ for k = 0 ..= 8, each exact.
+    const POWERS: [f32; 9] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8];
+    let bytes = text.as_bytes();
+    let (negative, digits) = match bytes {
+        [b'-', rest @ ..] => (true, rest),
+        _ => (false, bytes),
+    };
+    if digits.is_empty() || digits.len() > 9 {
+        return text.parse().ok();
+    }
+    let (mut m, mut point) = (0u32, None);
+    for (i, &b) in digits.iter().enumerate() {
+        let digit = b.wrapping_sub(b'0');
+        if digit <= 9 {
+            m = m * 10 + u32::from(digit);
+        } else if b == b'.' && point.is_none() {
+            point = Some(i);
+        } else {
+            return text.parse().ok();
+        }
+    }
+    // The digits after the point; a lone `.` has none before or after it.
+    let k = point.map_or(0, |p| digits.len() - 1 - p);
+    if m >= 1 << 24 || digits.len() == usize::from(point.is_some()) {
+        return text.parse().ok();
+    }
+    let v = m as f32 / POWERS[k];
+    Some(if negative { -v } else { v })
+}
+
 /// The fields of a plain line (see [`Source::plain`]) after its keyword: the runs of bytes
 /// between spaces and tabs, as `split([' ', '\t'])` without the empty ones gives them, found
 /// by a byte loop (the pattern split was a third of the fast path's time).
@@ -444,7 +484,7 @@ impl<'l> Parser<'l> {
             b'v' => {
                 let mut xyz = [0.0f32; 3];
                 for x in &mut xyz {
-                    let v: f32 = fields.next()?.parse().ok()?;
+                    let v = decimal(fields.next()?)?;
                     if !v.is_finite() {
                         return None;
                     }
@@ -1151,6 +1191,67 @@ mod tests {
             .map(|l| format!("{l}\n"))
             .collect();
         assert_eq!(in_parts(&whole).unwrap().triangles.len(), 40_000);
+    }
+
+    /// The shortcut for plain decimals reads every string as `str::parse::<f32>` does, to
+    /// the bit (a correctly rounded reading, and the shortcut's one rounding): 300,000 random
+    /// strings of signs, digits and points up to 11 long (valid, invalid, too long, m over
+    /// 2²⁴), every m below 2²⁴ with six decimals in steps of 97, and the edge cases by name.
+    #[test]
+    fn the_decimal_shortcut_reads_as_parse_does() {
+        let same = |t: &str| {
+            let want = t.parse::<f32>().ok().map(f32::to_bits);
+            assert_eq!(decimal(t).map(f32::to_bits), want, "{t:?}");
+        };
+        for t in [
+            "0",
+            "-0",
+            "-0.000000",
+            "1.",
+            ".5",
+            "-.5",
+            ".",
+            "-",
+            "",
+            "--1",
+            "1.2.3",
+            "+1",
+            "1e3",
+            "16777215",
+            "16777216",
+            "16777217",
+            "1677721.7",
+            "0.16777217",
+            "123456789",
+            "1234567890",
+            "0.1",
+            "0.2",
+            "0.3",
+            "99999999",
+            "9.9999999",
+            "0.00000001",
+        ] {
+            same(t);
+        }
+        let mut s = 7u32;
+        let mut next = |n: u32| {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (s >> 8) % n
+        };
+        for _ in 0..300_000 {
+            let len = 1 + next(11);
+            let t: String = (0..len)
+                .map(|i| match next(14) {
+                    0 if i == 0 => '-',
+                    0 | 1 => '.',
+                    d => char::from(b'0' + (d - 2).min(9) as u8),
+                })
+                .collect();
+            same(&t);
+        }
+        for m in (0..1u32 << 24).step_by(97) {
+            same(&format!("{}.{:06}", m / 1_000_000, m % 1_000_000));
+        }
     }
 
     #[test]
