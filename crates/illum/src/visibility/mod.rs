@@ -725,9 +725,9 @@ pub(crate) fn cut_out<'s>(
 
 #[cfg(test)]
 mod tests {
-    use super::packet::{scene_walk, SceneWalk, PACKET};
+    use super::packet::{scene_walk, SceneAny, SceneWalk, PACKET};
     use super::Tracer;
-    use crate::geometry::wide::{Sse4, F16};
+    use crate::geometry::wide::{Sse4, WithWide, F16};
     use crate::geometry::Ray;
     use crate::Scene;
     use glam::Vec3A;
@@ -936,6 +936,73 @@ mod tests {
         assert!(
             checked > 30_000 && partial > 1_000,
             "{partial} of {checked}"
+        );
+    }
+
+    /// Shadow rays walking the objects' BVH together (`objects_block`, the shadow packets'
+    /// way past `PACKET_LIMIT` candidates) are blocked exactly when one of the bounded objects
+    /// lies across the ray alone (`Bvh::any` with `occludes`, the bounded part of `occluded`):
+    /// from every camera hit towards every light, whole and stopped short, sixteen
+    /// neighbouring rays a packet, some lanes left out; in the widest lanes and in SSE's.
+    #[test]
+    fn shadow_rays_walking_together_are_blocked_as_alone() {
+        let (mut checked, mut blocked) = (0usize, 0usize);
+        for name in [
+            "benches/scenes/spheres-1000-peer.toml",
+            "scenes/teapot.toml",
+            "scenes/cornell-box.toml",
+            "scenes/spot.toml",
+        ] {
+            let scene = scene_at(name, 160, 90);
+            let tracer = Tracer::new(&scene);
+            let mut rays: Vec<(Ray, f32)> = Vec::new();
+            for (x, _, p, n, off) in camera_hits(&tracer) {
+                for light in &scene.lights {
+                    let s = light.sample(p);
+                    let reach = if s.distance.is_finite() {
+                        (s.distance - tracer.epsilon).max(0.0)
+                    } else {
+                        f32::INFINITY
+                    };
+                    rays.push((Ray::new(p + n * off, s.l), reach));
+                    let short = if reach.is_finite() { reach } else { 20.0 };
+                    rays.push((Ray::new(p + n * off, s.l), short * 0.1 * (1 + x % 5) as f32));
+                }
+            }
+            let objects = &tracer.scene.objects;
+            for (c, chunk) in rays.chunks(PACKET).enumerate() {
+                let lanes = (u16::MAX >> (PACKET - chunk.len())) & !(c as u16 % 7);
+                let all: [(Ray, f32); PACKET] =
+                    std::array::from_fn(|k| chunk.get(k).copied().unwrap_or(chunk[0]));
+                let (rays, t_max) = (all.map(|r| r.0), F16(all.map(|r| r.1)));
+                let got = tracer.objects_block(&rays, lanes, &t_max);
+                let sse = SceneAny {
+                    tracer: &tracer,
+                    rays: &rays,
+                    lanes,
+                    t_max: &t_max,
+                }
+                .with::<Sse4>();
+                assert_eq!(got, sse, "{name}: SSE2 and the widest lanes");
+                assert_eq!(got & !lanes, 0, "{name}: a lane not asked about");
+                for (k, &(ray, reach)) in chunk.iter().enumerate() {
+                    if lanes & (1 << k) == 0 {
+                        continue;
+                    }
+                    let one = tracer.objects.any(&ray, 0.0, reach, |i| {
+                        objects[tracer.bounded[i as usize]]
+                            .shape
+                            .occludes(&ray, 0.0, reach)
+                    });
+                    assert_eq!(got & (1 << k) != 0, one, "{name}: {ray:?} to {reach}");
+                    checked += 1;
+                    blocked += usize::from(one);
+                }
+            }
+        }
+        assert!(
+            checked > 50_000 && blocked > checked / 10 && blocked < checked * 9 / 10,
+            "{blocked} blocked of {checked}"
         );
     }
 }

@@ -295,6 +295,19 @@ impl ShadowPacket {
         }
     }
 
+    /// Block the live rays that some bounded object of `tracer` lies across, in one walk of
+    /// its objects' BVH for the whole packet ([`Tracer::objects_block`]).
+    #[inline]
+    pub(crate) fn objects(&mut self, tracer: &Tracer) {
+        if self.live == 0 {
+            return;
+        }
+        let lanes: [(Ray, f32); PACKET] = std::array::from_fn(|k| self.ray(k));
+        let rays = lanes.map(|(ray, _)| ray);
+        let t_max = F16(lanes.map(|(_, t)| t));
+        self.live &= !tracer.objects_block(&rays, self.live, &t_max);
+    }
+
     /// Block the live rays `s.intersect(ray, 0, t_max)` finds a hit on.
     #[inline]
     pub fn sphere(&mut self, s: &Sphere) {
@@ -521,6 +534,23 @@ impl Tracer<'_> {
         fraction
     }
 
+    /// The lanes of `lanes` whose ray `rays[k]` some bounded object lies across within
+    /// (0, `t_max[k]`): the bounded part of [`Tracer::occluded`], for sixteen rays in one walk
+    /// of the objects' BVH ([`Bvh::any_packet`]), each object tested as `occludes` tests it
+    /// (spheres on all lanes at once, [`sphere_wide`]; meshes with `Mesh::occludes_packet`).
+    /// Whether something lies across a ray does not depend on the order objects are met in,
+    /// so each lane's answer is `occluded`'s.
+    ///
+    /// [`Bvh::any_packet`]: crate::geometry::Bvh
+    pub(crate) fn objects_block(&self, rays: &[Ray; PACKET], lanes: u16, t_max: &F16) -> u16 {
+        wide::run(SceneAny {
+            tracer: self,
+            rays,
+            lanes,
+            t_max,
+        })
+    }
+
     /// The closest hits of the rays of `lanes` with `t` in (`t_min`, `reach[k]`), into
     /// `best` (a lane's `reach` shrinks to its hit): [`Tracer::closest_hit`]'s steps.
     fn closest_packet_hits(
@@ -592,6 +622,61 @@ fn sphere_wide<W: Wide>(o: &[W; 3], d: &[W; 3], s: &Sphere, t_min: W, t_max: W) 
     (maybe & q.ne(zero) & (in0 | in1), W::select(in0, t0, t1))
 }
 
+/// Up to sixteen rays as a packet walk takes them: for the BVH, and their origins and
+/// directions in lanes `W`.
+#[inline(always)]
+fn loaded<W: Wide>(rays: &[Ray]) -> (PacketRays, [W; 3], [W; 3]) {
+    let packet = PacketRays::new(rays);
+    let mut dir = [F16::splat(0.0); 3];
+    for (k, r) in rays.iter().enumerate() {
+        for (c, v) in dir.iter_mut().zip([r.dir.x, r.dir.y, r.dir.z]) {
+            c.0[k] = v;
+        }
+    }
+    let [ox, oy, oz] = packet.origins();
+    let o = [W::load(ox), W::load(oy), W::load(oz)];
+    let d = [W::load(&dir[0]), W::load(&dir[1]), W::load(&dir[2])];
+    (packet, o, d)
+}
+
+/// [`Tracer::objects_block`]'s walk, run in the widest lanes by [`wide::run`].
+pub(super) struct SceneAny<'a, 't> {
+    pub(super) tracer: &'a Tracer<'t>,
+    pub(super) rays: &'a [Ray; PACKET],
+    pub(super) lanes: u16,
+    pub(super) t_max: &'a F16,
+}
+
+impl WithWide for SceneAny<'_, '_> {
+    type Output = u16;
+    #[inline(always)]
+    fn with<W: Wide>(self) -> u16 {
+        let SceneAny {
+            tracer,
+            rays,
+            lanes,
+            t_max,
+        } = self;
+        let objects = &tracer.scene.objects;
+        let (packet, o, d) = loaded::<W>(rays);
+        let (t_low, reach) = (W::splat(0.0), W::load(t_max));
+        tracer.objects.any_packet::<W>(
+            &packet,
+            lanes,
+            0.0,
+            t_max,
+            #[inline(always)]
+            |i, mask| match &objects[tracer.bounded[i as usize]].shape {
+                Shape::Sphere(s) => sphere_wide(&o, &d, s, t_low, reach).0 & mask,
+                Shape::Mesh(m) => m.occludes_packet(rays, mask, 0.0, &t_max.0),
+                shape @ Shape::Plane(_) => each_lane(mask)
+                    .filter(|&k| shape.occludes(&rays[k], 0.0, t_max.0[k]))
+                    .fold(0, |b, k| b | 1 << k),
+            },
+        )
+    }
+}
+
 /// [`SceneWalk`] in lanes `W`: the planes lane by lane, then one walk of the objects' BVH per
 /// sign pattern, each lane meeting the objects its one-ray walk would, in its order, with its
 /// reach.
@@ -624,17 +709,8 @@ pub(super) fn scene_walk<W: Wide>(w: SceneWalk) {
             }
         }
     }
-    let packet = PacketRays::new(rays);
-    let mut dir = [F16::splat(0.0); 3];
-    for (k, r) in rays.iter().enumerate() {
-        for (c, v) in dir.iter_mut().zip([r.dir.x, r.dir.y, r.dir.z]) {
-            c.0[k] = v;
-        }
-    }
     // Loaded outside any closure: one left out of line loses the target features.
-    let [ox, oy, oz] = packet.origins();
-    let o = [W::load(ox), W::load(oy), W::load(oz)];
-    let d = [W::load(&dir[0]), W::load(&dir[1]), W::load(&dir[2])];
+    let (packet, o, d) = loaded::<W>(rays);
     let t_low = W::splat(t_min);
     for signs in packet.signs(lanes) {
         tracer.objects.closest_packet::<W>(

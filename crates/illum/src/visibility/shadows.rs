@@ -1,6 +1,7 @@
 //! Shadow rays in packets: the shadow rays of sixteen neighbouring shading points towards one
-//! light, cast as one packet against the objects the points' capsule can meet, with exactly
-//! the answers of the one-ray-at-a-time [`Tracer::occluded`] and [`Tracer::transmittance`].
+//! light, cast as one packet against the objects the points' capsule can meet (through the
+//! objects' BVH together when they are many), with exactly the answers of the
+//! one-ray-at-a-time [`Tracer::occluded`] and [`Tracer::transmittance`].
 //! [`Shadows::packets`] answers the batched kernel's [`Visibility`] questions this way;
 //! [`Shadows::one_by_one`] casts every ray alone (the scalar reference).
 
@@ -54,9 +55,9 @@ enum Answer {
     },
 }
 
-/// Past this many objects within a block's reach its rays are cast one by one, through the
-/// BVH (a packet tests every ray against every object; the BVH stops each at its first
-/// blocker and skips what it cannot meet)...
+/// Past this many objects within a block's reach its rays walk the BVH together
+/// ([`ShadowPacket::objects`]) instead of meeting every object (the walk skips what a ray
+/// cannot meet)...
 const PACKET_LIMIT: usize = 32;
 
 /// ...and past this many a tile's list towards a light is not kept (its blocks walk the
@@ -324,19 +325,20 @@ impl Tracer<'_> {
                         }
                     }
                     if sh.near.len() > PACKET_LIMIT {
-                        return untested;
-                    }
-                    for sphere in &sh.near {
-                        packet.sphere(sphere);
-                        if packet.live() == 0 {
-                            break;
+                        packet.objects(self);
+                    } else {
+                        for sphere in &sh.near {
+                            packet.sphere(sphere);
+                            if packet.live() == 0 {
+                                break;
+                            }
                         }
-                    }
-                    for o in &sh.others[os as usize..(os + ol) as usize] {
-                        if packet.live() == 0 {
-                            break;
+                        for o in &sh.others[os as usize..(os + ol) as usize] {
+                            if packet.live() == 0 {
+                                break;
+                            }
+                            packet.shape(&self.scene.objects[o.object as usize].shape);
                         }
-                        packet.shape(&self.scene.objects[o.object as usize].shape);
                     }
                 }
                 None => {
@@ -348,15 +350,16 @@ impl Tracer<'_> {
                         PACKET_LIMIT,
                         &mut sh.scratch,
                     ) {
-                        return untested;
-                    }
-                    for o in &sh.scratch {
-                        if packet.live() == 0 {
-                            break;
-                        }
-                        match &o.sphere {
-                            Some(sphere) => packet.sphere(sphere),
-                            None => packet.shape(&self.scene.objects[o.object as usize].shape),
+                        packet.objects(self);
+                    } else {
+                        for o in &sh.scratch {
+                            if packet.live() == 0 {
+                                break;
+                            }
+                            match &o.sphere {
+                                Some(sphere) => packet.sphere(sphere),
+                                None => packet.shape(&self.scene.objects[o.object as usize].shape),
+                            }
                         }
                     }
                 }
