@@ -57,8 +57,9 @@ enum Answer {
 
 /// Past this many objects within a block's reach its rays walk the BVH together
 /// ([`ShadowPacket::objects`]) instead of meeting every object (the walk skips what a ray
-/// cannot meet)...
-const PACKET_LIMIT: usize = 32;
+/// cannot meet). Measured on spheres-1000-peer at 960×540 (callgrind, one thread): 8, 16, 32
+/// and 64 took 770.7, 756.4, 766.3 and 797.2 M instructions...
+const PACKET_LIMIT: usize = 16;
 
 /// ...and past this many a tile's list towards a light is not kept (its blocks walk the
 /// BVH themselves).
