@@ -47,8 +47,8 @@ type TileList = (u32, u32, u32, u32);
 enum Answer {
     Untested,
     /// Bit masks over the block's lanes: the rays cast, and those found blocked. A lane
-    /// without a ray (its light was behind the surface, or its capsule was not finite) is
-    /// answered by a ray of its own if the kernel asks.
+    /// without a ray (its light was behind the surface) is answered by a ray of its own if
+    /// the kernel asks.
     Tested {
         rays: u16,
         blocked: u16,
@@ -61,8 +61,8 @@ enum Answer {
 /// and 64 took 770.7, 756.4, 766.3 and 797.2 M instructions...
 const PACKET_LIMIT: usize = 16;
 
-/// ...and past this many a tile's list towards a light is not kept (its blocks walk the
-/// BVH themselves).
+/// ...and past this many a tile's list towards a light is not kept (its blocks' rays walk the
+/// BVH together).
 const TILE_BUNDLE_LIMIT: usize = 128;
 
 const _: () = assert!(
@@ -256,10 +256,6 @@ impl Tracer<'_> {
         light: usize,
         sh: &mut Shadows,
     ) -> Answer {
-        let untested = Answer::Tested {
-            rays: 0,
-            blocked: 0,
-        };
         let part = &entries[block * LANES..((block + 1) * LANES).min(entries.len())];
         let mut packet = ShadowPacket::default();
         let source = &self.scene.lights[light];
@@ -278,7 +274,10 @@ impl Tracer<'_> {
             }
         }
         if packet.rays() == 0 {
-            return untested;
+            return Answer::Tested {
+                rays: 0,
+                blocked: 0,
+            };
         }
         for shape in self.unbounded() {
             packet.shape(shape);
@@ -312,11 +311,11 @@ impl Tracer<'_> {
                 }));
             }
             let spread = *sh.blocks[block].get_or_insert_with(|| Spread::of(part));
-            let Some(c) = Capsule::around(self, &spread, light) else {
-                return untested;
-            };
-            match sh.tile[light].flatten() {
-                Some((qs, ql, os, ol)) => {
+            match (
+                sh.tile[light].flatten(),
+                Capsule::around(self, &spread, light),
+            ) {
+                (Some((qs, ql, os, ol)), Some(c)) => {
                     // The spheres within the block's reach, then the others.
                     sh.near.clear();
                     for q in &sh.quads[qs as usize..(qs + ql) as usize] {
@@ -342,28 +341,9 @@ impl Tracer<'_> {
                         }
                     }
                 }
-                None => {
-                    if !self.bundle_candidates(
-                        c.center,
-                        c.radius,
-                        c.dir,
-                        c.length,
-                        PACKET_LIMIT,
-                        &mut sh.scratch,
-                    ) {
-                        packet.objects(self);
-                    } else {
-                        for o in &sh.scratch {
-                            if packet.live() == 0 {
-                                break;
-                            }
-                            match &o.sphere {
-                                Some(sphere) => packet.sphere(sphere),
-                                None => packet.shape(&self.scene.objects[o.object as usize].shape),
-                            }
-                        }
-                    }
-                }
+                // Too many for the tile's list, or no finite capsule: the block's rays walk
+                // the BVH together.
+                _ => packet.objects(self),
             }
         }
         Answer::Tested {
