@@ -813,6 +813,44 @@ mod tests {
         out
     }
 
+    /// A shadow ray and its reach.
+    type ShadowRay = (Ray, f32);
+
+    /// Every camera hit's shadow ray towards every light, from the hit's offset origin as the
+    /// scalar path casts it, and the same ray stopped short at `short(x)` of its reach (∞
+    /// counted as 20; `x` the hit's column): inside a pane or a sphere, or before it.
+    fn shadow_rays(tracer: &Tracer, short: impl Fn(u32) -> f32) -> Vec<ShadowRay> {
+        let mut rays = Vec::new();
+        for (x, _, p, n, off) in camera_hits(tracer) {
+            let origin = p + n * off;
+            for light in &tracer.scene.lights {
+                let s = light.sample(p);
+                let reach = if s.distance.is_finite() {
+                    (s.distance - tracer.epsilon).max(0.0)
+                } else {
+                    f32::INFINITY
+                };
+                rays.push((Ray::new(origin, s.l), reach));
+                let whole = if reach.is_finite() { reach } else { 20.0 };
+                rays.push((Ray::new(origin, s.l), whole * short(x)));
+            }
+        }
+        rays
+    }
+
+    /// `rays` sixteen at a time: each packet's lanes (all but those the packet's index modulo
+    /// `every` leaves out, as bits), its rays padded with its first, and the rays themselves.
+    fn packets(
+        rays: &[ShadowRay],
+        every: u16,
+    ) -> impl Iterator<Item = (u16, [ShadowRay; PACKET], &[ShadowRay])> {
+        rays.chunks(PACKET).enumerate().map(move |(c, chunk)| {
+            let lanes = (u16::MAX >> (PACKET - chunk.len())) & !(c as u16 % every);
+            let all = std::array::from_fn(|k| chunk.get(k).copied().unwrap_or(chunk[0]));
+            (lanes, all, chunk)
+        })
+    }
+
     /// The secondary rays' packets (`closest_hits`) find `closest_hit`'s hits, to the bit, on
     /// scenes of spheres, planes and meshes: every camera hit's mirror ray, its ray through
     /// the surface and the camera ray going on from the hit point, in the order a level lists
@@ -896,26 +934,8 @@ mod tests {
             let scene = scene_at(name, 160, 90);
             let tracer = Tracer::new(&scene);
             assert!(tracer.transparent, "{name}");
-            let mut rays: Vec<(Ray, f32)> = Vec::new();
-            for (x, _, p, n, off) in camera_hits(&tracer) {
-                let origin = p + n * off;
-                for light in &scene.lights {
-                    let s = light.sample(p);
-                    let reach = if s.distance.is_finite() {
-                        (s.distance - tracer.epsilon).max(0.0)
-                    } else {
-                        f32::INFINITY
-                    };
-                    rays.push((Ray::new(origin, s.l), reach));
-                    // Stopping short: inside a pane or a sphere, or before it.
-                    let short = if reach.is_finite() { reach } else { 20.0 };
-                    rays.push((Ray::new(origin, s.l), short * 0.05 * (1 + x % 7) as f32));
-                }
-            }
-            for (c, chunk) in rays.chunks(PACKET).enumerate() {
-                let lanes = (u16::MAX >> (PACKET - chunk.len())) & !(c as u16 % 5);
-                let all: [(Ray, f32); PACKET] =
-                    std::array::from_fn(|k| chunk.get(k).copied().unwrap_or(chunk[0]));
+            let rays = shadow_rays(&tracer, |x| 0.05 * (1 + x % 7) as f32);
+            for (lanes, all, chunk) in packets(&rays, 5) {
                 let got = tracer.transmittance_packet(&all.map(|r| r.0), &all.map(|r| r.1), lanes);
                 for (k, &(ray, reach)) in chunk.iter().enumerate() {
                     if lanes & (1 << k) == 0 {
@@ -955,25 +975,9 @@ mod tests {
         ] {
             let scene = scene_at(name, 160, 90);
             let tracer = Tracer::new(&scene);
-            let mut rays: Vec<(Ray, f32)> = Vec::new();
-            for (x, _, p, n, off) in camera_hits(&tracer) {
-                for light in &scene.lights {
-                    let s = light.sample(p);
-                    let reach = if s.distance.is_finite() {
-                        (s.distance - tracer.epsilon).max(0.0)
-                    } else {
-                        f32::INFINITY
-                    };
-                    rays.push((Ray::new(p + n * off, s.l), reach));
-                    let short = if reach.is_finite() { reach } else { 20.0 };
-                    rays.push((Ray::new(p + n * off, s.l), short * 0.1 * (1 + x % 5) as f32));
-                }
-            }
+            let rays = shadow_rays(&tracer, |x| 0.1 * (1 + x % 5) as f32);
             let objects = &tracer.scene.objects;
-            for (c, chunk) in rays.chunks(PACKET).enumerate() {
-                let lanes = (u16::MAX >> (PACKET - chunk.len())) & !(c as u16 % 7);
-                let all: [(Ray, f32); PACKET] =
-                    std::array::from_fn(|k| chunk.get(k).copied().unwrap_or(chunk[0]));
+            for (lanes, all, chunk) in packets(&rays, 7) {
                 let (rays, t_max) = (all.map(|r| r.0), F16(all.map(|r| r.1)));
                 let got = tracer.objects_block(&rays, lanes, &t_max);
                 let sse = SceneAny {
