@@ -1016,61 +1016,46 @@ fn best_split(refs: &[Ref], extent: &Extent, skip_empty: bool) -> Option<Split> 
         };
     for axis in (0..3).filter(|&a| usable[a]) {
         let (bin_bounds, bin_count) = (&bins.bounds[axis], &bins.count[axis]);
-        // Sweep from the right, then from the left.
+        // The bins swept, as bits: the occupied ones, or all (then an empty bin's union
+        // reaches the sums, as it must when a box has a NaN).
+        let swept = if skip_empty {
+            (0..BINS).fold(0u32, |m, b| m | u32::from(bin_count[b] != 0) << b)
+        } else {
+            (1 << BINS) - 1
+        };
+        // Sweep from the right (bins 1 and up), then from the left; the boundary above
+        // swept bin `b` has the next swept one's sums on its right.
         let mut right_box = [Aabb::EMPTY; BINS];
         let mut right_count = [0u32; BINS];
         let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
-        if skip_empty {
-            // The occupied bins as bits; the boundary above occupied bin `b` has the next
-            // occupied one's sums on its right.
-            let occupied = (0..BINS).fold(0u32, |m, b| m | u32::from(bin_count[b] != 0) << b);
-            let mut down = occupied & !1;
-            while down != 0 {
-                let b = (u32::BITS - 1 - down.leading_zeros()) as usize;
-                down &= !(1 << b);
-                acc = acc.union(bin_bounds[b]);
-                cnt += bin_count[b];
-                right_box[b] = acc;
-                right_count[b] = cnt;
-            }
-            let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
-            let mut up = occupied;
-            while up != 0 {
-                let b = up.trailing_zeros() as usize;
-                up &= up - 1;
-                if up == 0 {
-                    break;
-                }
-                let next = up.trailing_zeros() as usize;
-                acc = acc.union(bin_bounds[b]);
-                cnt += bin_count[b];
-                weigh(
-                    axis,
-                    b + 1,
-                    (acc, cnt),
-                    (right_box[next], right_count[next]),
-                );
-            }
-            continue;
-        }
-        for b in (1..BINS).rev() {
+        let mut down = swept & !1;
+        while down != 0 {
+            let b = (u32::BITS - 1 - down.leading_zeros()) as usize;
+            down &= !(1 << b);
             acc = acc.union(bin_bounds[b]);
             cnt += bin_count[b];
             right_box[b] = acc;
             right_count[b] = cnt;
         }
         let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
-        for split in 1..BINS {
-            acc = acc.union(bin_bounds[split - 1]);
-            cnt += bin_count[split - 1];
-            if cnt == 0 || right_count[split] == 0 {
+        let mut up = swept;
+        while up != 0 {
+            let b = up.trailing_zeros() as usize;
+            up &= up - 1;
+            if up == 0 {
+                break;
+            }
+            let next = up.trailing_zeros() as usize;
+            acc = acc.union(bin_bounds[b]);
+            cnt += bin_count[b];
+            if cnt == 0 || right_count[next] == 0 {
                 continue;
             }
             weigh(
                 axis,
-                split,
+                b + 1,
                 (acc, cnt),
-                (right_box[split], right_count[split]),
+                (right_box[next], right_count[next]),
             );
         }
     }
@@ -1116,7 +1101,7 @@ mod build_tests {
             s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
             (s >> 8) as f32 / (1u32 << 24) as f32
         };
-        let mut differing_bins = 0;
+        let mut splits = 0;
         for node in 0..20_000 {
             let n = 5 + (next() * 196.0) as usize;
             let clusters = 1 + (next() * 4.0) as usize;
@@ -1142,24 +1127,14 @@ mod build_tests {
             let key = |s: &Option<Split>| {
                 s.as_ref().map(|s| {
                     let b = [s.left.min, s.left.max, s.right.min, s.right.max];
-                    (s.axis, b.map(|v| v.to_array().map(f32::to_bits)))
+                    (s.axis, s.bin, b.map(|v| v.to_array().map(f32::to_bits)))
                 })
             };
             assert_eq!(key(&all), key(&occupied), "node {node}");
-            // The boundary may be another one between the same two occupied bins (it splits
-            // the centroids the same way).
-            let bins = |s: &Option<Split>| s.as_ref().map(|s| s.bin);
-            differing_bins += usize::from(bins(&all) != bins(&occupied));
-            if let (Some(a), Some(o)) = (&all, &occupied) {
-                let sides = |s: &Split| {
-                    refs.iter()
-                        .map(|r| goes_left(r.b().center()[s.axis], s))
-                        .collect::<Vec<_>>()
-                };
-                assert_eq!(sides(a), sides(o), "node {node}");
-            }
+            splits += usize::from(all.is_some());
         }
-        assert_eq!(differing_bins, 0);
+        // Most nodes split (the comparison is not of two `None`s).
+        assert!(splits > 15_000, "{splits} splits");
     }
 
     /// The node count and an FNV-1a hash of the leaf order and every node's box and fields.
@@ -1179,6 +1154,23 @@ mod build_tests {
             }
         }
         (bvh.node_count(), hash)
+    }
+
+    /// A build over boxes of which some have a NaN coordinate weighs every bin boundary, as the
+    /// build before the occupied-bins sweep did: its tree is that build's (the hash computed
+    /// with it, at f1f6024).
+    #[test]
+    fn a_build_over_nan_boxes_makes_the_tree_it_made() {
+        let mut b = boxes(5000);
+        for (i, x) in b.iter_mut().enumerate() {
+            match i % 97 {
+                0 => x.min.y = f32::NAN,
+                1 => x.max.z = f32::NAN,
+                _ => {}
+            }
+        }
+        let got = fingerprint(&Bvh::build(&b));
+        assert_eq!(got, (3165, 6_119_654_661_754_265_543));
     }
 
     #[test]
