@@ -287,10 +287,8 @@ impl ShadowPacket {
                 if self.live == 0 {
                     return;
                 }
-                let lanes: [(Ray, f32); PACKET] = std::array::from_fn(|k| self.ray(k));
-                let rays = lanes.map(|(ray, _)| ray);
-                let t_max = lanes.map(|(_, t)| t);
-                self.live &= !m.occludes_packet(&rays, self.live, 0.0, &t_max);
+                let (rays, t_max) = self.rays_and_reaches();
+                self.live &= !m.occludes_packet(&rays, self.live, 0.0, &t_max.0);
             }
         }
     }
@@ -302,10 +300,15 @@ impl ShadowPacket {
         if self.live == 0 {
             return;
         }
-        let lanes: [(Ray, f32); PACKET] = std::array::from_fn(|k| self.ray(k));
-        let rays = lanes.map(|(ray, _)| ray);
-        let t_max = F16(lanes.map(|(_, t)| t));
+        let (rays, t_max) = self.rays_and_reaches();
         self.live &= !tracer.objects_block(&rays, self.live, &t_max);
+    }
+
+    /// Every lane's ray and reach, one ray at a time (for the walks that take rays so).
+    #[inline]
+    fn rays_and_reaches(&self) -> ([Ray; PACKET], F16) {
+        let lanes: [(Ray, f32); PACKET] = std::array::from_fn(|k| self.ray(k));
+        (lanes.map(|(ray, _)| ray), F16(lanes.map(|(_, t)| t)))
     }
 
     /// Block the live rays `s.intersect(ray, 0, t_max)` finds a hit on.

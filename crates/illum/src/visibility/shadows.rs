@@ -310,12 +310,13 @@ impl Tracer<'_> {
                     )
                 }));
             }
-            let spread = *sh.blocks[block].get_or_insert_with(|| Spread::of(part));
-            match (
-                sh.tile[light].flatten(),
-                Capsule::around(self, &spread, light),
-            ) {
-                (Some((qs, ql, os, ol)), Some(c)) => {
+            // The block's own capsule, where the tile has a list to narrow by it.
+            let listed = sh.tile[light].flatten().and_then(|list| {
+                let spread = *sh.blocks[block].get_or_insert_with(|| Spread::of(part));
+                Some((list, Capsule::around(self, &spread, light)?))
+            });
+            match listed {
+                Some(((qs, ql, os, ol), c)) => {
                     // The spheres within the block's reach, then the others.
                     sh.near.clear();
                     for q in &sh.quads[qs as usize..(qs + ql) as usize] {
@@ -343,7 +344,7 @@ impl Tracer<'_> {
                 }
                 // Too many for the tile's list, or no finite capsule: the block's rays walk
                 // the BVH together.
-                _ => packet.objects(self),
+                None => packet.objects(self),
             }
         }
         Answer::Tested {
