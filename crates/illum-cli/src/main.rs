@@ -23,6 +23,12 @@ mod shader_scene;
 mod signals;
 mod teach;
 
+/// The system allocator with huge pages for large blocks: a large mesh's load faults in a few
+/// hundred megabytes of fresh memory, and 4 KiB pages made that a quarter of its time (see
+/// [`illum::memory`]).
+#[global_allocator]
+static ALLOCATOR: illum::memory::HugePages = illum::memory::HugePages;
+
 /// Exit code for a failed render (I/O, encoding).
 const EXIT_FAILED: u8 = 1;
 /// Exit code for bad input (arguments, scene files).

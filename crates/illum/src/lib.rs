@@ -25,6 +25,7 @@ pub mod geometry;
 pub mod gl;
 pub mod integrator;
 pub mod limits;
+pub mod memory;
 pub mod mesh;
 pub mod raster;
 
