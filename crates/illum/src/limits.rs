@@ -231,7 +231,12 @@ pub fn read_limited(
     if size > max {
         return Err(too_large_error(Some(size), max, what, limits));
     }
-    read_limited_from(file, max, what, limits)
+    // Room for the size the file has now and the one byte that shows whether it grew, so
+    // a large file is read straight into place: grown from nothing, a 37 MB mesh was copied
+    // through ever larger buffers, 30 ms of a 400 ms load. (Only a hint: a file that changes
+    // meanwhile is read as `read_limited_from` reads any stream.)
+    let room = usize::try_from(size).map_or(0, |s| s.saturating_add(1));
+    read_into(Vec::with_capacity(room), file, max, what, limits)
 }
 
 /// [`read_limited`] for a stream already open (standard input, say): at most `max + 1` bytes
@@ -245,7 +250,17 @@ pub fn read_limited_from(
     what: &str,
     limits: &Limits,
 ) -> std::io::Result<Vec<u8>> {
-    let mut bytes = Vec::new();
+    read_into(Vec::new(), file, max, what, limits)
+}
+
+/// [`read_limited_from`] into `bytes` (empty, with whatever room the caller expects to need).
+fn read_into(
+    mut bytes: Vec<u8>,
+    file: impl Read,
+    max: u64,
+    what: &str,
+    limits: &Limits,
+) -> std::io::Result<Vec<u8>> {
     file.take(max.saturating_add(1)).read_to_end(&mut bytes)?;
     if bytes.len() as u64 > max {
         return Err(too_large_error(None, max, what, limits));

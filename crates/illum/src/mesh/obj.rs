@@ -899,8 +899,12 @@ impl<'l> Parser<'l> {
                 found
             })
             .collect();
-        for t in &mut self.triangles {
-            t.material = t.material.and_then(|id| resolved[id as usize]);
+        // Without a `usemtl` no triangle has an id to resolve (a pass over a large model's
+        // triangles on one thread, saved).
+        if !resolved.is_empty() {
+            for t in &mut self.triangles {
+                t.material = t.material.and_then(|id| resolved[id as usize]);
+            }
         }
         ObjModel {
             positions: self.positions,
