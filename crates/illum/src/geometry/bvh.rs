@@ -826,17 +826,11 @@ impl Build<'_> {
         };
         // Partition by bin, noting each side's centroid range.
         let axis = split.axis;
-        let (mut mid, mut left, mut right) = (0, Extent::EMPTY, Extent::EMPTY);
-        for i in 0..refs.len() {
-            let c = refs[i].b().center();
-            if goes_left(c[axis], &split) {
-                refs.swap(i, mid);
-                mid += 1;
-                (left.lo, left.hi) = (left.lo.min(c), left.hi.max(c));
-            } else {
-                (right.lo, right.hi) = (right.lo.min(c), right.hi.max(c));
-            }
-        }
+        let (mut mid, mut left, mut right) = match axis {
+            0 => partition::<0>(refs, &split),
+            1 => partition::<1>(refs, &split),
+            _ => partition::<2>(refs, &split),
+        };
         let extents = if mid == 0 || mid == refs.len() {
             mid = refs.len() / 2;
             [Extent::of(&refs[..mid]), Extent::of(&refs[mid..])]
@@ -896,6 +890,29 @@ impl Build<'_> {
         n.axis = axis as u16;
         index
     }
+}
+
+/// Partition `refs` by [`goes_left`] on axis `AXIS`: the left-goers are swapped to the front
+/// in turn (element `i` with the first element not yet taken, `mid`), which is
+/// `refs.swap(i, mid)` for each; returns `mid` and each side's centroid range. One copy of
+/// the loop for each axis, so that the axis is not chosen again for every primitive, and the
+/// swap through registers (a `swap` went through the stack).
+#[inline(always)]
+fn partition<const AXIS: usize>(refs: &mut [Ref], split: &Split) -> (usize, Extent, Extent) {
+    let (mut mid, mut left, mut right) = (0, Extent::EMPTY, Extent::EMPTY);
+    for i in 0..refs.len() {
+        let r = refs[i];
+        let c = r.b().center();
+        if goes_left(c[AXIS], split) {
+            refs[i] = refs[mid];
+            refs[mid] = r;
+            mid += 1;
+            (left.lo, left.hi) = (left.lo.min(c), left.hi.max(c));
+        } else {
+            (right.lo, right.hi) = (right.lo.min(c), right.hi.max(c));
+        }
+    }
+    (mid, left, right)
 }
 
 /// The boxes and counts of `refs` in the bins of each axis (in parallel chunks when there
