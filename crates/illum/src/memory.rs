@@ -140,10 +140,8 @@ mod tests {
         for line in smaps.lines() {
             let first = line.split_whitespace().next().unwrap_or("");
             if let Some((a, b)) = first.split_once('-') {
-                if let (Ok(a), Ok(b)) = (
-                    usize::from_str_radix(a, 16),
-                    usize::from_str_radix(b, 16),
-                ) {
+                if let (Ok(a), Ok(b)) = (usize::from_str_radix(a, 16), usize::from_str_radix(b, 16))
+                {
                     inside = (a..b).contains(&addr);
                     continue;
                 }
@@ -175,7 +173,10 @@ mod tests {
             }
             let (start, _) = huge_pages_within(p as usize, layout.size()).unwrap();
             let flags = vm_flags(start);
-            assert!(flags.split_whitespace().any(|f| f == "hg"), "flags: {flags}");
+            assert!(
+                flags.split_whitespace().any(|f| f == "hg"),
+                "flags: {flags}"
+            );
             // Grown to 40 MiB (glibc moves or remaps it): the bytes kept, the new pages advised.
             let q = a.realloc(p, layout, 40 << 20);
             assert!(!q.is_null());
@@ -184,7 +185,10 @@ mod tests {
             }
             let (start, len) = huge_pages_within(q as usize, 40 << 20).unwrap();
             let flags = vm_flags(start + len - HUGE_PAGE);
-            assert!(flags.split_whitespace().any(|f| f == "hg"), "flags: {flags}");
+            assert!(
+                flags.split_whitespace().any(|f| f == "hg"),
+                "flags: {flags}"
+            );
             a.dealloc(q, Layout::from_size_align(40 << 20, 64).unwrap());
             // A zeroed large block reads as zeros.
             let z = a.alloc_zeroed(layout);
@@ -198,7 +202,10 @@ mod tests {
     fn the_interior_is_whole_pages_only() {
         assert_eq!(huge_pages_within(0, HUGE_PAGE - 1), None);
         assert_eq!(huge_pages_within(0, HUGE_PAGE), Some((0, HUGE_PAGE)));
-        assert_eq!(huge_pages_within(1, 2 * HUGE_PAGE), Some((HUGE_PAGE, HUGE_PAGE)));
+        assert_eq!(
+            huge_pages_within(1, 2 * HUGE_PAGE),
+            Some((HUGE_PAGE, HUGE_PAGE))
+        );
         assert_eq!(huge_pages_within(usize::MAX - 10, 100), None);
         // 2,097,153 to 8,388,609: the boundaries 4,194,304 and 8,388,608 inside it.
         assert_eq!(

@@ -164,29 +164,19 @@ impl<'a> Source<'a> {
         Some((line, number))
     }
 
-    /// Reads the next physical line with `read` if it is *plain*: a keyword letter, a space
-    /// or tab, then only spaces, tabs and the characters of decimal numbers (`0-9 . + - e E`),
-    /// ended by `\n` or `\r\n`. Such a line has no comment and no continuation and is not
-    /// blank, so it is the whole logical line [`Source::next_line`] would return. The line
-    /// (without its break) is passed to `read`; when that gives `Some`, the reader moves past
-    /// the line. `None` (not plain, or not taken) leaves the reader as it was.
-    pub(crate) fn plain<R>(&mut self, read: impl FnOnce(&'a str) -> Option<R>) -> Option<R> {
-        let bytes = self.rest.as_bytes();
-        if !matches!(bytes, [b'a'..=b'z', b' ' | b'\t', ..]) {
-            return None;
-        }
-        let mut end = 2;
-        loop {
-            match *bytes.get(end)? {
-                b'0'..=b'9' | b'.' | b'+' | b'-' | b'e' | b'E' | b' ' | b'\t' => end += 1,
-                b'\n' => break,
-                b'\r' if bytes.get(end + 1) == Some(&b'\n') => break,
-                _ => return None,
-            }
-        }
-        let r = read(&self.rest[..end])?;
-        let after = end + if bytes[end] == b'\r' { 2 } else { 1 };
-        self.rest = &self.rest[after..];
+    /// Lets `read` take the next physical line straight from the text: `read` gets the rest
+    /// of the text and gives what it made of its first line and that line's length, break
+    /// included. It must take only a line that is the whole logical line
+    /// [`Source::next_line`] would return (no comment, no continuation, not blank, ended by a
+    /// break; see [`Parser::plain`](super::obj)), and the reader then moves past it. `None`
+    /// leaves the reader as it was.
+    pub(crate) fn plain<R>(
+        &mut self,
+        read: impl FnOnce(&'a str) -> Option<(R, usize)>,
+    ) -> Option<R> {
+        let (r, len) = read(self.rest)?;
+        debug_assert_eq!(self.rest.as_bytes()[len - 1], b'\n', "a line and its break");
+        self.rest = &self.rest[len..];
         self.next_line += 1;
         Some(r)
     }

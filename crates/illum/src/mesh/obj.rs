@@ -286,70 +286,105 @@ struct UsemtlName {
     first_use: String,
 }
 
-/// `text` read as `str::parse::<f32>` reads it (`None` where that fails), the plain decimals
-/// of a large file by a shortcut: an optional `-`, then digits with at most one `.`, nine
-/// characters or fewer (so k ≤ 8 digits after the point) and a value m·10⁻ᵏ with m < 2²⁴, is
-/// m / 10ᵏ in one division. Both m and 10ᵏ are exact in f32 (10⁸ = 2⁸·5⁸, 5⁸ < 2²⁴), so its
-/// one rounding gives the correctly rounded value, which `parse` also gives (Clinger, "How
-/// to read floating point numbers accurately", 1990). Anything else goes to `parse`.
-///
-/// `decimal("0.951057")` is 951057 / 10⁶ rounded: the f32 nearest 0.951057.
-#[inline]
-fn decimal(text: &str) -> Option<f32> {
-    /// 10ᵏ for k = 0 ..= 8, each exact.
-    const POWERS: [f32; 9] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8];
-    let bytes = text.as_bytes();
-    let (negative, digits) = match bytes {
-        [b'-', rest @ ..] => (true, rest),
-        _ => (false, bytes),
-    };
-    if digits.is_empty() || digits.len() > 9 {
-        return text.parse().ok();
-    }
-    let (mut m, mut point) = (0u32, None);
-    for (i, &b) in digits.iter().enumerate() {
-        let digit = b.wrapping_sub(b'0');
-        if digit <= 9 {
-            m = m * 10 + u32::from(digit);
-        } else if b == b'.' && point.is_none() {
-            point = Some(i);
-        } else {
-            return text.parse().ok();
-        }
-    }
-    // The digits after the point; a lone `.` has none before or after it.
-    let k = point.map_or(0, |p| digits.len() - 1 - p);
-    if m >= 1 << 24 || digits.len() == usize::from(point.is_some()) {
-        return text.parse().ok();
-    }
-    let v = m as f32 / POWERS[k];
-    Some(if negative { -v } else { v })
-}
-
-/// The fields of a plain line (see [`Source::plain`]) after its keyword: the runs of bytes
-/// between spaces and tabs, as `split([' ', '\t'])` without the empty ones gives them, found
-/// by a byte loop (the pattern split was a third of the fast path's time).
-struct PlainFields<'a> {
-    line: &'a str,
-    /// Where the search for the next field starts.
+/// A plain line (see [`Parser::plain`]) read field by field in one pass over its bytes: each
+/// field is found, checked to hold only the bytes of decimal numbers and read, byte by byte,
+/// all at once (a check of the whole line, then a search for each field, then a reading of
+/// each number were three passes, and most of a large file's reading).
+struct PlainLine<'a> {
+    text: &'a str,
+    /// Where the next field's search starts.
     at: usize,
 }
 
-impl<'a> Iterator for PlainFields<'a> {
-    type Item = &'a str;
-
+impl PlainLine<'_> {
+    /// The bytes after the last field: blanks, then the break (`\n` or `\r\n`). The line's
+    /// length with its break, or `None` if anything else follows (another field, a comment, a
+    /// backslash, the end of the text without a break).
     #[inline]
-    fn next(&mut self) -> Option<&'a str> {
-        let b = self.line.as_bytes();
-        let blank = |c: u8| c == b' ' || c == b'\t';
-        let start = self.at + b.get(self.at..)?.iter().position(|&c| !blank(c))?;
-        let end = b[start..]
-            .iter()
-            .position(|&c| blank(c))
-            .map_or(b.len(), |len| start + len);
-        self.at = end;
-        // A plain line is ASCII, so every field boundary is a character boundary.
-        Some(&self.line[start..end])
+    fn end(&self) -> Option<usize> {
+        let b = self.text.as_bytes();
+        let mut i = self.at;
+        while matches!(b.get(i), Some(b' ' | b'\t')) {
+            i += 1;
+        }
+        match b.get(i..i + 2) {
+            Some([b'\n', _]) => Some(i + 1),
+            Some(b"\r\n") => Some(i + 2),
+            _ => (b.get(i) == Some(&b'\n')).then_some(i + 1),
+        }
+    }
+
+    /// The next field: after blanks, the bytes `0-9 . + - e E` up to a blank or a line break,
+    /// and at least one of them; `None` at anything else. `each(at, byte)` is called on each
+    /// of its bytes in turn, `at` counted from the field's start.
+    #[inline(always)]
+    fn field(&mut self, mut each: impl FnMut(usize, u8)) -> Option<&str> {
+        let b = self.text.as_bytes();
+        let mut i = self.at;
+        while matches!(b.get(i), Some(b' ' | b'\t')) {
+            i += 1;
+        }
+        let start = i;
+        loop {
+            match b.get(i) {
+                Some(&c @ (b'0'..=b'9' | b'.' | b'+' | b'-' | b'e' | b'E')) => each(i - start, c),
+                Some(b' ' | b'\t' | b'\n' | b'\r') if i > start => break,
+                _ => return None,
+            }
+            i += 1;
+        }
+        self.at = i;
+        // The field is ASCII, so its ends are character boundaries.
+        Some(&self.text[start..i])
+    }
+
+    /// The next field read as `str::parse::<f32>` reads it (`None` where that fails), the
+    /// plain decimals of a large file by a shortcut: an optional `-`, then digits with at most
+    /// one `.`, nine characters or fewer (so k ≤ 8 digits after the point) and a value
+    /// m·10⁻ᵏ with m < 2²⁴, is m / 10ᵏ in one division. Both m and 10ᵏ are exact in f32
+    /// (10⁸ = 2⁸·5⁸, 5⁸ < 2²⁴), so its one rounding gives the correctly rounded value, which
+    /// `parse` also gives (Clinger, "How to read floating point numbers accurately", 1990).
+    /// Anything else goes to `parse`.
+    ///
+    /// `0.951057` is 951057 / 10⁶ rounded: the f32 nearest 0.951057.
+    #[inline(always)]
+    fn number(&mut self) -> Option<f32> {
+        /// 10ᵏ for k = 0 ..= 8, each exact.
+        const POWERS: [f32; 9] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8];
+        let (mut m, mut digits) = (0u32, 0usize);
+        // The point's place among the digits, a leading `-`, and whether the field is of
+        // the shortcut's form.
+        let (mut point, mut negative, mut plain) = (None, false, true);
+        let text = self.field(|at, c| match c {
+            b'0'..=b'9' => {
+                m = m.wrapping_mul(10).wrapping_add(u32::from(c - b'0'));
+                digits += 1;
+            }
+            b'-' if at == 0 => negative = true,
+            b'.' if point.is_none() => point = Some(digits),
+            _ => plain = false,
+        })?;
+        // A lone `.` (or `-.`) has no digits; a tenth digit may have wrapped `m`.
+        if !plain || digits == 0 || digits + usize::from(point.is_some()) > 9 || m >= 1 << 24 {
+            return text.parse().ok();
+        }
+        let v = m as f32 / POWERS[point.map_or(0, |p| digits - p)];
+        Some(if negative { -v } else { v })
+    }
+
+    /// The next field as a face's vertex index: 1 to nine digits, nothing else.
+    #[inline(always)]
+    fn index(&mut self) -> Option<u32> {
+        let (mut index, mut digits, mut plain) = (0u32, 0usize, true);
+        self.field(|_, c| {
+            if c.is_ascii_digit() {
+                index = index.wrapping_mul(10).wrapping_add(u32::from(c - b'0'));
+                digits += 1;
+            } else {
+                plain = false;
+            }
+        })?;
+        (plain && digits <= 9).then_some(index)
     }
 }
 
@@ -471,52 +506,47 @@ impl<'l> Parser<'l> {
     }
 
     /// The two statements that make up nearly all of a large file, `v x y z` and `f i j k`,
-    /// read from a plain line (see [`Source::plain`]) without the general path's tokens,
-    /// spans and messages, into what [`Parser::statement`] makes of them. `None` for any line
-    /// this does not take exactly as it stands: another keyword, another count of numbers, a
-    /// number that does not parse or is not finite, an index with a sign or of more than nine
-    /// digits or not among the vertices defined so far (in a part read on its own: past them
-    /// is deferred, as the general path defers it), a face past the triangle limit. The
-    /// general path then reads that line, and reports what is wrong with it.
-    fn plain(&mut self, line: &str) -> Option<()> {
-        let mut fields = PlainFields { line, at: 2 };
-        match line.as_bytes()[0] {
-            b'v' => {
+    /// read from the start of `text` if it is a *plain* line: a keyword letter, a space or
+    /// tab, then only spaces, tabs and the characters of decimal numbers (`0-9 . + - e E`),
+    /// ended by `\n` or `\r\n`. Such a line has no comment and no continuation and is not
+    /// blank, so it is the whole logical line [`Source::next_line`] would return. This reads
+    /// it without the general path's tokens, spans and messages, into what
+    /// [`Parser::statement`] makes of it, and gives its length with its break.
+    ///
+    /// `None` for any line this does not take exactly as it stands: not plain, another
+    /// keyword, another count of numbers, a number that does not parse or is not finite, an
+    /// index with a sign or of more than nine digits or not among the vertices defined so far
+    /// (in a part read on its own: past them is deferred, as the general path defers it), a
+    /// face past the triangle limit. The general path then reads that line, and reports what
+    /// is wrong with it.
+    fn plain(&mut self, text: &str) -> Option<((), usize)> {
+        let mut line = PlainLine { text, at: 2 };
+        match text.as_bytes() {
+            [b'v', b' ' | b'\t', ..] => {
                 let mut xyz = [0.0f32; 3];
                 for x in &mut xyz {
-                    let v = decimal(fields.next()?)?;
+                    let v = line.number()?;
                     if !v.is_finite() {
                         return None;
                     }
                     *x = v;
                 }
-                if fields.next().is_some() {
-                    return None;
-                }
+                let len = line.end()?;
                 self.positions.push(Vec3A::from_array(xyz));
+                Some(((), len))
             }
-            b'f' => {
+            [b'f', b' ' | b'\t', ..] => {
                 let defined = self.positions.len() as u64;
                 let mut v = [0u32; 3];
                 for corner in &mut v {
-                    let digits = fields.next()?.as_bytes();
-                    if digits.len() > 9 {
-                        return None;
-                    }
-                    let mut index = 0u64;
-                    for &b in digits {
-                        let digit = b.wrapping_sub(b'0');
-                        if digit > 9 {
-                            return None;
-                        }
-                        index = index * 10 + u64::from(digit);
-                    }
+                    let index = u64::from(line.index()?);
                     if index == 0 || (index > defined && self.deferred.is_none()) {
                         return None;
                     }
                     *corner = (index - 1) as u32;
                 }
-                if fields.next().is_some() || self.triangles.len() >= self.limits.max_triangles {
+                let len = line.end()?;
+                if self.triangles.len() >= self.limits.max_triangles {
                     return None;
                 }
                 // Read in parts, an index past this part's own vertices is deferred as
@@ -533,10 +563,10 @@ impl<'l> Parser<'l> {
                     material: self.current_material,
                     smoothing_group: self.smoothing_group,
                 });
+                Some(((), len))
             }
-            _ => return None,
+            _ => None,
         }
-        Some(())
     }
 
     fn statement(&mut self, line: &Line<'_>) -> Result<(), MeshError> {
@@ -1110,6 +1140,18 @@ mod tests {
             "v 1-2 3 4",
             "v 1e 2 3",
             "v - 2 3",
+            "v -. 2 3",
+            "v 1.5.5 2 3",
+            "v 16777215 16777216 1677721.6",
+            "v 123456789 1234567890 0.00000001",
+            "v 0.951057 -0.309017 0.000001",
+            "v 1 2 3e",
+            "v 1 2 3\\",
+            "v 1 2 3#c",
+            "v 1 2 3 #c",
+            "v 1\r2 3",
+            "v 1 2 3\r\r",
+            "v --1 2 3",
             "vn 0 0 1",
             "f 1 2 3",
             "f 1 2 3 ",
@@ -1128,6 +1170,10 @@ mod tests {
             "f 1//1 2//1 3//1",
             "f 1 2 3 # c",
             "f 1e2 2 3",
+            "f 1 2 3\\",
+            "f 1 2 3.",
+            "f 1 2 3-",
+            "f 1 2\t\t3\t",
             "s 1",
             "s off",
             "g x",
@@ -1205,7 +1251,9 @@ mod tests {
     fn the_decimal_shortcut_reads_as_parse_does() {
         let same = |t: &str| {
             let want = t.parse::<f32>().ok().map(f32::to_bits);
-            assert_eq!(decimal(t).map(f32::to_bits), want, "{t:?}");
+            let line = format!("{t}\n");
+            let got = PlainLine { text: &line, at: 0 }.number();
+            assert_eq!(got.map(f32::to_bits), want, "{t:?}");
         };
         for t in [
             "0",
