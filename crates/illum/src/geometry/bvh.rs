@@ -282,13 +282,18 @@ impl Bins {
     };
 
     fn merge(mut self, o: Bins) -> Bins {
+        self.merge_in(&o);
+        self
+    }
+
+    /// `o`'s boxes and counts added into these.
+    fn merge_in(&mut self, o: &Bins) {
         for axis in 0..3 {
             for bin in 0..BINS {
                 self.bounds[axis][bin] = self.bounds[axis][bin].union(o.bounds[axis][bin]);
                 self.count[axis][bin] += o.count[axis][bin];
             }
         }
-        self
     }
 }
 
@@ -918,8 +923,9 @@ fn partition<const AXIS: usize>(refs: &mut [Ref], split: &Split) -> (usize, Exte
 /// The boxes and counts of `refs` in the bins of each axis (in parallel chunks when there
 /// are many: unions and counts do not depend on the grouping). All three axes are binned,
 /// without a test per primitive; the bins of an axis that cannot split (see [`best_split`])
-/// are never read.
-fn bin(refs: &[Ref], lo: Vec3A, scale: [f32; 3]) -> Bins {
+/// are never read. They are added into `bins`, which the caller has made empty: a small node's
+/// bins are then filled in place, not copied out (1.7 kB, as much as binning a few primitives).
+fn bin(refs: &[Ref], lo: Vec3A, scale: [f32; 3], bins: &mut Bins) {
     // A centroid's bin on each axis: `t = (c - lo) · scale`, clamped to [0, BINS - 1] and
     // truncated (on a usable axis `t` is in [0, BINS]; on another the clamp makes its NaN or
     // infinity a bin in range too).
@@ -938,31 +944,36 @@ fn bin(refs: &[Ref], lo: Vec3A, scale: [f32; 3]) -> Bins {
     // in a mesh tend to fall in the same bin, and each one's update waited for the last one's
     // store. (The same unions grouped otherwise, as the parallel chunks are.) Small nodes keep
     // one set: the second's clearing and merging would cost more than it saves.
-    let chunk = |refs: &[Ref]| {
-        let mut bins = Bins::EMPTY;
+    let fill = |bins: &mut Bins, refs: &[Ref]| {
         if refs.len() < 64 {
             for r in refs {
-                add(&mut bins, r);
+                add(bins, r);
             }
-            return bins;
+            return;
         }
         let mut odd = Bins::EMPTY;
         let mut pairs = refs.chunks_exact(2);
         for p in &mut pairs {
-            add(&mut bins, &p[0]);
+            add(bins, &p[0]);
             add(&mut odd, &p[1]);
         }
         for r in pairs.remainder() {
-            add(&mut bins, r);
+            add(bins, r);
         }
-        bins.merge(odd)
+        bins.merge_in(&odd);
     };
     if refs.len() < PARALLEL_PASS {
-        return chunk(refs);
+        fill(bins, refs);
+        return;
     }
-    refs.par_chunks(PARALLEL_PASS / 4)
-        .map(chunk)
-        .reduce(|| Bins::EMPTY, Bins::merge)
+    *bins = refs
+        .par_chunks(PARALLEL_PASS / 4)
+        .map(|chunk| {
+            let mut b = Bins::EMPTY;
+            fill(&mut b, chunk);
+            b
+        })
+        .reduce(|| Bins::EMPTY, Bins::merge);
 }
 
 /// Each lane of `t` (in [0, [`BINS`] - 1]) truncated to an integer, as `t as usize` would:
@@ -996,7 +1007,8 @@ fn best_split(refs: &[Ref], extent: &Extent, skip_empty: bool) -> Option<Split> 
     let (lo, hi) = (extent.lo, extent.hi);
     let usable = [0, 1, 2].map(|a| hi[a] > lo[a] && (hi[a] - lo[a]).is_finite());
     let scale = [0, 1, 2].map(|a| BINS as f32 / (hi[a] - lo[a]));
-    let bins = bin(refs, lo, scale);
+    let mut bins = Bins::EMPTY;
+    bin(refs, lo, scale, &mut bins);
     struct Best {
         cost: f32,
         weighted: f32,
