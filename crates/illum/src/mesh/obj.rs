@@ -303,10 +303,7 @@ impl PlainLine<'_> {
     #[inline]
     fn end(&self) -> Option<usize> {
         let b = self.text.as_bytes();
-        let mut i = self.at;
-        while matches!(b.get(i), Some(b' ' | b'\t')) {
-            i += 1;
-        }
+        let i = self.skip_blanks();
         match b.get(i..i + 2) {
             Some([b'\n', _]) => Some(i + 1),
             Some(b"\r\n") => Some(i + 2),
@@ -314,24 +311,40 @@ impl PlainLine<'_> {
         }
     }
 
-    /// The next field: after blanks, the bytes `0-9 . + - e E` up to a blank or a line break,
-    /// and at least one of them; `None` at anything else. `each(at, byte)` is called on each
-    /// of its bytes in turn, `at` counted from the field's start.
+    /// Where the next field starts: `at` past the blanks.
     #[inline(always)]
-    fn field(&mut self, mut each: impl FnMut(usize, u8)) -> Option<&str> {
+    fn skip_blanks(&self) -> usize {
         let b = self.text.as_bytes();
         let mut i = self.at;
         while matches!(b.get(i), Some(b' ' | b'\t')) {
             i += 1;
         }
-        let start = i;
-        loop {
-            match b.get(i) {
-                Some(&c @ (b'0'..=b'9' | b'.' | b'+' | b'-' | b'e' | b'E')) => each(i - start, c),
-                Some(b' ' | b'\t' | b'\n' | b'\r') if i > start => break,
-                _ => return None,
-            }
+        i
+    }
+
+    /// Whether the byte at `i` ends a field: a blank or a line break.
+    #[inline(always)]
+    fn ends_at(&self, i: usize) -> bool {
+        matches!(
+            self.text.as_bytes().get(i),
+            Some(b' ' | b'\t' | b'\n' | b'\r')
+        )
+    }
+
+    /// The next field: after blanks, the bytes `0-9 . + - e E` up to a blank or a line break,
+    /// and at least one of them; `None` at anything else.
+    fn field(&mut self) -> Option<&str> {
+        let start = self.skip_blanks();
+        let b = self.text.as_bytes();
+        let mut i = start;
+        while matches!(
+            b.get(i),
+            Some(b'0'..=b'9' | b'.' | b'+' | b'-' | b'e' | b'E')
+        ) {
             i += 1;
+        }
+        if i == start || !self.ends_at(i) {
+            return None;
         }
         self.at = i;
         // The field is ASCII, so its ends are character boundaries.
@@ -351,23 +364,35 @@ impl PlainLine<'_> {
     fn number(&mut self) -> Option<f32> {
         /// 10ᵏ for k = 0 ..= 8, each exact.
         const POWERS: [f32; 9] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8];
-        let (mut m, mut digits) = (0u32, 0usize);
-        // The point's place among the digits, a leading `-`, and whether the field is of
-        // the shortcut's form.
-        let (mut point, mut negative, mut plain) = (None, false, true);
-        let text = self.field(|at, c| match c {
-            b'0'..=b'9' => {
-                m = m.wrapping_mul(10).wrapping_add(u32::from(c - b'0'));
-                digits += 1;
+        let b = self.text.as_bytes();
+        let start = self.skip_blanks();
+        let negative = b.get(start) == Some(&b'-');
+        let mut i = start + usize::from(negative);
+        // The digits (a tenth may wrap `m`: the count then sends the field to `parse`), and
+        // the point's place among them.
+        let (mut m, mut digits, mut point) = (0u32, 0usize, None);
+        loop {
+            match b.get(i) {
+                Some(&c) if c.is_ascii_digit() => {
+                    m = m.wrapping_mul(10).wrapping_add(u32::from(c - b'0'));
+                    digits += 1;
+                }
+                Some(b'.') if point.is_none() => point = Some(digits),
+                _ => break,
             }
-            b'-' if at == 0 => negative = true,
-            b'.' if point.is_none() => point = Some(digits),
-            _ => plain = false,
-        })?;
-        // A lone `.` (or `-.`) has no digits; a tenth digit may have wrapped `m`.
-        if !plain || digits == 0 || digits + usize::from(point.is_some()) > 9 || m >= 1 << 24 {
-            return text.parse().ok();
+            i += 1;
         }
+        // The shortcut's form is the whole field when a blank or a break follows; a field
+        // that goes on (`e`, `+`, another `.` or `-`), a lone `.` or `-`, or too many digits
+        // are read whole by `parse`.
+        if !self.ends_at(i)
+            || digits == 0
+            || digits + usize::from(point.is_some()) > 9
+            || m >= 1 << 24
+        {
+            return self.field()?.parse().ok();
+        }
+        self.at = i;
         let v = m as f32 / POWERS[point.map_or(0, |p| digits - p)];
         Some(if negative { -v } else { v })
     }
@@ -375,16 +400,18 @@ impl PlainLine<'_> {
     /// The next field as a face's vertex index: 1 to nine digits, nothing else.
     #[inline(always)]
     fn index(&mut self) -> Option<u32> {
-        let (mut index, mut digits, mut plain) = (0u32, 0usize, true);
-        self.field(|_, c| {
-            if c.is_ascii_digit() {
-                index = index.wrapping_mul(10).wrapping_add(u32::from(c - b'0'));
-                digits += 1;
-            } else {
-                plain = false;
-            }
-        })?;
-        (plain && digits <= 9).then_some(index)
+        let b = self.text.as_bytes();
+        let start = self.skip_blanks();
+        let (mut i, mut index) = (start, 0u32);
+        while let Some(&c) = b.get(i).filter(|c| c.is_ascii_digit()) {
+            index = index.wrapping_mul(10).wrapping_add(u32::from(c - b'0'));
+            i += 1;
+        }
+        if !(1..=9).contains(&(i - start)) || !self.ends_at(i) {
+            return None;
+        }
+        self.at = i;
+        Some(index)
     }
 }
 
