@@ -369,9 +369,12 @@ impl Mesh {
                 }
             })
             .collect();
-        let textured = (0..count)
-            .into_par_iter()
-            .any(|i| faces.texcoords(i).is_some());
+        // A face's texture coordinates index `texcoords`: without any, no face has them, and
+        // a large untextured model's faces are not all read to find that out.
+        let textured = !texcoords.is_empty()
+            && (0..count)
+                .into_par_iter()
+                .any(|i| faces.texcoords(i).is_some());
         let triangle_texcoords = if textured {
             bvh.order()
                 .par_iter()
