@@ -165,20 +165,19 @@ impl<'a> Source<'a> {
     }
 
     /// Lets `read` take the next physical line straight from the text: `read` gets the rest
-    /// of the text and gives what it made of its first line and that line's length, break
-    /// included. It must take only a line that is the whole logical line
-    /// [`Source::next_line`] would return (no comment, no continuation, not blank, ended by a
-    /// break; see [`Parser::plain`](super::obj)), and the reader then moves past it. `None`
+    /// of the text and gives the length of the first line it read, break included. It must
+    /// take only a line that is the whole logical line [`Source::next_line`] would return (no
+    /// comment, no continuation, not blank, ended by a break; the OBJ reader's
+    /// `Parser::plain`), and the reader then moves past it. `false` (`read` gave `None`)
     /// leaves the reader as it was.
-    pub(crate) fn plain<R>(
-        &mut self,
-        read: impl FnOnce(&'a str) -> Option<(R, usize)>,
-    ) -> Option<R> {
-        let (r, len) = read(self.rest)?;
+    pub(crate) fn plain(&mut self, read: impl FnOnce(&'a str) -> Option<usize>) -> bool {
+        let Some(len) = read(self.rest) else {
+            return false;
+        };
         debug_assert_eq!(self.rest.as_bytes()[len - 1], b'\n', "a line and its break");
         self.rest = &self.rest[len..];
         self.next_line += 1;
-        Some(r)
+        true
     }
 
     /// The next logical line that is not blank, or `None` at the end of the file.

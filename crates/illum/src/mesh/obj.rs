@@ -218,7 +218,7 @@ pub fn parse_obj_with_limits(
     let mut parser = Parser::new(limits, mtl_loader, None);
     let mut source = Source::new(file, text);
     loop {
-        if source.plain(|line| parser.plain(line)).is_some() {
+        if source.plain(|line| parser.plain(line)) {
             continue;
         }
         let Some(line) = source.next_line() else {
@@ -546,7 +546,7 @@ impl<'l> Parser<'l> {
     /// (in a part read on its own: past them is deferred, as the general path defers it), a
     /// face past the triangle limit. The general path then reads that line, and reports what
     /// is wrong with it.
-    fn plain(&mut self, text: &str) -> Option<((), usize)> {
+    fn plain(&mut self, text: &str) -> Option<usize> {
         let mut line = PlainLine { text, at: 2 };
         match text.as_bytes() {
             [b'v', b' ' | b'\t', ..] => {
@@ -560,7 +560,7 @@ impl<'l> Parser<'l> {
                 }
                 let len = line.end()?;
                 self.positions.push(Vec3A::from_array(xyz));
-                Some(((), len))
+                Some(len)
             }
             [b'f', b' ' | b'\t', ..] => {
                 let defined = self.positions.len() as u64;
@@ -590,7 +590,7 @@ impl<'l> Parser<'l> {
                     material: self.current_material,
                     smoothing_group: self.smoothing_group,
                 });
-                Some(((), len))
+                Some(len)
             }
             _ => None,
         }
@@ -1771,7 +1771,7 @@ mod parallel {
             Source::starting_at(file, text, first_line)
         };
         loop {
-            if source.plain(|line| parser.plain(line)).is_some() {
+            if source.plain(|line| parser.plain(line)) {
                 continue;
             }
             let at = source.position(text);
