@@ -110,8 +110,11 @@ unsafe impl GlobalAlloc for HugePages {
             return unsafe { System.realloc(ptr, layout, new_size) };
         }
         // Grown to a large block: a new block, advised before the old bytes are copied into
-        // it. System's `realloc` copies inside the call, so the copy would fault the new
-        // block's pages one by one before any advice could reach them.
+        // it. System's `realloc` may copy inside the call (glibc does for a block in one of
+        // its heaps, where the parser's lists grow), and the copy would fault the new block's
+        // pages one by one before any advice could reach them. (A block already mapped on its
+        // own could have grown by `mremap` without a copy; fixing glibc's threshold so that
+        // every large block is one measured the same, BENCHMARKS.md.)
         // SAFETY: `new_size` is non-zero and, rounded up to the alignment, does not overflow
         // (the caller's contract for `realloc`).
         let new_layout = unsafe { Layout::from_size_align_unchecked(new_size, layout.align()) };
@@ -177,7 +180,7 @@ mod tests {
                 flags.split_whitespace().any(|f| f == "hg"),
                 "flags: {flags}"
             );
-            // Grown to 40 MiB (glibc moves or remaps it): the bytes kept, the new pages advised.
+            // Grown to 40 MiB (a new block): the bytes kept, its pages advised to the last.
             let q = a.realloc(p, layout, 40 << 20);
             assert!(!q.is_null());
             for i in (0..layout.size()).step_by(4096) {

@@ -923,8 +923,8 @@ fn partition<const AXIS: usize>(refs: &mut [Ref], split: &Split) -> (usize, Exte
 /// The boxes and counts of `refs` in the bins of each axis (in parallel chunks when there
 /// are many: unions and counts do not depend on the grouping). All three axes are binned,
 /// without a test per primitive; the bins of an axis that cannot split (see [`best_split`])
-/// are never read. They are added into `bins`, which the caller has made empty: a small node's
-/// bins are then filled in place, not copied out (1.7 kB, as much as binning a few primitives).
+/// are never read. They are filled into `bins`, which must be empty: a small node's bins are
+/// then filled in place, not copied out (1.7 kB, as much as binning a few primitives).
 fn bin(refs: &[Ref], lo: Vec3A, scale: [f32; 3], bins: &mut Bins) {
     // A centroid's bin on each axis: `t = (c - lo) · scale`, clamped to [0, BINS - 1] and
     // truncated (on a usable axis `t` is in [0, BINS]; on another the clamp makes its NaN or

@@ -302,12 +302,11 @@ impl PlainLine<'_> {
     /// backslash, the end of the text without a break).
     #[inline]
     fn end(&self) -> Option<usize> {
-        let b = self.text.as_bytes();
         let i = self.skip_blanks();
-        match b.get(i..i + 2) {
-            Some([b'\n', _]) => Some(i + 1),
-            Some(b"\r\n") => Some(i + 2),
-            _ => (b.get(i) == Some(&b'\n')).then_some(i + 1),
+        match &self.text.as_bytes()[i..] {
+            [b'\n', ..] => Some(i + 1),
+            [b'\r', b'\n', ..] => Some(i + 2),
+            _ => None,
         }
     }
 
